@@ -1,0 +1,18 @@
+#![cfg_attr(not(feature = "std"), no_std)]
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+pub mod configuration;
+pub mod folding_bounds;
+pub mod geometry;
+pub mod mixer;
+pub mod model;
+pub mod scalar;
+pub mod vehicle;
+
+pub use configuration::{Configuration, FoldPattern, PropellerDirection};
+pub use folding_bounds::{FoldingBoundSettings, FoldingBounds, ForceModel};
+pub use geometry::Geometry;
+pub use mixer::Mixer;
+pub use model::{ConfigurationModel, ModelError, VehicleModel};
+pub use vehicle::{ParameterError, Problem, VehicleParams};

@@ -1,0 +1,230 @@
+//! The vehicle model: every configuration's geometry, mixer and folding bounds, derived from
+//! one [`VehicleParams`].
+//!
+//! Building a [`VehicleModel`] validates the parameters and checks that every mixer that must
+//! be invertible is, so a model that exists can be used without further checks. The
+//! construction allocates nothing and runs in the `no_std` core: a flight controller can
+//! rebuild it (in `f32`) after a payload change.
+
+use nalgebra::{Matrix3, Matrix4, Matrix4x3};
+
+use crate::configuration::Configuration;
+use crate::folding_bounds::{FoldingBoundSettings, FoldingBounds};
+use crate::geometry::Geometry;
+use crate::mixer::Mixer;
+use crate::scalar::Real;
+use crate::vehicle::{ParameterError, VehicleParams};
+
+/// Why a model could not be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ModelError {
+    /// A parameter failed validation.
+    Parameter(ParameterError),
+    /// The mixer `M` of a configuration that must hover is singular (or numerically so).
+    SingularMixer {
+        /// The configuration.
+        configuration: Configuration,
+        /// `|det M|`, to show how singular it is.
+        determinant: f64,
+    },
+    /// The torque rows `M_τ` of a configuration do not have full rank 3: some torque axis
+    /// cannot be controlled.
+    SingularTorqueMap {
+        /// The configuration.
+        configuration: Configuration,
+    },
+}
+
+impl From<ParameterError> for ModelError {
+    fn from(e: ParameterError) -> Self {
+        ModelError::Parameter(e)
+    }
+}
+
+impl core::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ModelError::Parameter(e) => e.fmt(f),
+            ModelError::SingularMixer { configuration, determinant } => write!(
+                f,
+                "configuration {configuration}: mixer M is singular (|det M| = {determinant:e}); \
+                 the propellers cannot produce every thrust and torque there"
+            ),
+            ModelError::SingularTorqueMap { configuration } => write!(
+                f,
+                "configuration {configuration}: torque rows of the mixer have rank < 3; \
+                 some torque axis cannot be controlled"
+            ),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ModelError {}
+
+/// Everything derived for one configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConfigurationModel<T> {
+    /// Which configuration.
+    pub configuration: Configuration,
+    /// Positions and orientations of the bodies.
+    pub geometry: Geometry<T>,
+    /// `J_Σ`: the measured whole-vehicle inertia at `C`, frame `B`, kg m².
+    pub vehicle_inertia: Matrix3<T>,
+    /// `M`.
+    pub mixer: Mixer<T>,
+    /// `M⁻¹` where `M` is invertible (every configuration but four arms folded).
+    pub mixer_inverse: Option<Matrix4<T>>,
+    /// `M_τ⁺` (4×3), the minimum-norm thrusts for a torque.
+    pub torque_pseudoinverse: Matrix4x3<T>,
+    /// `G` (thrust space) and the raw hinge torques.
+    pub folding_bounds: FoldingBounds<T>,
+}
+
+impl<T: Real> ConfigurationModel<T> {
+    /// Derives one configuration's model. The parameters must already be valid
+    /// ([`VehicleParams::validate`]); `None` is returned for the payload configuration of a
+    /// vehicle without payload.
+    pub fn new(
+        params: &VehicleParams<T>,
+        configuration: Configuration,
+        settings: &FoldingBoundSettings,
+    ) -> Result<Option<Self>, ModelError> {
+        let pattern = configuration.fold_pattern();
+        let geometry = if configuration.holds_payload() {
+            match &params.payload {
+                Some(p) => Geometry::with_payload(params, pattern, p),
+                None => return Ok(None),
+            }
+        } else {
+            Geometry::new(params, pattern)
+        };
+        // Validated parameters have a positive-definite inertia for every configuration.
+        let Some(vehicle_inertia) = params.vehicle_inertia(configuration) else {
+            return Ok(None);
+        };
+        let mixer = Mixer::from_geometry(&geometry, &params.propeller);
+        let mixer_inverse = mixer.inverse();
+        if configuration.requires_invertible_mixer() && mixer_inverse.is_none() {
+            return Err(ModelError::SingularMixer {
+                configuration,
+                determinant: crate::scalar::to_f64(mixer.matrix.determinant().abs()),
+            });
+        }
+        let torque_pseudoinverse = mixer
+            .torque_pseudoinverse()
+            .ok_or(ModelError::SingularTorqueMap { configuration })?;
+        let folding_bounds =
+            FoldingBounds::new(params, &geometry, &mixer, &vehicle_inertia, settings).ok_or(
+                ModelError::Parameter(ParameterError {
+                    field: VehicleParams::<T>::inertia_field(configuration),
+                    value: crate::scalar::to_f64(vehicle_inertia.determinant()),
+                    problem: crate::vehicle::Problem::NotPositiveDefinite,
+                }),
+            )?;
+        Ok(Some(ConfigurationModel {
+            configuration,
+            geometry,
+            vehicle_inertia,
+            mixer,
+            mixer_inverse,
+            torque_pseudoinverse,
+            folding_bounds,
+        }))
+    }
+
+    /// `W = G M⁻¹` (`eq:foldingLimitIneqs`) where `M` is invertible.
+    pub fn command_space_folding_bounds(&self) -> Option<Matrix4<T>> {
+        self.mixer_inverse.map(|inv| self.folding_bounds.command_space(&inv))
+    }
+}
+
+/// The model of every configuration of one vehicle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleModel<T> {
+    /// The parameters the model was derived from (validated).
+    pub params: VehicleParams<T>,
+    /// Settings used for the folding bounds.
+    pub settings: FoldingBoundSettings,
+    configurations: [Option<ConfigurationModel<T>>; 5],
+}
+
+impl<T: Real> VehicleModel<T> {
+    /// Validates `params` and derives every configuration with the paper's folding-bound model.
+    pub fn new(params: VehicleParams<T>) -> Result<Self, ModelError> {
+        Self::with_settings(params, FoldingBoundSettings::default())
+    }
+
+    /// Validates `params` and derives every configuration.
+    pub fn with_settings(
+        params: VehicleParams<T>,
+        settings: FoldingBoundSettings,
+    ) -> Result<Self, ModelError> {
+        params.validate()?;
+        let mut configurations = [None; 5];
+        for cfg in Configuration::ALL {
+            configurations[cfg.index()] = ConfigurationModel::new(&params, cfg, &settings)?;
+        }
+        Ok(VehicleModel { params, settings, configurations })
+    }
+
+    /// The paper's experimental vehicle.
+    pub fn experimental() -> Self {
+        // The embedded parameters are valid; this is covered by a unit test.
+        match Self::new(VehicleParams::experimental()) {
+            Ok(m) => m,
+            Err(_) => unreachable!("the embedded experimental vehicle is valid"),
+        }
+    }
+
+    /// One configuration's model; `None` only for the payload configuration of a vehicle
+    /// without payload.
+    pub fn configuration(&self, configuration: Configuration) -> Option<&ConfigurationModel<T>> {
+        self.configurations[configuration.index()].as_ref()
+    }
+
+    /// Every configuration the vehicle has, in [`Configuration::ALL`] order.
+    pub fn configurations(&self) -> impl Iterator<Item = &ConfigurationModel<T>> {
+        self.configurations.iter().flatten()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn experimental_model_has_all_five_configurations() {
+        let m = VehicleModel::<f64>::experimental();
+        assert_eq!(m.configurations().count(), 5);
+        assert!(m.configuration(Configuration::FourArmsFolded).unwrap().mixer_inverse.is_none());
+    }
+
+    #[test]
+    fn experimental_model_builds_in_f32() {
+        let m = VehicleModel::<f32>::new(VehicleParams::experimental()).expect("valid in f32");
+        let w = m.configuration(Configuration::Unfolded).unwrap().command_space_folding_bounds();
+        assert!((w.unwrap()[(0, 0)] - 0.01438).abs() < 1e-4);
+    }
+
+    #[test]
+    fn without_payload_the_payload_configuration_is_absent() {
+        let mut p = VehicleParams::<f64>::experimental();
+        p.payload = None;
+        let m = VehicleModel::new(p).unwrap();
+        assert!(m.configuration(Configuration::TwoArmsFolded24Payload).is_none());
+        assert_eq!(m.configurations().count(), 4);
+    }
+
+    #[test]
+    fn a_singular_unfolded_mixer_is_an_error_naming_the_configuration() {
+        let mut p = VehicleParams::<f64>::experimental();
+        p.propeller.kappa_forward = 1e-18;
+        match VehicleModel::new(p) {
+            Err(ModelError::SingularMixer { configuration, .. }) => {
+                assert_eq!(configuration, Configuration::Unfolded)
+            }
+            other => panic!("expected a singular mixer, got {other:?}"),
+        }
+    }
+}

@@ -1,0 +1,550 @@
+//! Vehicle parameters: the complete physical description of one hinged quadcopter.
+//!
+//! Paper: `tab:vehicleParams`, `tab:vehicleControl`, `sec:sysModel`. Frames and symbols follow
+//! the paper: `d_{XY}^F` is the position of point `X` relative to point `Y`, written in frame
+//! `F`. `B` is the central body (its centre of mass and its frame), `H_i` the hinge of arm `i`,
+//! `A_i` the arm's centre of mass and frame, `P_i` a point on propeller `i`'s thrust axis.
+//!
+//! Hinges 2, 3, 4 are placed from hinge 1 by the vehicle's symmetry: `d_{BH_i}^B` is
+//! `d_{BH_1}^B` with the signs of x and/or y flipped, and the hinge frames are rotated about `z_B`
+//! by `ψ_1 = −45° + θ`, `ψ_2 = −135° − θ`, `ψ_3 = −225° + θ`, `ψ_4 = −315° − θ`.
+//!
+//! The whole-vehicle inertias are measured (or CAD) values for each configuration, not derived:
+//! the vehicle file gives each one.
+//!
+//! [`VehicleParams::experimental`] is the paper's experimental vehicle, available without any
+//! file in the `no_std` core.
+
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+
+use crate::configuration::Configuration;
+use crate::scalar::{c, to_f64, Real};
+
+/// Propeller and powertrain parameters (`eq:thrustToTorque`, `sec:design`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PropellerParams<T> {
+    /// `κ⁺`: reaction torque per unit positive thrust, N m / N (= m).
+    pub kappa_forward: T,
+    /// `κ⁻`: reaction torque per unit negative thrust, N m / N (= m).
+    pub kappa_reverse: T,
+    /// `f_min`: most negative thrust of one propeller, N (negative).
+    pub thrust_min: T,
+    /// `f_max`: largest thrust of one propeller, N (positive).
+    pub thrust_max: T,
+    /// `f_des`: nominal reverse thrust of a folded arm at two-arms hover, N, used to choose the
+    /// arm angle (`eq:armAngleComp`); in `(f_min, 0)`.
+    pub thrust_design_reverse: T,
+}
+
+/// Measured whole-vehicle inertias `J_Σ` at the vehicle's centre of mass `C`, in frame `B`, for
+/// the configurations without payload (kg m²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConfigurationInertias<T> {
+    /// `J_{Σ,u}`: all arms unfolded.
+    pub unfolded: Matrix3<T>,
+    /// `J_{Σ,2f}`: arms 2 and 4 folded.
+    pub two_arms_folded_24: Matrix3<T>,
+    /// Arms 1 and 3 folded (for a mirror-symmetric vehicle: `J_{Σ,2f}` with the xy and yz
+    /// products of inertia negated).
+    pub two_arms_folded_13: Matrix3<T>,
+    /// `J_{Σ,4f}`: all four arms folded.
+    pub four_arms_folded: Matrix3<T>,
+}
+
+/// The payload held between the folded arms 2 and 4 (`sec:experiments`, grasping).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PayloadParams<T> {
+    /// `m_D`: payload mass, kg.
+    pub mass: T,
+    /// `d_{DB}^B`: payload centre of mass relative to the central body's, frame `B`, m.
+    pub com_from_body_com: Vector3<T>,
+    /// `J_{Σ,2f+D}`: whole vehicle with arms 2 and 4 folded holding the payload, at its centre of
+    /// mass, frame `B`, kg m².
+    pub vehicle_inertia: Matrix3<T>,
+}
+
+/// Attitude-controller costs (`tab:vehicleControl`, `eq:inputCost`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttitudeCosts<T> {
+    /// `q_{φθ}`: roll and pitch error cost, rad⁻².
+    pub roll_pitch: T,
+    /// `q_ψ`: yaw error cost, rad⁻².
+    pub yaw: T,
+    /// Roll and pitch rate error cost, s² rad⁻².
+    pub roll_pitch_rate: T,
+    /// Yaw rate error cost, s² rad⁻².
+    pub yaw_rate: T,
+    /// `r⁺`: cost of forward thrust, N⁻².
+    pub thrust_forward: T,
+    /// `r⁻`: cost of reverse thrust, N⁻².
+    pub thrust_reverse: T,
+}
+
+/// The complete parameter set of one vehicle (SI units throughout).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleParams<T> {
+    /// `g`: magnitude of gravity's acceleration, m/s².
+    pub gravity: T,
+    /// `m_A`: mass of one arm, kg (the four arms are identical).
+    pub arm_mass: T,
+    /// `m_B`: mass of the central body, kg.
+    pub body_mass: T,
+    /// `J_A`: inertia of one arm at its own centre of mass, in its arm frame, kg m².
+    pub arm_inertia: Matrix3<T>,
+    /// `d_{PA}^A`: propeller thrust axis point relative to the arm's centre of mass, arm frame, m.
+    pub propeller_from_arm_com: Vector3<T>,
+    /// `d_{HA}^A`: hinge point relative to the arm's centre of mass, arm frame, m.
+    pub hinge_from_arm_com: Vector3<T>,
+    /// `d_{BH_1}^B`: central body's centre of mass relative to hinge 1, body frame, m.
+    pub body_com_from_hinge_1: Vector3<T>,
+    /// `θ`: arm angle off the diagonal, rad, in `(−π/4, π/4)`.
+    pub arm_angle: T,
+    /// Propellers and powertrain.
+    pub propeller: PropellerParams<T>,
+    /// Measured whole-vehicle inertias per configuration.
+    pub inertia: ConfigurationInertias<T>,
+    /// The optional payload; without it the payload configuration does not exist.
+    pub payload: Option<PayloadParams<T>>,
+    /// Attitude-controller costs.
+    pub attitude_costs: AttitudeCosts<T>,
+}
+
+/// What is wrong with a parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Problem {
+    /// NaN or infinite.
+    NotFinite,
+    /// Must be strictly positive.
+    NotPositive,
+    /// Must be strictly negative.
+    NotNegative,
+    /// Must not be negative.
+    Negative,
+    /// Must lie in the open interval `(low, high)`.
+    OutOfRange {
+        /// Lower end (excluded).
+        low: f64,
+        /// Upper end (excluded).
+        high: f64,
+    },
+    /// A matrix that must be symmetric is not; `value` is the largest asymmetry `|J_ij − J_ji|`.
+    NotSymmetric,
+    /// A matrix that must be positive definite is not; `value` is its smallest eigenvalue.
+    NotPositiveDefinite,
+    /// Principal moments of inertia violate the triangle inequality `J_1 + J_2 ≥ J_3` (no rigid
+    /// body has them); `value` is the violation `J_3 − J_1 − J_2`.
+    NotPhysicalInertia,
+    /// A geometric quantity is degenerate (for example a zero-length arm); `value` says how.
+    Degenerate,
+}
+
+/// A parameter that fails validation: which field (by its vehicle-file path), which value, and
+/// what is wrong with it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParameterError {
+    /// The field's path in the vehicle file, e.g. `"mass.arm_kg"`.
+    pub field: &'static str,
+    /// The offending value (or, for matrices, the number that shows the problem).
+    pub value: f64,
+    /// What is wrong.
+    pub problem: Problem,
+}
+
+impl core::fmt::Display for ParameterError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let (field, v) = (self.field, self.value);
+        match self.problem {
+            Problem::NotFinite => write!(f, "{field} = {v}: must be a finite number"),
+            Problem::NotPositive => write!(f, "{field} = {v}: must be positive"),
+            Problem::NotNegative => write!(f, "{field} = {v}: must be negative"),
+            Problem::Negative => write!(f, "{field} = {v}: must not be negative"),
+            Problem::OutOfRange { low, high } => {
+                write!(f, "{field} = {v}: must lie strictly between {low} and {high}")
+            }
+            Problem::NotSymmetric => {
+                write!(f, "{field}: matrix is not symmetric (|J_ij - J_ji| = {v:e})")
+            }
+            Problem::NotPositiveDefinite => write!(
+                f,
+                "{field}: matrix is not positive definite (smallest eigenvalue {v:e})"
+            ),
+            Problem::NotPhysicalInertia => write!(
+                f,
+                "{field}: principal moments violate J1 + J2 >= J3 (excess {v:e}); no rigid body has this inertia"
+            ),
+            Problem::Degenerate => write!(f, "{field} = {v}: degenerate geometry"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ParameterError {}
+
+/// Field paths, shared by validation and the vehicle file.
+pub mod field {
+    #![allow(missing_docs)]
+    pub const GRAVITY: &str = "gravity_m_s2";
+    pub const ARM_MASS: &str = "mass.arm_kg";
+    pub const BODY_MASS: &str = "mass.body_kg";
+    pub const ARM_INERTIA: &str = "arm.inertia_kg_m2";
+    pub const PROPELLER_FROM_ARM_COM: &str = "arm.propeller_from_arm_com_m";
+    pub const HINGE_FROM_ARM_COM: &str = "arm.hinge_from_arm_com_m";
+    pub const BODY_COM_FROM_HINGE_1: &str = "body.com_from_hinge_1_m";
+    pub const ARM_ANGLE: &str = "body.arm_angle_rad";
+    pub const KAPPA_FORWARD: &str = "propeller.kappa_forward_m";
+    pub const KAPPA_REVERSE: &str = "propeller.kappa_reverse_m";
+    pub const THRUST_MIN: &str = "propeller.thrust_min_n";
+    pub const THRUST_MAX: &str = "propeller.thrust_max_n";
+    pub const THRUST_DESIGN_REVERSE: &str = "propeller.thrust_design_reverse_n";
+    pub const INERTIA_UNFOLDED: &str = "inertia.unfolded_kg_m2";
+    pub const INERTIA_TWO_24: &str = "inertia.two_arms_folded_24_kg_m2";
+    pub const INERTIA_TWO_13: &str = "inertia.two_arms_folded_13_kg_m2";
+    pub const INERTIA_FOUR: &str = "inertia.four_arms_folded_kg_m2";
+    pub const PAYLOAD_MASS: &str = "payload.mass_kg";
+    pub const PAYLOAD_COM: &str = "payload.com_from_body_com_m";
+    pub const PAYLOAD_INERTIA: &str = "payload.vehicle_inertia_kg_m2";
+    pub const COST_ROLL_PITCH: &str = "attitude_costs.roll_pitch_rad2";
+    pub const COST_YAW: &str = "attitude_costs.yaw_rad2";
+    pub const COST_ROLL_PITCH_RATE: &str = "attitude_costs.roll_pitch_rate_s2_rad2";
+    pub const COST_YAW_RATE: &str = "attitude_costs.yaw_rate_s2_rad2";
+    pub const COST_THRUST_FORWARD: &str = "attitude_costs.thrust_forward_n2";
+    pub const COST_THRUST_REVERSE: &str = "attitude_costs.thrust_reverse_n2";
+}
+
+/// Sign flips (x, y) that place hinge `i` from hinge 1 (`experimental-vehicle.md`).
+pub(crate) const HINGE_SIGNS: [(f64, f64); 4] = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)];
+
+impl<T: Real> VehicleParams<T> {
+    /// The paper's experimental vehicle (Bucki, Tang, Mueller), with the complete parameter
+    /// set of `experimental-vehicle.md`. The same content ships as `vehicles/experimental.toml`.
+    pub fn experimental() -> Self {
+        let m3 = |r: [[f64; 3]; 3]| Matrix3::from_fn(|i, j| c::<T>(r[i][j]));
+        let v3 = |x: f64, y: f64, z: f64| Vector3::new(c::<T>(x), c(y), c(z));
+        let two_24 = [[4.12e-3, -1.07e-3, 0.0], [-1.07e-3, 3.33e-3, 0.0], [0.0, 0.0, 5.68e-3]];
+        let two_13 = [[4.12e-3, 1.07e-3, 0.0], [1.07e-3, 3.33e-3, 0.0], [0.0, 0.0, 5.68e-3]];
+        let with_payload = [[5.12e-3, -1.07e-3, 0.0], [-1.07e-3, 4.33e-3, 0.0], [0.0, 0.0, 5.68e-3]];
+        VehicleParams {
+            gravity: c(9.81),
+            arm_mass: c(0.067),
+            body_mass: c(0.356),
+            arm_inertia: Matrix3::from_diagonal(&v3(3.3e-5, 6.8e-5, 7.6e-5)),
+            propeller_from_arm_com: v3(0.0144, 0.0, 0.0),
+            hinge_from_arm_com: v3(-0.0756, 0.0, -0.0143),
+            body_com_from_hinge_1: v3(-0.045, 0.071, -0.0017),
+            arm_angle: c(0.20717058),
+            propeller: PropellerParams {
+                kappa_forward: c(0.0172),
+                kappa_reverse: c(0.038),
+                thrust_min: c(-3.4),
+                thrust_max: c(7.8),
+                thrust_design_reverse: c(-1.5),
+            },
+            inertia: ConfigurationInertias {
+                unfolded: Matrix3::from_diagonal(&v3(4.21e-3, 3.79e-3, 7.79e-3)),
+                two_arms_folded_24: m3(two_24),
+                two_arms_folded_13: m3(two_13),
+                four_arms_folded: Matrix3::from_diagonal(&v3(3.53e-3, 2.37e-3, 3.52e-3)),
+            },
+            payload: Some(PayloadParams {
+                mass: c(0.083),
+                com_from_body_com: v3(0.0, 0.0, -0.157),
+                vehicle_inertia: m3(with_payload),
+            }),
+            attitude_costs: AttitudeCosts {
+                roll_pitch: c(1.0 / (15.0f64.to_radians() * 15.0f64.to_radians())),
+                yaw: c(1.0 / (30.0f64.to_radians() * 30.0f64.to_radians())),
+                roll_pitch_rate: c(0.0),
+                yaw_rate: c(0.0),
+                thrust_forward: c(1.0),
+                thrust_reverse: c(2.25),
+            },
+        }
+    }
+
+    /// `m_Σ = m_B + 4 m_A`, plus the payload's mass when it is held (kg).
+    pub fn total_mass(&self, holds_payload: bool) -> T {
+        let base = self.body_mass + self.arm_mass * c(4.0);
+        match (&self.payload, holds_payload) {
+            (Some(p), true) => base + p.mass,
+            _ => base,
+        }
+    }
+
+    /// The measured whole-vehicle inertia `J_Σ` (at `C`, frame `B`) of a configuration; `None`
+    /// for the payload configuration when the vehicle has no payload.
+    pub fn vehicle_inertia(&self, configuration: Configuration) -> Option<Matrix3<T>> {
+        Some(match configuration {
+            Configuration::Unfolded => self.inertia.unfolded,
+            Configuration::TwoArmsFolded24 => self.inertia.two_arms_folded_24,
+            Configuration::TwoArmsFolded13 => self.inertia.two_arms_folded_13,
+            Configuration::FourArmsFolded => self.inertia.four_arms_folded,
+            Configuration::TwoArmsFolded24Payload => self.payload.as_ref()?.vehicle_inertia,
+        })
+    }
+
+    /// Field path of the inertia a configuration uses.
+    pub fn inertia_field(configuration: Configuration) -> &'static str {
+        match configuration {
+            Configuration::Unfolded => field::INERTIA_UNFOLDED,
+            Configuration::TwoArmsFolded24 => field::INERTIA_TWO_24,
+            Configuration::TwoArmsFolded13 => field::INERTIA_TWO_13,
+            Configuration::FourArmsFolded => field::INERTIA_FOUR,
+            Configuration::TwoArmsFolded24Payload => field::PAYLOAD_INERTIA,
+        }
+    }
+
+    /// `d_{BH_i}^B` for arm `i` (0-based): hinge 1's vector with the signs of x and/or y flipped.
+    pub fn body_com_from_hinge(&self, i: usize) -> Vector3<T> {
+        let (sx, sy) = HINGE_SIGNS[i];
+        let d = self.body_com_from_hinge_1;
+        Vector3::new(d.x * c(sx), d.y * c(sy), d.z)
+    }
+
+    /// `ψ_i`: rotation of hinge frame `H_i` about `z_B` (rad), arm `i` 0-based.
+    pub fn hinge_yaw(&self, i: usize) -> T {
+        let deg = |d: f64| c::<T>(d.to_radians());
+        let th = self.arm_angle;
+        match i {
+            0 => deg(-45.0) + th,
+            1 => deg(-135.0) - th,
+            2 => deg(-225.0) + th,
+            _ => deg(-315.0) - th,
+        }
+    }
+
+    /// Converts every parameter to another scalar type (e.g. `f64` → `f32` for a target).
+    pub fn cast<U: Real>(&self) -> VehicleParams<U> {
+        let s = |x: T| c::<U>(to_f64(x));
+        let m = |x: &Matrix3<T>| x.map(s);
+        let v = |x: &Vector3<T>| x.map(s);
+        let p = &self.propeller;
+        let a = &self.attitude_costs;
+        VehicleParams {
+            gravity: s(self.gravity),
+            arm_mass: s(self.arm_mass),
+            body_mass: s(self.body_mass),
+            arm_inertia: m(&self.arm_inertia),
+            propeller_from_arm_com: v(&self.propeller_from_arm_com),
+            hinge_from_arm_com: v(&self.hinge_from_arm_com),
+            body_com_from_hinge_1: v(&self.body_com_from_hinge_1),
+            arm_angle: s(self.arm_angle),
+            propeller: PropellerParams {
+                kappa_forward: s(p.kappa_forward),
+                kappa_reverse: s(p.kappa_reverse),
+                thrust_min: s(p.thrust_min),
+                thrust_max: s(p.thrust_max),
+                thrust_design_reverse: s(p.thrust_design_reverse),
+            },
+            inertia: ConfigurationInertias {
+                unfolded: m(&self.inertia.unfolded),
+                two_arms_folded_24: m(&self.inertia.two_arms_folded_24),
+                two_arms_folded_13: m(&self.inertia.two_arms_folded_13),
+                four_arms_folded: m(&self.inertia.four_arms_folded),
+            },
+            payload: self.payload.as_ref().map(|pl| PayloadParams {
+                mass: s(pl.mass),
+                com_from_body_com: v(&pl.com_from_body_com),
+                vehicle_inertia: m(&pl.vehicle_inertia),
+            }),
+            attitude_costs: AttitudeCosts {
+                roll_pitch: s(a.roll_pitch),
+                yaw: s(a.yaw),
+                roll_pitch_rate: s(a.roll_pitch_rate),
+                yaw_rate: s(a.yaw_rate),
+                thrust_forward: s(a.thrust_forward),
+                thrust_reverse: s(a.thrust_reverse),
+            },
+        }
+    }
+
+    /// Checks every parameter; the first problem found is returned, naming its field.
+    ///
+    /// Checks: finite values everywhere; positive masses, gravity and `κ`; `f_min < 0 < f_max`
+    /// and `f_des ∈ (f_min, 0)`; `θ ∈ (−45°, 45°)`; every inertia symmetric, positive definite
+    /// and physical (triangle inequality of the principal moments); a propeller that is not on
+    /// the hinge axis; non-negative state costs and positive thrust costs.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        positive(field::GRAVITY, self.gravity)?;
+        positive(field::ARM_MASS, self.arm_mass)?;
+        positive(field::BODY_MASS, self.body_mass)?;
+        inertia(field::ARM_INERTIA, &self.arm_inertia)?;
+        finite_vector(field::PROPELLER_FROM_ARM_COM, &self.propeller_from_arm_com)?;
+        finite_vector(field::HINGE_FROM_ARM_COM, &self.hinge_from_arm_com)?;
+        finite_vector(field::BODY_COM_FROM_HINGE_1, &self.body_com_from_hinge_1)?;
+        let quarter = core::f64::consts::FRAC_PI_4;
+        in_range(field::ARM_ANGLE, self.arm_angle, -quarter, quarter)?;
+        let p = &self.propeller;
+        positive(field::KAPPA_FORWARD, p.kappa_forward)?;
+        positive(field::KAPPA_REVERSE, p.kappa_reverse)?;
+        finite(field::THRUST_MIN, p.thrust_min)?;
+        if p.thrust_min >= T::zero() {
+            return Err(err(field::THRUST_MIN, p.thrust_min, Problem::NotNegative));
+        }
+        positive(field::THRUST_MAX, p.thrust_max)?;
+        in_range(
+            field::THRUST_DESIGN_REVERSE,
+            p.thrust_design_reverse,
+            to_f64(p.thrust_min),
+            0.0,
+        )?;
+        // The propeller's thrust axis must not pass through the hinge axis: otherwise thrust
+        // has no lever arm about the hinge and can neither fold nor hold the arm.
+        let lever = self.propeller_from_arm_com - self.hinge_from_arm_com;
+        let lever_x = lever.x;
+        finite(field::PROPELLER_FROM_ARM_COM, lever_x)?;
+        if lever_x.abs() <= c(1e-6) {
+            return Err(err(field::PROPELLER_FROM_ARM_COM, lever_x, Problem::Degenerate));
+        }
+        for cfg in Configuration::ALL {
+            if let Some(j) = self.vehicle_inertia(cfg) {
+                inertia(Self::inertia_field(cfg), &j)?;
+            }
+        }
+        if let Some(pl) = &self.payload {
+            positive(field::PAYLOAD_MASS, pl.mass)?;
+            finite_vector(field::PAYLOAD_COM, &pl.com_from_body_com)?;
+        }
+        let a = &self.attitude_costs;
+        non_negative(field::COST_ROLL_PITCH, a.roll_pitch)?;
+        non_negative(field::COST_YAW, a.yaw)?;
+        non_negative(field::COST_ROLL_PITCH_RATE, a.roll_pitch_rate)?;
+        non_negative(field::COST_YAW_RATE, a.yaw_rate)?;
+        positive(field::COST_THRUST_FORWARD, a.thrust_forward)?;
+        positive(field::COST_THRUST_REVERSE, a.thrust_reverse)?;
+        Ok(())
+    }
+}
+
+fn err<T: Real>(field: &'static str, value: T, problem: Problem) -> ParameterError {
+    ParameterError { field, value: to_f64(value), problem }
+}
+
+fn finite<T: Real>(field: &'static str, x: T) -> Result<(), ParameterError> {
+    if to_f64(x).is_finite() {
+        Ok(())
+    } else {
+        Err(err(field, x, Problem::NotFinite))
+    }
+}
+
+fn positive<T: Real>(field: &'static str, x: T) -> Result<(), ParameterError> {
+    finite(field, x)?;
+    if x > T::zero() {
+        Ok(())
+    } else {
+        Err(err(field, x, Problem::NotPositive))
+    }
+}
+
+fn non_negative<T: Real>(field: &'static str, x: T) -> Result<(), ParameterError> {
+    finite(field, x)?;
+    if x >= T::zero() {
+        Ok(())
+    } else {
+        Err(err(field, x, Problem::Negative))
+    }
+}
+
+fn in_range<T: Real>(field: &'static str, x: T, low: f64, high: f64) -> Result<(), ParameterError> {
+    finite(field, x)?;
+    let v = to_f64(x);
+    if v > low && v < high {
+        Ok(())
+    } else {
+        Err(err(field, x, Problem::OutOfRange { low, high }))
+    }
+}
+
+fn finite_vector<T: Real>(field: &'static str, v: &Vector3<T>) -> Result<(), ParameterError> {
+    v.iter().try_for_each(|x| finite(field, *x))
+}
+
+/// A physical inertia tensor: finite, symmetric, positive definite, triangle inequality.
+fn inertia<T: Real>(field: &'static str, j: &Matrix3<T>) -> Result<(), ParameterError> {
+    j.iter().try_for_each(|x| finite(field, *x))?;
+    let scale = j.iter().fold(T::zero(), |m, x| m.max(x.abs()));
+    let asym = (j - j.transpose()).iter().fold(T::zero(), |m, x| m.max(x.abs()));
+    if asym > scale * c(1e-9) {
+        return Err(err(field, asym, Problem::NotSymmetric));
+    }
+    let eig = SymmetricEigen::new(*j).eigenvalues;
+    let (mut lo, mut mid, mut hi) = (eig[0], eig[1], eig[2]);
+    // Sort the three principal moments.
+    if lo > mid {
+        core::mem::swap(&mut lo, &mut mid);
+    }
+    if mid > hi {
+        core::mem::swap(&mut mid, &mut hi);
+    }
+    if lo > mid {
+        core::mem::swap(&mut lo, &mut mid);
+    }
+    if lo <= T::zero() {
+        return Err(err(field, lo, Problem::NotPositiveDefinite));
+    }
+    let excess = hi - lo - mid;
+    if excess > hi * c(1e-9) {
+        return Err(err(field, excess, Problem::NotPhysicalInertia));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn experimental_vehicle_is_valid_and_weighs_624_grams() {
+        let p = VehicleParams::<f64>::experimental();
+        assert_eq!(p.validate(), Ok(()));
+        // tab:vehicleParams: m_Σ = 624 g.
+        assert!((p.total_mass(false) - 0.624).abs() < 1e-12);
+        assert!((p.total_mass(true) - 0.707).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hinges_follow_the_sign_flips_of_the_note() {
+        let p = VehicleParams::<f64>::experimental();
+        assert_eq!(p.body_com_from_hinge(1), Vector3::new(0.045, 0.071, -0.0017));
+        assert_eq!(p.body_com_from_hinge(2), Vector3::new(0.045, -0.071, -0.0017));
+        assert_eq!(p.body_com_from_hinge(3), Vector3::new(-0.045, -0.071, -0.0017));
+    }
+
+    #[test]
+    fn negative_arm_mass_is_rejected_naming_the_field() {
+        let mut p = VehicleParams::<f64>::experimental();
+        p.arm_mass = -0.1;
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.field, field::ARM_MASS);
+        assert_eq!(e.value, -0.1);
+        assert_eq!(e.problem, Problem::NotPositive);
+    }
+
+    #[test]
+    fn indefinite_inertia_reports_its_smallest_eigenvalue() {
+        let mut p = VehicleParams::<f64>::experimental();
+        p.inertia.unfolded[(2, 2)] = -1e-3;
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.field, field::INERTIA_UNFOLDED);
+        assert_eq!(e.problem, Problem::NotPositiveDefinite);
+        assert!((e.value + 1e-3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn flat_inertia_violating_the_triangle_inequality_is_not_physical() {
+        let mut p = VehicleParams::<f64>::experimental();
+        p.arm_inertia = Matrix3::from_diagonal(&Vector3::new(1e-5, 1e-5, 3e-5));
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.problem, Problem::NotPhysicalInertia);
+        assert!((e.value - 1e-5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn f32_cast_keeps_the_values() {
+        let p = VehicleParams::<f64>::experimental();
+        let q: VehicleParams<f32> = p.cast();
+        assert_eq!(q.validate(), Ok(()));
+        assert!((q.arm_angle - 0.207_170_58).abs() < 1e-7);
+        assert_eq!(q.propeller.thrust_max, 7.8f32);
+    }
+}
