@@ -154,7 +154,10 @@ mod tests {
             Configuration::TwoArmsFolded13.fold_pattern(),
             FoldPattern([true, false, true, false])
         );
-        assert_eq!(Configuration::FourArmsFolded.fold_pattern().folded_count(), 4);
+        assert_eq!(
+            Configuration::FourArmsFolded.fold_pattern().folded_count(),
+            4
+        );
         assert!(Configuration::TwoArmsFolded24Payload.holds_payload());
         assert_eq!(
             Configuration::TwoArmsFolded24.propeller_direction(1),

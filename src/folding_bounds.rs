@@ -83,15 +83,8 @@ impl<T: Real> FoldingBounds<T> {
             let com_acc = force / geometry.total_mass;
             for i in 0..4 {
                 let thrust = if i == j { T::one() } else { T::zero() };
-                hinge_torque[(i, j)] = arm_hinge_torque(
-                    params,
-                    geometry,
-                    mixer,
-                    i,
-                    thrust,
-                    &com_acc,
-                    &angular_acc,
-                );
+                hinge_torque[(i, j)] =
+                    arm_hinge_torque(params, geometry, mixer, i, thrust, &com_acc, &angular_acc);
             }
         }
         let mut thrust_space = hinge_torque;
@@ -100,7 +93,10 @@ impl<T: Real> FoldingBounds<T> {
                 thrust_space.row_mut(i).neg_mut();
             }
         }
-        Some(FoldingBounds { hinge_torque, thrust_space })
+        Some(FoldingBounds {
+            hinge_torque,
+            thrust_space,
+        })
     }
 
     /// `W = G M⁻¹` (`eq:foldingLimitIneqs`), given `M⁻¹`.

@@ -43,7 +43,17 @@ pub struct Geometry<T> {
 /// Active rotation about `z` by `a`.
 fn rot_z<T: Real>(a: T) -> Matrix3<T> {
     let (s, co) = a.sin_cos();
-    Matrix3::new(co, -s, T::zero(), s, co, T::zero(), T::zero(), T::zero(), T::one())
+    Matrix3::new(
+        co,
+        -s,
+        T::zero(),
+        s,
+        co,
+        T::zero(),
+        T::zero(),
+        T::zero(),
+        T::one(),
+    )
 }
 
 impl<T: Real> Geometry<T> {
@@ -85,7 +95,11 @@ impl<T: Real> Geometry<T> {
         );
         for i in 0..4 {
             let r_bh = rot_z(params.hinge_yaw(i));
-            let r_ba = if fold_pattern.is_folded(i) { r_bh * fold } else { r_bh };
+            let r_ba = if fold_pattern.is_folded(i) {
+                r_bh * fold
+            } else {
+                r_bh
+            };
             hinge[i] = -params.body_com_from_hinge(i);
             arm_com[i] = hinge[i] - r_ba * params.hinge_from_arm_com;
             prop[i] = arm_com[i] + r_ba * params.propeller_from_arm_com;

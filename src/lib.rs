@@ -2,17 +2,23 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+#[cfg(feature = "std")]
+pub mod analysis;
 pub mod configuration;
 pub mod folding_bounds;
 pub mod geometry;
 pub mod mixer;
 pub mod model;
 pub mod scalar;
+pub mod thrust_bounds;
 pub mod vehicle;
+#[cfg(feature = "std")]
+pub mod vehicle_file;
 
 pub use configuration::{Configuration, FoldPattern, PropellerDirection};
 pub use folding_bounds::{FoldingBoundSettings, FoldingBounds, ForceModel};
 pub use geometry::Geometry;
 pub use mixer::Mixer;
 pub use model::{ConfigurationModel, ModelError, VehicleModel};
+pub use thrust_bounds::{feasible_interval, ThrustBounds};
 pub use vehicle::{ParameterError, Problem, VehicleParams};

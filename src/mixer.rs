@@ -85,11 +85,15 @@ fn well_conditioned<T: Real>(condition: T) -> bool {
 }
 
 fn norm1<T: Real>(m: &Matrix4<T>) -> T {
-    (0..4).fold(T::zero(), |acc, j| acc.max(m.column(j).iter().fold(T::zero(), |s, x| s + x.abs())))
+    (0..4).fold(T::zero(), |acc, j| {
+        acc.max(m.column(j).iter().fold(T::zero(), |s, x| s + x.abs()))
+    })
 }
 
 fn norm1_3<T: Real>(m: &Matrix3<T>) -> T {
-    (0..3).fold(T::zero(), |acc, j| acc.max(m.column(j).iter().fold(T::zero(), |s, x| s + x.abs())))
+    (0..3).fold(T::zero(), |acc, j| {
+        acc.max(m.column(j).iter().fold(T::zero(), |s, x| s + x.abs()))
+    })
 }
 
 #[cfg(test)]

@@ -45,7 +45,10 @@ impl core::fmt::Display for ModelError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             ModelError::Parameter(e) => e.fmt(f),
-            ModelError::SingularMixer { configuration, determinant } => write!(
+            ModelError::SingularMixer {
+                configuration,
+                determinant,
+            } => write!(
                 f,
                 "configuration {configuration}: mixer M is singular (|det M| = {determinant:e}); \
                  the propellers cannot produce every thrust and torque there"
@@ -135,7 +138,8 @@ impl<T: Real> ConfigurationModel<T> {
 
     /// `W = G M⁻¹` (`eq:foldingLimitIneqs`) where `M` is invertible.
     pub fn command_space_folding_bounds(&self) -> Option<Matrix4<T>> {
-        self.mixer_inverse.map(|inv| self.folding_bounds.command_space(&inv))
+        self.mixer_inverse
+            .map(|inv| self.folding_bounds.command_space(&inv))
     }
 }
 
@@ -165,7 +169,11 @@ impl<T: Real> VehicleModel<T> {
         for cfg in Configuration::ALL {
             configurations[cfg.index()] = ConfigurationModel::new(&params, cfg, &settings)?;
         }
-        Ok(VehicleModel { params, settings, configurations })
+        Ok(VehicleModel {
+            params,
+            settings,
+            configurations,
+        })
     }
 
     /// The paper's experimental vehicle.
@@ -197,13 +205,20 @@ mod tests {
     fn experimental_model_has_all_five_configurations() {
         let m = VehicleModel::<f64>::experimental();
         assert_eq!(m.configurations().count(), 5);
-        assert!(m.configuration(Configuration::FourArmsFolded).unwrap().mixer_inverse.is_none());
+        assert!(m
+            .configuration(Configuration::FourArmsFolded)
+            .unwrap()
+            .mixer_inverse
+            .is_none());
     }
 
     #[test]
     fn experimental_model_builds_in_f32() {
         let m = VehicleModel::<f32>::new(VehicleParams::experimental()).expect("valid in f32");
-        let w = m.configuration(Configuration::Unfolded).unwrap().command_space_folding_bounds();
+        let w = m
+            .configuration(Configuration::Unfolded)
+            .unwrap()
+            .command_space_folding_bounds();
         assert!((w.unwrap()[(0, 0)] - 0.01438).abs() < 1e-4);
     }
 
@@ -212,7 +227,9 @@ mod tests {
         let mut p = VehicleParams::<f64>::experimental();
         p.payload = None;
         let m = VehicleModel::new(p).unwrap();
-        assert!(m.configuration(Configuration::TwoArmsFolded24Payload).is_none());
+        assert!(m
+            .configuration(Configuration::TwoArmsFolded24Payload)
+            .is_none());
         assert_eq!(m.configurations().count(), 4);
     }
 

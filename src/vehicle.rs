@@ -212,7 +212,8 @@ pub mod field {
 }
 
 /// Sign flips (x, y) that place hinge `i` from hinge 1 (`experimental-vehicle.md`).
-pub(crate) const HINGE_SIGNS: [(f64, f64); 4] = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)];
+pub(crate) const HINGE_SIGNS: [(f64, f64); 4] =
+    [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)];
 
 impl<T: Real> VehicleParams<T> {
     /// The paper's experimental vehicle (Bucki, Tang, Mueller), with the complete parameter
@@ -220,9 +221,21 @@ impl<T: Real> VehicleParams<T> {
     pub fn experimental() -> Self {
         let m3 = |r: [[f64; 3]; 3]| Matrix3::from_fn(|i, j| c::<T>(r[i][j]));
         let v3 = |x: f64, y: f64, z: f64| Vector3::new(c::<T>(x), c(y), c(z));
-        let two_24 = [[4.12e-3, -1.07e-3, 0.0], [-1.07e-3, 3.33e-3, 0.0], [0.0, 0.0, 5.68e-3]];
-        let two_13 = [[4.12e-3, 1.07e-3, 0.0], [1.07e-3, 3.33e-3, 0.0], [0.0, 0.0, 5.68e-3]];
-        let with_payload = [[5.12e-3, -1.07e-3, 0.0], [-1.07e-3, 4.33e-3, 0.0], [0.0, 0.0, 5.68e-3]];
+        let two_24 = [
+            [4.12e-3, -1.07e-3, 0.0],
+            [-1.07e-3, 3.33e-3, 0.0],
+            [0.0, 0.0, 5.68e-3],
+        ];
+        let two_13 = [
+            [4.12e-3, 1.07e-3, 0.0],
+            [1.07e-3, 3.33e-3, 0.0],
+            [0.0, 0.0, 5.68e-3],
+        ];
+        let with_payload = [
+            [5.12e-3, -1.07e-3, 0.0],
+            [-1.07e-3, 4.33e-3, 0.0],
+            [0.0, 0.0, 5.68e-3],
+        ];
         VehicleParams {
             gravity: c(9.81),
             arm_mass: c(0.067),
@@ -393,7 +406,11 @@ impl<T: Real> VehicleParams<T> {
         let lever_x = lever.x;
         finite(field::PROPELLER_FROM_ARM_COM, lever_x)?;
         if lever_x.abs() <= c(1e-6) {
-            return Err(err(field::PROPELLER_FROM_ARM_COM, lever_x, Problem::Degenerate));
+            return Err(err(
+                field::PROPELLER_FROM_ARM_COM,
+                lever_x,
+                Problem::Degenerate,
+            ));
         }
         for cfg in Configuration::ALL {
             if let Some(j) = self.vehicle_inertia(cfg) {
@@ -416,7 +433,11 @@ impl<T: Real> VehicleParams<T> {
 }
 
 fn err<T: Real>(field: &'static str, value: T, problem: Problem) -> ParameterError {
-    ParameterError { field, value: to_f64(value), problem }
+    ParameterError {
+        field,
+        value: to_f64(value),
+        problem,
+    }
 }
 
 fn finite<T: Real>(field: &'static str, x: T) -> Result<(), ParameterError> {
@@ -463,7 +484,9 @@ fn finite_vector<T: Real>(field: &'static str, v: &Vector3<T>) -> Result<(), Par
 fn inertia<T: Real>(field: &'static str, j: &Matrix3<T>) -> Result<(), ParameterError> {
     j.iter().try_for_each(|x| finite(field, *x))?;
     let scale = j.iter().fold(T::zero(), |m, x| m.max(x.abs()));
-    let asym = (j - j.transpose()).iter().fold(T::zero(), |m, x| m.max(x.abs()));
+    let asym = (j - j.transpose())
+        .iter()
+        .fold(T::zero(), |m, x| m.max(x.abs()));
     if asym > scale * c(1e-9) {
         return Err(err(field, asym, Problem::NotSymmetric));
     }
@@ -505,9 +528,18 @@ mod tests {
     #[test]
     fn hinges_follow_the_sign_flips_of_the_note() {
         let p = VehicleParams::<f64>::experimental();
-        assert_eq!(p.body_com_from_hinge(1), Vector3::new(0.045, 0.071, -0.0017));
-        assert_eq!(p.body_com_from_hinge(2), Vector3::new(0.045, -0.071, -0.0017));
-        assert_eq!(p.body_com_from_hinge(3), Vector3::new(-0.045, -0.071, -0.0017));
+        assert_eq!(
+            p.body_com_from_hinge(1),
+            Vector3::new(0.045, 0.071, -0.0017)
+        );
+        assert_eq!(
+            p.body_com_from_hinge(2),
+            Vector3::new(0.045, -0.071, -0.0017)
+        );
+        assert_eq!(
+            p.body_com_from_hinge(3),
+            Vector3::new(-0.045, -0.071, -0.0017)
+        );
     }
 
     #[test]
