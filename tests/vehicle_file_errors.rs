@@ -1,0 +1,202 @@
+//! Every kind of bad vehicle file gives its own clear error naming the field and the value.
+
+use hinged_quad::vehicle_file::{parse_vehicle, VehicleFileError};
+
+const SHIPPED: &str = include_str!("../vehicles/experimental.toml");
+
+/// The shipped file with one line replaced (the line starting with `key =`).
+fn with_line(key: &str, replacement: &str) -> String {
+    let mut found = false;
+    let out: Vec<String> = SHIPPED
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with(&format!("{key} =")) && !found {
+                found = true;
+                replacement.to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    assert!(found, "no line for {key}");
+    out.join("\n")
+}
+
+fn error_of(text: &str) -> String {
+    match parse_vehicle(text) {
+        Ok(_) => panic!("expected an error"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_mentions(text: &str, needles: &[&str]) {
+    let msg = error_of(text);
+    for n in needles {
+        assert!(msg.contains(n), "error {msg:?} does not mention {n:?}");
+    }
+}
+
+#[test]
+fn the_shipped_file_parses() {
+    assert!(parse_vehicle(SHIPPED).is_ok());
+}
+
+#[test]
+fn negative_arm_mass_names_the_field_and_value() {
+    assert_mentions(
+        &with_line("arm_kg", "arm_kg = -0.067"),
+        &["mass.arm_kg", "-0.067", "positive"],
+    );
+}
+
+#[test]
+fn nan_body_mass_is_not_finite() {
+    assert_mentions(
+        &with_line("body_kg", "body_kg = nan"),
+        &["mass.body_kg", "finite"],
+    );
+}
+
+#[test]
+fn infinite_gravity_is_not_finite() {
+    assert_mentions(
+        &with_line("gravity_m_s2", "gravity_m_s2 = inf"),
+        &["gravity_m_s2", "finite"],
+    );
+}
+
+#[test]
+fn asymmetric_arm_inertia_is_rejected() {
+    assert_mentions(
+        &with_line(
+            "inertia_kg_m2",
+            "inertia_kg_m2 = [[3.3e-5, 1e-5, 0.0], [0.0, 6.8e-5, 0.0], [0.0, 0.0, 7.6e-5]]",
+        ),
+        &["arm.inertia_kg_m2", "not symmetric"],
+    );
+}
+
+#[test]
+fn indefinite_vehicle_inertia_names_its_configuration() {
+    assert_mentions(
+        &with_line("four_arms_folded_kg_m2", "four_arms_folded_kg_m2 = [[3.53e-3, 0.0, 0.0], [0.0, -2.37e-3, 0.0], [0.0, 0.0, 3.52e-3]]"),
+        &["inertia.four_arms_folded_kg_m2", "positive definite", "-2.37e-3"],
+    );
+}
+
+#[test]
+fn inertia_breaking_the_triangle_inequality_is_not_physical() {
+    assert_mentions(
+        &with_line(
+            "unfolded_kg_m2",
+            "unfolded_kg_m2 = [[1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0], [0.0, 0.0, 7.79e-3]]",
+        ),
+        &["inertia.unfolded_kg_m2", "J1 + J2 >= J3"],
+    );
+}
+
+#[test]
+fn non_negative_minimum_thrust_is_rejected() {
+    assert_mentions(
+        &with_line("thrust_min_n", "thrust_min_n = 0.5"),
+        &["propeller.thrust_min_n", "0.5", "negative"],
+    );
+}
+
+#[test]
+fn non_positive_maximum_thrust_is_rejected() {
+    assert_mentions(
+        &with_line("thrust_max_n", "thrust_max_n = 0.0"),
+        &["propeller.thrust_max_n", "positive"],
+    );
+}
+
+#[test]
+fn zero_kappa_is_rejected() {
+    assert_mentions(
+        &with_line("kappa_reverse_m", "kappa_reverse_m = 0.0"),
+        &["propeller.kappa_reverse_m", "positive"],
+    );
+}
+
+#[test]
+fn arm_angle_beyond_45_degrees_is_out_of_range() {
+    assert_mentions(
+        &with_line("arm_angle_rad", "arm_angle_rad = 0.8"),
+        &["body.arm_angle_rad", "0.8", "between"],
+    );
+}
+
+#[test]
+fn design_reverse_thrust_beyond_f_min_is_out_of_range() {
+    assert_mentions(
+        &with_line("thrust_design_reverse_n", "thrust_design_reverse_n = -4.0"),
+        &["propeller.thrust_design_reverse_n", "-4", "between"],
+    );
+}
+
+#[test]
+fn unknown_field_is_named() {
+    let text = SHIPPED.replace("arm_kg = 0.067", "arm_kg = 0.067\narm_gramms = 67");
+    assert_mentions(&text, &["unknown field", "arm_gramms"]);
+}
+
+#[test]
+fn missing_field_is_named() {
+    let text = with_line("kappa_forward_m", "");
+    assert_mentions(&text, &["missing field", "kappa_forward_m"]);
+}
+
+#[test]
+fn mistyped_value_is_reported_with_its_key() {
+    assert_mentions(&with_line("arm_kg", "arm_kg = \"heavy\""), &["arm_kg"]);
+}
+
+#[test]
+fn malformed_toml_is_a_format_error() {
+    let err = parse_vehicle("name = \"x\"\n[mass\narm_kg = 1").unwrap_err();
+    assert!(matches!(err, VehicleFileError::Format(_)), "{err}");
+}
+
+#[test]
+fn a_mixer_that_must_be_invertible_but_is_singular_names_the_configuration() {
+    // κ⁺ = 1e-18 is positive (valid on its own) but leaves the unfolded yaw row empty.
+    assert_mentions(
+        &with_line("kappa_forward_m", "kappa_forward_m = 1e-18"),
+        &["unfolded", "singular"],
+    );
+}
+
+#[test]
+fn propeller_on_the_hinge_axis_is_degenerate() {
+    let text = with_line(
+        "propeller_from_arm_com_m",
+        "propeller_from_arm_com_m = [-0.0756, 0.0, 0.0]",
+    );
+    assert_mentions(&text, &["arm.propeller_from_arm_com_m", "degenerate"]);
+}
+
+#[test]
+fn negative_payload_mass_names_the_payload_field() {
+    assert_mentions(
+        &with_line("mass_kg", "mass_kg = -0.083"),
+        &["payload.mass_kg", "positive"],
+    );
+}
+
+#[test]
+fn negative_state_cost_is_rejected() {
+    assert_mentions(
+        &with_line("yaw_rad2", "yaw_rad2 = -1.0"),
+        &["attitude_costs.yaw_rad2", "negative"],
+    );
+}
+
+#[test]
+fn without_a_payload_table_the_vehicle_is_still_valid() {
+    let start = SHIPPED.find("[payload]").unwrap();
+    let end = SHIPPED.find("[attitude_costs]").unwrap();
+    let text = format!("{}{}", &SHIPPED[..start], &SHIPPED[end..]);
+    let v = parse_vehicle(&text).expect("payload is optional");
+    assert!(v.params.payload.is_none());
+}
