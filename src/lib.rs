@@ -4,6 +4,7 @@
 
 #[cfg(feature = "std")]
 pub mod analysis;
+pub mod allocation;
 pub mod configuration;
 pub mod folding_bounds;
 pub mod geometry;

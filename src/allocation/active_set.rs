@@ -1,0 +1,364 @@
+//! A primal active-set solver for exactly the allocation QP's shape: 4 variables, 8 box rows,
+//! 4 folding rows. `#![no_std]`, no heap, generic over `f32`/`f64`, fixed-size algebra.
+//!
+//! Method (Nocedal & Wright, *Numerical Optimization*, Alg. 16.3) in the problem's
+//! coordinates `w` (`u = B w`, see [`qp`](super::qp)):
+//!
+//! 1. Start from a feasible point with a working set `W` of active, linearly independent
+//!    constraints: the previous call's solution and working set (warm start: the constraints
+//!    do not change between calls, so the previous solution is feasible), or the problem's
+//!    zero-torque safe point with `W = ∅` on the first call.
+//! 2. Solve the equality-constrained QP on `W` through its KKT system
+//!    `[H_w −A_Wᵀ; A_W 0] [w*; μ] = [−q_w; b_W]` (Gaussian elimination with partial
+//!    pivoting, at most 8×8; the unconstrained case uses the precomputed `H_w⁻¹`).
+//! 3. If `w* = w`: stop if every `μ ≥ 0` (optimal), else drop the most negative multiplier's
+//!    constraint. Otherwise step toward `w*` until the first blocking constraint, and add it.
+//!    A blocking constraint is never in the span of `W` (its normal has `a·p < 0` while
+//!    `A_W p = 0`), so `W` stays independent and has at most 4 rows.
+//!
+//! Degenerate vertices (more than four constraints active, as at `u = 0`) are handled by
+//! Bland's rule after a zero-length step: the lowest-index negative multiplier is dropped and
+//! ties between blocking constraints go to the lowest index, which rules out cycling. Every
+//! iterate is feasible, so even at the hard iteration limit ([`QpSettings::max_iterations`])
+//! the thrusts satisfy every bound; the status then says so. The multipliers of the last
+//! solve are returned for KKT checks.
+//!
+//! **Worst case.** Each iteration costs one KKT solve of size `4 + |W| ≤ 8`. In the
+//! differential runs (100 000 requests per configuration, cold and warm) the largest count
+//! observed is recorded in `benches/README.md`; the default limit of 40 is a safety net, and
+//! a test drives the solver through degenerate and redundant constraints to check it.
+
+use nalgebra::{Matrix4, Vector4};
+
+use super::outcome::{Allocation, ConstraintSet};
+use super::problem::{is_finite_request, AllocationError, AllocationProblem};
+use super::qp::{QpObjective, QpSettings};
+use super::Allocator;
+use crate::scalar::{c, Real};
+
+/// The working set in insertion order (at most four independent rows).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+struct WorkingSet {
+    idx: [u8; 4],
+    len: usize,
+}
+
+impl WorkingSet {
+    fn contains(&self, k: usize) -> bool {
+        self.idx[..self.len].iter().any(|i| *i as usize == k)
+    }
+    fn push(&mut self, k: usize) {
+        if self.len < 4 && !self.contains(k) {
+            self.idx[self.len] = k as u8;
+            self.len += 1;
+        }
+    }
+    fn remove_at(&mut self, pos: usize) {
+        for j in pos..self.len.saturating_sub(1) {
+            self.idx[j] = self.idx[j + 1];
+        }
+        self.len = self.len.saturating_sub(1);
+    }
+    fn as_set(&self) -> ConstraintSet {
+        self.idx[..self.len].iter().fold(ConstraintSet::default(), |s, k| s.with(*k as usize))
+    }
+}
+
+/// The QP solved by a primal active set; see the module docs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActiveSetAllocator<T> {
+    problem: AllocationProblem<T>,
+    settings: QpSettings<T>,
+    objective: QpObjective<T>,
+    /// `H_w⁻¹`.
+    hessian_inverse: Matrix4<T>,
+    /// `B⁻¹`, thrusts to coordinates.
+    basis_inverse: Matrix4<T>,
+    /// Coordinates of the safe point (cold start).
+    safe_w: Vector4<T>,
+    /// Warm start: last solution and working set.
+    w: Vector4<T>,
+    working: WorkingSet,
+    /// Multipliers of the last solve, in constraint order.
+    multipliers: [T; 12],
+}
+
+impl<T: Real> ActiveSetAllocator<T> {
+    /// The solver for `problem` with `settings`.
+    pub fn new(problem: AllocationProblem<T>, settings: QpSettings<T>) -> Result<Self, AllocationError> {
+        settings.validate()?;
+        let objective = QpObjective::new(&problem, &settings);
+        let hessian_inverse = objective
+            .hessian_in_coordinates
+            .cholesky()
+            .map(|ch| ch.inverse())
+            .ok_or(AllocationError::SettingOutOfRange { field: "regularization", value: 0.0 })?;
+        let basis_inverse = problem
+            .basis
+            .try_inverse()
+            .ok_or(AllocationError::DegenerateMixer(problem.configuration))?;
+        let safe_w = basis_inverse * problem.safe_thrusts;
+        Ok(ActiveSetAllocator {
+            problem,
+            settings,
+            objective,
+            hessian_inverse,
+            basis_inverse,
+            safe_w,
+            w: safe_w,
+            working: WorkingSet::default(),
+            multipliers: [T::zero(); 12],
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &QpSettings<T> {
+        &self.settings
+    }
+
+    /// The objective (for KKT checks).
+    pub fn objective(&self) -> &QpObjective<T> {
+        &self.objective
+    }
+
+    /// Lagrange multipliers of the last allocation, in constraint order (0 when inactive).
+    pub fn multipliers(&self) -> &[T; 12] {
+        &self.multipliers
+    }
+
+    /// The working set kept for the next call's warm start.
+    pub fn working_set(&self) -> ConstraintSet {
+        self.working.as_set()
+    }
+
+    /// Forgets the warm start: the next call starts from the safe point with `W = ∅`.
+    pub fn reset(&mut self) {
+        self.w = self.safe_w;
+        self.working = WorkingSet::default();
+    }
+
+    /// Slack of constraint `k` at coordinates `w`.
+    fn slack(&self, k: usize, w: &Vector4<T>) -> T {
+        (self.problem.rows_in_coordinates[k] * w)[0] - self.problem.rhs[k]
+    }
+
+    /// Minimiser on the working set and its multipliers (`None` if the KKT system is
+    /// numerically singular).
+    fn solve_eqp(&self, q: &Vector4<T>, ws: &WorkingSet) -> Option<(Vector4<T>, [T; 4])> {
+        if ws.len == 0 {
+            return Some((-(self.hessian_inverse * q), [T::zero(); 4]));
+        }
+        let n = 4 + ws.len;
+        let mut a = [[T::zero(); 8]; 8];
+        let mut rhs = [T::zero(); 8];
+        let h = &self.objective.hessian_in_coordinates;
+        for i in 0..4 {
+            for j in 0..4 {
+                a[i][j] = h[(i, j)];
+            }
+            rhs[i] = -q[i];
+        }
+        for (r, k) in ws.idx[..ws.len].iter().enumerate() {
+            let row = &self.problem.rows_in_coordinates[*k as usize];
+            for j in 0..4 {
+                a[4 + r][j] = row[j];
+                a[j][4 + r] = -row[j];
+            }
+            rhs[4 + r] = self.problem.rhs[*k as usize];
+        }
+        solve_dense(&mut a, &mut rhs, n)?;
+        let w = Vector4::new(rhs[0], rhs[1], rhs[2], rhs[3]);
+        let mut mu = [T::zero(); 4];
+        mu[..ws.len].copy_from_slice(&rhs[4..n]);
+        Some((w, mu))
+    }
+
+    /// Runs the active-set iteration from the warm start; returns the final coordinates,
+    /// the iteration count and whether the limit was hit.
+    fn iterate(&mut self, q: &Vector4<T>) -> (Vector4<T>, u16, bool) {
+        let eps = T::default_epsilon();
+        let mut w = self.w;
+        let mut ws = self.working;
+        // The warm start must be feasible with W active: otherwise start cold.
+        let feas_tol = eps * c(1e4) * (T::one() + w.amax());
+        let warm_ok = (0..12).all(|k| self.slack(k, &w) >= -feas_tol)
+            && ws.idx[..ws.len].iter().all(|k| self.slack(*k as usize, &w).abs() <= feas_tol);
+        if !warm_ok {
+            w = self.safe_w;
+            ws = WorkingSet::default();
+        }
+        let mut degenerate = false;
+        let mut iterations: u16 = 0;
+        while iterations < self.settings.max_iterations {
+            iterations += 1;
+            let Some((target, mu)) = self.solve_eqp(q, &ws) else {
+                // Numerically dependent working set: drop the newest row and retry.
+                ws.remove_at(ws.len.saturating_sub(1));
+                continue;
+            };
+            let p = target - w;
+            let step_tol = eps * c(1e3) * (T::one() + w.amax() + target.amax());
+            let mut full_step = true;
+            if p.amax() > step_tol {
+                let mut alpha = T::one();
+                let mut block = None;
+                for k in 0..12 {
+                    if ws.contains(k) {
+                        continue;
+                    }
+                    let row = &self.problem.rows_in_coordinates[k];
+                    let d = (row * p)[0];
+                    if d < -(eps * c(1e2) * (T::one() + row.amax() * p.amax())) {
+                        let ak = self.slack(k, &w).max(T::zero()) / -d;
+                        if ak < alpha {
+                            alpha = ak;
+                            block = Some(k);
+                        }
+                    }
+                }
+                w += p * alpha;
+                if let Some(k) = block {
+                    degenerate = alpha <= T::zero();
+                    ws.push(k);
+                    full_step = false;
+                } else {
+                    w = target;
+                    degenerate = false;
+                }
+            }
+            if full_step {
+                // w is the minimiser on W: check the multipliers.
+                let mu_tol = eps * c(1e3) * (T::one() + q.amax());
+                let mut drop: Option<(usize, T)> = None;
+                for pos in 0..ws.len {
+                    if mu[pos] < -mu_tol {
+                        let better = match drop {
+                            None => true,
+                            // Bland's rule after a degenerate step: lowest constraint index.
+                            Some((dp, _)) if degenerate => ws.idx[pos] < ws.idx[dp],
+                            Some((_, dm)) => mu[pos] < dm,
+                        };
+                        if better {
+                            drop = Some((pos, mu[pos]));
+                        }
+                    }
+                }
+                self.multipliers = [T::zero(); 12];
+                for pos in 0..ws.len {
+                    self.multipliers[ws.idx[pos] as usize] = mu[pos];
+                }
+                match drop {
+                    None => {
+                        self.w = w;
+                        self.working = ws;
+                        return (w, iterations, false);
+                    }
+                    Some((pos, _)) => ws.remove_at(pos),
+                }
+            }
+        }
+        self.w = w;
+        self.working = ws;
+        (w, iterations, true)
+    }
+}
+
+/// Solves `a x = b` in place for the leading `n × n` block (partial pivoting); `None` if a
+/// pivot is numerically zero.
+fn solve_dense<T: Real>(a: &mut [[T; 8]; 8], b: &mut [T; 8], n: usize) -> Option<()> {
+    let scale = (0..n).fold(T::zero(), |m, i| (0..n).fold(m, |m, j| m.max(a[i][j].abs())));
+    let tiny = scale * T::default_epsilon() * c(1e-3);
+    for col in 0..n {
+        let mut piv = col;
+        for r in col + 1..n {
+            if a[r][col].abs() > a[piv][col].abs() {
+                piv = r;
+            }
+        }
+        if !(a[piv][col].abs() > tiny) {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for r in col + 1..n {
+            let f = a[r][col] / a[col][col];
+            if f != T::zero() {
+                for k in col..n {
+                    let v = a[col][k];
+                    a[r][k] -= f * v;
+                }
+                let v = b[col];
+                b[r] -= f * v;
+            }
+        }
+    }
+    for col in (0..n).rev() {
+        let mut s = b[col];
+        for k in col + 1..n {
+            s -= a[col][k] * b[k];
+        }
+        b[col] = s / a[col][col];
+    }
+    b[..n].iter().all(|x| x.is_finite()).then_some(())
+}
+
+impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
+    fn problem(&self) -> &AllocationProblem<T> {
+        &self.problem
+    }
+
+    fn allocate(&mut self, request: &Vector4<T>) -> Allocation<T> {
+        if !is_finite_request(request) {
+            self.multipliers = [T::zero(); 12];
+            return self.problem.non_finite();
+        }
+        let q = self.objective.linear_term(request);
+        let (w, iterations, limit) = self.iterate(&q);
+        let u = self.problem.bounds.clamp(&(self.problem.basis * w));
+        let mut out = self.problem.finish(request, u, iterations);
+        out.iteration_limit = limit;
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::allocation::{AllocationSettings, Status};
+    use crate::{Configuration, VehicleModel};
+
+    fn solver(cfg: Configuration) -> ActiveSetAllocator<f64> {
+        let m = VehicleModel::experimental();
+        let p = AllocationProblem::new(&m, cfg, &AllocationSettings::default()).unwrap();
+        ActiveSetAllocator::new(p, QpSettings::default()).unwrap()
+    }
+
+    #[test]
+    fn hover_is_met_exactly_with_no_active_constraint() {
+        let mut s = solver(Configuration::Unfolded);
+        let v = Vector4::new(0.624 * 9.81, 0.01, -0.02, 0.005);
+        let out = s.allocate(&v);
+        assert_eq!(out.status, Status::Exact, "{out:?}");
+        assert!((out.achieved - v).amax() < 1e-7);
+        assert!(out.active.is_empty());
+    }
+
+    #[test]
+    fn zero_request_lands_on_the_degenerate_vertex_u_equals_zero() {
+        // At u = 0 all four lower bounds and all four folding bounds are active.
+        let mut s = solver(Configuration::Unfolded);
+        let out = s.allocate(&Vector4::zeros());
+        assert!(out.thrusts.amax() < 1e-9, "{}", out.thrusts);
+        assert!(!out.iteration_limit);
+    }
+
+    #[test]
+    fn solve_dense_solves_a_permuted_system() {
+        let mut a = [[0.0f64; 8]; 8];
+        a[0][1] = 2.0;
+        a[1][0] = 3.0;
+        let mut b = [4.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        solve_dense(&mut a, &mut b, 2).unwrap();
+        assert_eq!((b[0], b[1]), (2.0, 2.0));
+    }
+}
