@@ -11,6 +11,8 @@ pub mod geometry;
 pub mod mixer;
 pub mod model;
 pub mod scalar;
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod thrust_bounds;
 pub mod vehicle;
 #[cfg(feature = "std")]

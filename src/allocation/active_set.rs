@@ -28,7 +28,7 @@
 //! observed is recorded in `benches/README.md`; the default limit of 40 is a safety net, and
 //! a test drives the solver through degenerate and redundant constraints to check it.
 
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::{Matrix4, RowVector4, Vector4};
 
 use super::outcome::{Allocation, ConstraintSet};
 use super::problem::{is_finite_request, AllocationError, AllocationProblem};
@@ -81,6 +81,12 @@ pub struct ActiveSetAllocator<T> {
     working: WorkingSet,
     /// Multipliers of the last solve, in constraint order.
     multipliers: [T; 12],
+    /// Constraint rows in coordinates, scaled to unit length (`a_k B / σ_k`).
+    rows: [RowVector4<T>; 12],
+    /// Right-hand sides scaled alike (`b_k / σ_k`).
+    rhs: [T; 12],
+    /// `σ_k = ‖a_k B‖`.
+    row_norm: [T; 12],
 }
 
 impl<T: Real> ActiveSetAllocator<T> {
@@ -98,7 +104,21 @@ impl<T: Real> ActiveSetAllocator<T> {
             .try_inverse()
             .ok_or(AllocationError::DegenerateMixer(problem.configuration))?;
         let safe_w = basis_inverse * problem.safe_thrusts;
+        let mut rows = problem.rows_in_coordinates;
+        let mut rhs = problem.rhs;
+        let mut row_norm = [T::one(); 12];
+        for k in 0..12 {
+            let n = rows[k].norm();
+            if n > T::zero() {
+                row_norm[k] = n;
+                rows[k] /= n;
+                rhs[k] /= n;
+            }
+        }
         Ok(ActiveSetAllocator {
+            rows,
+            rhs,
+            row_norm,
             problem,
             settings,
             objective,
@@ -139,7 +159,7 @@ impl<T: Real> ActiveSetAllocator<T> {
 
     /// Slack of constraint `k` at coordinates `w`.
     fn slack(&self, k: usize, w: &Vector4<T>) -> T {
-        (self.problem.rows_in_coordinates[k] * w)[0] - self.problem.rhs[k]
+        (self.rows[k] * w)[0] - self.rhs[k]
     }
 
     /// Minimiser on the working set and its multipliers (`None` if the KKT system is
@@ -159,18 +179,27 @@ impl<T: Real> ActiveSetAllocator<T> {
             rhs[i] = -q[i];
         }
         for (r, k) in ws.idx[..ws.len].iter().enumerate() {
-            let row = &self.problem.rows_in_coordinates[*k as usize];
+            let row = &self.rows[*k as usize];
             for j in 0..4 {
                 a[4 + r][j] = row[j];
                 a[j][4 + r] = -row[j];
             }
-            rhs[4 + r] = self.problem.rhs[*k as usize];
+            rhs[4 + r] = self.rhs[*k as usize];
         }
-        solve_dense(&mut a, &mut rhs, n)?;
+        solve_refined(&a, &mut rhs, n)?;
         let w = Vector4::new(rhs[0], rhs[1], rhs[2], rhs[3]);
         let mut mu = [T::zero(); 4];
         mu[..ws.len].copy_from_slice(&rhs[4..n]);
         Some((w, mu))
+    }
+
+    /// Multipliers of the working set in constraint order (thrust-space scaling).
+    fn store_multipliers(&mut self, ws: &WorkingSet, mu: &[T; 4]) {
+        self.multipliers = [T::zero(); 12];
+        for pos in 0..ws.len {
+            let k = ws.idx[pos] as usize;
+            self.multipliers[k] = mu[pos] / self.row_norm[k];
+        }
     }
 
     /// Runs the active-set iteration from the warm start; returns the final coordinates,
@@ -180,15 +209,33 @@ impl<T: Real> ActiveSetAllocator<T> {
         let mut w = self.w;
         let mut ws = self.working;
         // The warm start must be feasible with W active: otherwise start cold.
-        let feas_tol = eps * c(1e4) * (T::one() + w.amax());
+        // Rows are unit vectors, so slacks are distances in coordinates.
+        let feas_tol = eps * c(8.0) * (T::one() + w.amax());
         let warm_ok = (0..12).all(|k| self.slack(k, &w) >= -feas_tol)
             && ws.idx[..ws.len].iter().all(|k| self.slack(*k as usize, &w).abs() <= feas_tol);
         if !warm_ok {
             w = self.safe_w;
             ws = WorkingSet::default();
         }
-        let mut degenerate = false;
+        let mu_tol = eps * c(32.0) * (T::one() + q.amax());
         let mut iterations: u16 = 0;
+        if ws.len > 0 {
+            // Warm probe: in a control loop the previous working set is usually still the
+            // optimal one, and one solve confirms it. If not, keep the point and restart the
+            // working set empty (a stale working set costs more drops than it saves).
+            iterations = 1;
+            if let Some((target, mu)) = self.solve_eqp(q, &ws) {
+                let feasible = (0..12).all(|k| self.slack(k, &target) >= -feas_tol);
+                if feasible && mu[..ws.len].iter().all(|m| *m >= -mu_tol) {
+                    self.store_multipliers(&ws, &mu);
+                    self.w = target;
+                    self.working = ws;
+                    return (target, iterations, false);
+                }
+            }
+            ws = WorkingSet::default();
+        }
+        let mut degenerate = false;
         while iterations < self.settings.max_iterations {
             iterations += 1;
             let Some((target, mu)) = self.solve_eqp(q, &ws) else {
@@ -197,38 +244,45 @@ impl<T: Real> ActiveSetAllocator<T> {
                 continue;
             };
             let p = target - w;
-            let step_tol = eps * c(1e3) * (T::one() + w.amax() + target.amax());
+            let step_tol = eps * c(16.0) * (T::one() + w.amax() + target.amax());
             let mut full_step = true;
-            if p.amax() > step_tol {
+            if ws.len == 4 || p.amax() <= step_tol {
+                // Four independent equalities fix the point, or the step is rounding: w is
+                // the minimiser on W.
+                w = target;
+            } else {
                 let mut alpha = T::one();
                 let mut block = None;
                 for k in 0..12 {
                     if ws.contains(k) {
                         continue;
                     }
-                    let row = &self.problem.rows_in_coordinates[k];
-                    let d = (row * p)[0];
-                    if d < -(eps * c(1e2) * (T::one() + row.amax() * p.amax())) {
-                        let ak = self.slack(k, &w).max(T::zero()) / -d;
-                        if ak < alpha {
-                            alpha = ak;
-                            block = Some(k);
-                        }
+                    let d = (self.rows[k] * p)[0];
+                    // Only a constraint the full step would break beyond tolerance blocks.
+                    if d >= T::zero() || self.slack(k, &target) >= -feas_tol {
+                        continue;
+                    }
+                    let ak = self.slack(k, &w).max(T::zero()) / -d;
+                    if ak < alpha {
+                        alpha = ak;
+                        block = Some(k);
                     }
                 }
-                w += p * alpha;
-                if let Some(k) = block {
-                    degenerate = alpha <= T::zero();
-                    ws.push(k);
-                    full_step = false;
-                } else {
-                    w = target;
-                    degenerate = false;
+                match block {
+                    Some(k) => {
+                        w += p * alpha;
+                        degenerate = alpha <= T::zero();
+                        ws.push(k);
+                        full_step = false;
+                    }
+                    None => {
+                        w = target;
+                        degenerate = false;
+                    }
                 }
             }
             if full_step {
                 // w is the minimiser on W: check the multipliers.
-                let mu_tol = eps * c(1e3) * (T::one() + q.amax());
                 let mut drop: Option<(usize, T)> = None;
                 for pos in 0..ws.len {
                     if mu[pos] < -mu_tol {
@@ -243,10 +297,7 @@ impl<T: Real> ActiveSetAllocator<T> {
                         }
                     }
                 }
-                self.multipliers = [T::zero(); 12];
-                for pos in 0..ws.len {
-                    self.multipliers[ws.idx[pos] as usize] = mu[pos];
-                }
+                self.store_multipliers(&ws, &mu);
                 match drop {
                     None => {
                         self.w = w;
@@ -263,11 +314,15 @@ impl<T: Real> ActiveSetAllocator<T> {
     }
 }
 
-/// Solves `a x = b` in place for the leading `n × n` block (partial pivoting); `None` if a
-/// pivot is numerically zero.
-fn solve_dense<T: Real>(a: &mut [[T; 8]; 8], b: &mut [T; 8], n: usize) -> Option<()> {
+/// LU factorisation with partial pivoting of the leading `n × n` block, in place; `None` if a
+/// pivot vanishes (below `ε²` of the largest entry: legitimate pivots of the constraint block
+/// are of order `|a|²/|H|`, far below `ε |H|`, so only a truly dependent working set fails).
+fn lu_factor<T: Real>(a: &mut [[T; 8]; 8], perm: &mut [usize; 8], n: usize) -> Option<()> {
     let scale = (0..n).fold(T::zero(), |m, i| (0..n).fold(m, |m, j| m.max(a[i][j].abs())));
-    let tiny = scale * T::default_epsilon() * c(1e-3);
+    let tiny = scale * T::default_epsilon() * T::default_epsilon();
+    for (i, p) in perm.iter_mut().enumerate() {
+        *p = i;
+    }
     for col in 0..n {
         let mut piv = col;
         for r in col + 1..n {
@@ -279,27 +334,63 @@ fn solve_dense<T: Real>(a: &mut [[T; 8]; 8], b: &mut [T; 8], n: usize) -> Option
             return None;
         }
         a.swap(col, piv);
-        b.swap(col, piv);
+        perm.swap(col, piv);
         for r in col + 1..n {
             let f = a[r][col] / a[col][col];
+            a[r][col] = f;
             if f != T::zero() {
-                for k in col..n {
+                for k in col + 1..n {
                     let v = a[col][k];
                     a[r][k] -= f * v;
                 }
-                let v = b[col];
-                b[r] -= f * v;
             }
         }
     }
-    for col in (0..n).rev() {
-        let mut s = b[col];
-        for k in col + 1..n {
-            s -= a[col][k] * b[k];
+    Some(())
+}
+
+/// Solves with the factors of [`lu_factor`].
+fn lu_solve<T: Real>(lu: &[[T; 8]; 8], perm: &[usize; 8], b: &[T; 8], n: usize) -> [T; 8] {
+    let mut x = [T::zero(); 8];
+    for i in 0..n {
+        let mut s = b[perm[i]];
+        for k in 0..i {
+            s -= lu[i][k] * x[k];
         }
-        b[col] = s / a[col][col];
+        x[i] = s;
     }
-    b[..n].iter().all(|x| x.is_finite()).then_some(())
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= lu[i][k] * x[k];
+        }
+        x[i] = s / lu[i][i];
+    }
+    x
+}
+
+/// Solves `a x = b` (leading `n × n` block) with one step of iterative refinement, which
+/// restores the accuracy that the KKT system's mixed scales (`|H| ≫ |a|`) cost in `f32`.
+/// The solution replaces `b`; `None` if the system is singular or the result not finite.
+fn solve_refined<T: Real>(a: &[[T; 8]; 8], b: &mut [T; 8], n: usize) -> Option<()> {
+    let mut lu = *a;
+    let mut perm = [0usize; 8];
+    lu_factor(&mut lu, &mut perm, n)?;
+    let mut x = lu_solve(&lu, &perm, b, n);
+    let mut r = [T::zero(); 8];
+    for i in 0..n {
+        let mut s = b[i];
+        for j in 0..n {
+            s -= a[i][j] * x[j];
+        }
+        r[i] = s;
+    }
+    let dx = lu_solve(&lu, &perm, &r, n);
+    for i in 0..n {
+        x[i] += dx[i];
+    }
+    b[..n].copy_from_slice(&x[..n]);
+    b[..n].iter().all(|v| v.is_finite()).then_some(())
 }
 
 impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
@@ -353,12 +444,14 @@ mod tests {
     }
 
     #[test]
-    fn solve_dense_solves_a_permuted_system() {
+    fn refined_solve_solves_a_permuted_system_and_rejects_a_singular_one() {
         let mut a = [[0.0f64; 8]; 8];
         a[0][1] = 2.0;
         a[1][0] = 3.0;
         let mut b = [4.0, 6.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        solve_dense(&mut a, &mut b, 2).unwrap();
+        solve_refined(&a, &mut b, 2).unwrap();
         assert_eq!((b[0], b[1]), (2.0, 2.0));
+        a[1][0] = 0.0;
+        assert!(solve_refined(&a, &mut b, 2).is_none());
     }
 }

@@ -10,7 +10,7 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
     SupportedConeT::NonnegativeConeT,
 };
-use nalgebra::Vector4;
+use nalgebra::{DMatrix, DVector, Vector4};
 
 use super::outcome::Allocation;
 use super::problem::{is_finite_request, AllocationError, AllocationProblem};
@@ -36,11 +36,15 @@ impl std::fmt::Debug for ClarabelAllocator {
 fn settings() -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-11)
-        .tol_gap_rel(1e-11)
-        .tol_feas(1e-11)
-        .tol_ktratio(1e-9)
+        .tol_gap_abs(1e-14)
+        .tol_gap_rel(1e-14)
+        .tol_feas(1e-13)
+        .tol_ktratio(1e-12)
         .max_iter(200)
+        .static_regularization_constant(1e-12)
+        .iterative_refinement_reltol(1e-15)
+        .iterative_refinement_abstol(1e-15)
+        .iterative_refinement_max_iter(20)
         .build()
         .unwrap_or_default()
 }
@@ -71,6 +75,48 @@ impl ClarabelAllocator {
             last_status: None,
             q_buffer: vec![0.0; 4],
         })
+    }
+
+    /// Solution polishing (as in OSQP): take the constraints whose dual exceeds their slack as
+    /// active, solve that equality-constrained QP exactly (dense LU on the KKT system, in
+    /// thrust space) and keep the result if it is primal and dual feasible. Interior-point
+    /// iterates stop a small distance from the boundary; along the yaw direction, where the
+    /// objective's curvature is small, that distance shows up in the thrusts.
+    fn polish(&mut self, request: &Vector4<f64>, u: &Vector4<f64>, z: &[f64]) -> Option<Vector4<f64>> {
+        let p = &self.problem;
+        let slacks = p.slacks(u);
+        let active: Vec<usize> = (0..12).filter(|k| z[*k] > slacks[*k].max(0.0)).collect();
+        let n = 4 + active.len();
+        let mut kkt = DMatrix::<f64>::zeros(n, n);
+        let mut rhs = DVector::<f64>::zeros(n);
+        let h = &self.objective.hessian;
+        let q = self.objective.linear_term_in_thrusts(request);
+        for i in 0..4 {
+            for j in 0..4 {
+                kkt[(i, j)] = h[(i, j)];
+            }
+            rhs[i] = -q[i];
+        }
+        for (r, k) in active.iter().enumerate() {
+            for j in 0..4 {
+                kkt[(4 + r, j)] = p.rows[*k][j];
+                kkt[(j, 4 + r)] = -p.rows[*k][j];
+            }
+            rhs[4 + r] = p.rhs[*k];
+        }
+        let x = kkt.lu().solve(&rhs)?;
+        let polished = Vector4::new(x[0], x[1], x[2], x[3]);
+        let tol = 1e-12 * (1.0 + polished.amax());
+        let feasible = p.slacks(&polished).iter().all(|s| *s >= -tol);
+        let dual_ok = (0..active.len()).all(|r| x[4 + r] >= -1e-12);
+        if !(feasible && dual_ok && x.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        self.multipliers = [0.0; 12];
+        for (r, k) in active.iter().enumerate() {
+            self.multipliers[*k] = x[4 + r].max(0.0);
+        }
+        Some(polished)
     }
 
     /// Multipliers of the last allocation (Clarabel's dual `z`), in constraint order.
@@ -110,14 +156,18 @@ impl Allocator<f64> for ClarabelAllocator {
         let solved = ok && matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
         let raw = Vector4::new(sol.x[0], sol.x[1], sol.x[2], sol.x[3]);
         if !solved || !raw.iter().all(|x| x.is_finite()) {
-            let mut out = self.problem.finish(request, self.problem.safe_thrusts, sol.iterations as u16);
+            let iterations = sol.iterations as u16;
+            let mut out = self.problem.finish(request, self.problem.safe_thrusts, iterations);
             out.iteration_limit = true;
             return out;
         }
         for k in 0..12 {
             self.multipliers[k] = sol.z[k];
         }
+        let iterations = sol.iterations as u16;
+        let z: Vec<f64> = sol.z.clone();
+        let raw = self.polish(request, &raw, &z).unwrap_or(raw);
         let u = self.problem.bounds.clamp(&raw);
-        self.problem.finish(request, u, sol.iterations as u16)
+        self.problem.finish(request, u, iterations)
     }
 }

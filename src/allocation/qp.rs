@@ -152,8 +152,11 @@ impl<T: Real> QpObjective<T> {
             grad -= problem.rows[k].transpose() * *mu;
         }
         let slacks = problem.slacks(u);
+        let scale = T::one()
+            + self.linear_term_in_thrusts(request).amax()
+            + (self.hessian * u).amax();
         let mut r = KktResiduals {
-            stationarity: grad.amax(),
+            stationarity: grad.amax() / scale,
             primal: T::zero(),
             dual: T::zero(),
             complementarity: T::zero(),
@@ -170,7 +173,8 @@ impl<T: Real> QpObjective<T> {
 /// Residuals of the KKT conditions (all zero at the optimum).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KktResiduals<T> {
-    /// `‖H u + q − Σ μ_k a_k‖∞`.
+    /// `‖H u + q − Σ μ_k a_k‖∞ / (1 + ‖q‖∞ + ‖H u‖∞)`: relative, as interior-point solvers
+    /// measure it (a request 10 times larger scales the absolute residual by 10).
     pub stationarity: T,
     /// Largest constraint violation `max(0, b_k − a_k u)`.
     pub primal: T,

@@ -1,0 +1,171 @@
+//! Strategies and invariant checkers for testing allocators, reusable on any vehicle
+//! (feature `testing`).
+//!
+//! - [`RequestKind`] and [`request_for`]: requests inside the feasible set, on its faces and
+//!   vertices, and far outside it, built from a problem's own constraints;
+//! - [`requests`]: the proptest strategy over all kinds;
+//! - [`RequestGenerator`]: the same distribution from a seeded, dependency-free generator,
+//!   for runs of 10⁵ requests and for benchmarks;
+//! - `check_*`: the invariants every allocator must keep, returning a description of the
+//!   first violation.
+
+use nalgebra::Vector4;
+use proptest::prelude::*;
+
+use crate::allocation::{Allocation, AllocationProblem};
+use crate::scalar::{to_f64, Real};
+
+/// Where a test request lies relative to the feasible set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RequestKind {
+    /// `M u` for `u` inside the thrust box (may still break a folding bound).
+    Inside,
+    /// `M u` for `u` with one to four thrusts on their bounds: faces, edges and vertices.
+    Boundary,
+    /// Thrusts far beyond both bounds.
+    FarOutside,
+    /// A tiny request near the degenerate vertex `u = 0`.
+    NearZero,
+}
+
+/// Builds a request of `kind` from numbers in `[0, 1)` (`unit` has 9 entries).
+pub fn request_for(problem: &AllocationProblem<f64>, kind: RequestKind, unit: &[f64; 9]) -> Vector4<f64> {
+    let lo = problem.bounds.lower;
+    let hi = problem.bounds.upper;
+    let mut u = Vector4::from_fn(|i, _| lo[i] + (hi[i] - lo[i]) * unit[i]);
+    match kind {
+        RequestKind::Inside => {}
+        RequestKind::Boundary => {
+            // Pin 1..4 thrusts to a bound, chosen by the remaining numbers.
+            let count = 1 + (unit[4] * 4.0) as usize;
+            for j in 0..count.min(4) {
+                let i = ((unit[5 + j % 4] * 4.0) as usize).min(3);
+                u[i] = if unit[(i + j) % 4] < 0.5 { lo[i] } else { hi[i] };
+            }
+        }
+        RequestKind::FarOutside => {
+            for i in 0..4 {
+                let span = hi[i] - lo[i];
+                u[i] = lo[i] + span * (3.0 * unit[i] - 1.0) * 3.0;
+            }
+        }
+        RequestKind::NearZero => {
+            u *= 1e-6 * unit[8];
+        }
+    }
+    let mut v = problem.mixer * u;
+    if !problem.thrust_commanded {
+        v[0] = 0.0;
+    }
+    v
+}
+
+/// The proptest strategy: every [`RequestKind`] with equal weight.
+pub fn requests(problem: AllocationProblem<f64>) -> impl Strategy<Value = Vector4<f64>> {
+    let kind = prop_oneof![
+        Just(RequestKind::Inside),
+        Just(RequestKind::Boundary),
+        Just(RequestKind::FarOutside),
+        Just(RequestKind::NearZero),
+    ];
+    (kind, prop::array::uniform9(0.0f64..1.0)).prop_map(move |(k, unit)| request_for(&problem, k, &unit))
+}
+
+/// A non-finite request: some components NaN or ±∞.
+pub fn non_finite_requests() -> impl Strategy<Value = Vector4<f64>> {
+    let bad = prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)];
+    (prop::array::uniform4(-10.0f64..10.0), 0usize..4, bad).prop_map(|(mut x, i, b)| {
+        x[i] = b;
+        Vector4::from(x)
+    })
+}
+
+/// SplitMix64: a seeded generator with no dependencies, for long runs and benchmarks.
+#[derive(Clone, Debug)]
+pub struct RequestGenerator {
+    state: u64,
+    count: u64,
+}
+
+impl RequestGenerator {
+    /// A generator with a seed.
+    pub fn new(seed: u64) -> Self {
+        RequestGenerator { state: seed, count: 0 }
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A number in `[0, 1)`.
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// The next request, cycling through the kinds.
+    pub fn next_request(&mut self, problem: &AllocationProblem<f64>) -> (RequestKind, Vector4<f64>) {
+        const KINDS: [RequestKind; 4] =
+            [RequestKind::Inside, RequestKind::Boundary, RequestKind::FarOutside, RequestKind::NearZero];
+        let kind = KINDS[(self.count % 4) as usize];
+        self.count += 1;
+        let unit: [f64; 9] = core::array::from_fn(|_| self.unit());
+        (kind, request_for(problem, kind, &unit))
+    }
+}
+
+/// Thrusts hold their per-propeller bounds exactly.
+pub fn check_thrust_bounds<T: Real>(problem: &AllocationProblem<T>, a: &Allocation<T>) -> Result<(), String> {
+    for i in 0..4 {
+        let u = a.thrusts[i];
+        if !(u >= problem.bounds.lower[i] && u <= problem.bounds.upper[i]) {
+            return Err(format!(
+                "thrust {} = {} outside [{}, {}]",
+                i + 1,
+                to_f64(u),
+                to_f64(problem.bounds.lower[i]),
+                to_f64(problem.bounds.upper[i])
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Folding bounds `G u ⪰ δ` hold to `tol` (N m).
+pub fn check_folding_bounds<T: Real>(
+    problem: &AllocationProblem<T>,
+    a: &Allocation<T>,
+    tol: f64,
+) -> Result<(), String> {
+    let g = problem.folding * a.thrusts;
+    for i in 0..4 {
+        let s = to_f64(g[i] - problem.folding_margin);
+        if !(s >= -tol) {
+            return Err(format!("folding bound of arm {} violated by {:e} N m", i + 1, -s));
+        }
+    }
+    Ok(())
+}
+
+/// Every output number is finite.
+pub fn check_finite<T: Real>(a: &Allocation<T>) -> Result<(), String> {
+    let all = a.thrusts.iter().chain(a.achieved.iter()).chain(a.shortfall.iter());
+    if all.map(|x| to_f64(*x)).all(f64::is_finite) {
+        Ok(())
+    } else {
+        Err(format!("non-finite output {:?}", a.thrusts))
+    }
+}
+
+/// `achieved = M u` is consistent with the thrusts.
+pub fn check_achieved<T: Real>(problem: &AllocationProblem<T>, a: &Allocation<T>, tol: f64) -> Result<(), String> {
+    let d = to_f64((problem.mixer * a.thrusts - a.achieved).amax());
+    if d <= tol {
+        Ok(())
+    } else {
+        Err(format!("achieved differs from M u by {d:e}"))
+    }
+}
