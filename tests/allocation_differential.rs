@@ -31,6 +31,7 @@ struct Stats {
     max_kkt: f64,
     max_iterations: u16,
     max_iterations_cold: u16,
+    max_iterations_f32: u16,
     reference_inexact: usize,
     worst: Option<Vector4<f64>>,
 }
@@ -101,7 +102,8 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
         }
         let d32 = (a32.thrusts.cast::<f64>() - a.thrusts).amax() / f_max;
         s.max_diff_f32 = s.max_diff_f32.max(d32);
-        s.max_iterations = s.max_iterations.max(a.iterations).max(a32.iterations);
+        s.max_iterations = s.max_iterations.max(a.iterations);
+        s.max_iterations_f32 = s.max_iterations_f32.max(a32.iterations);
         s.max_iterations_cold = s.max_iterations_cold.max(ac.iterations);
     }
     s
@@ -110,8 +112,8 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
 fn report(label: &str, cases: usize, s: &Stats) {
     println!(
         "{label:<40} {cases} requests: max |u_as - u_clarabel|/f_max {:.2e}, f32 vs f64 {:.2e}, \
-         KKT {:.2e}, iterations warm {} cold {}, Clarabel short along a flat direction {}",
-        s.max_diff, s.max_diff_f32, s.max_kkt, s.max_iterations, s.max_iterations_cold, s.reference_inexact
+         KKT {:.2e}, iterations warm {} cold {} f32 {}, Clarabel short along a flat direction {}",
+        s.max_diff, s.max_diff_f32, s.max_kkt, s.max_iterations, s.max_iterations_cold, s.max_iterations_f32, s.reference_inexact
     );
 }
 

@@ -219,10 +219,11 @@ impl<T: Real> ActiveSetAllocator<T> {
         }
         let mu_tol = eps * c(32.0) * (T::one() + q.amax());
         let mut iterations: u16 = 0;
-        if ws.len > 0 {
+        if warm_ok {
             // Warm probe: in a control loop the previous working set is usually still the
-            // optimal one, and one solve confirms it. If not, keep the point and restart the
-            // working set empty (a stale working set costs more drops than it saves).
+            // optimal one, and one solve confirms it. If not, restart from the safe point with
+            // an empty working set (a stale working set costs more drops than it saves), so
+            // a warm call never needs more than one iteration more than a cold one.
             iterations = 1;
             if let Some((target, mu)) = self.solve_eqp(q, &ws) {
                 let feasible = (0..12).all(|k| self.slack(k, &target) >= -feas_tol);
@@ -234,6 +235,7 @@ impl<T: Real> ActiveSetAllocator<T> {
                 }
             }
             ws = WorkingSet::default();
+            w = self.safe_w;
         }
         let mut degenerate = false;
         while iterations < self.settings.max_iterations {
