@@ -2,9 +2,9 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod allocation;
 #[cfg(feature = "std")]
 pub mod analysis;
-pub mod allocation;
 pub mod configuration;
 pub mod folding_bounds;
 pub mod geometry;

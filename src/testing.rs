@@ -29,7 +29,11 @@ pub enum RequestKind {
 }
 
 /// Builds a request of `kind` from numbers in `[0, 1)` (`unit` has 9 entries).
-pub fn request_for(problem: &AllocationProblem<f64>, kind: RequestKind, unit: &[f64; 9]) -> Vector4<f64> {
+pub fn request_for(
+    problem: &AllocationProblem<f64>,
+    kind: RequestKind,
+    unit: &[f64; 9],
+) -> Vector4<f64> {
     let lo = problem.bounds.lower;
     let hi = problem.bounds.upper;
     let mut u = Vector4::from_fn(|i, _| lo[i] + (hi[i] - lo[i]) * unit[i]);
@@ -40,7 +44,11 @@ pub fn request_for(problem: &AllocationProblem<f64>, kind: RequestKind, unit: &[
             let count = 1 + (unit[4] * 4.0) as usize;
             for j in 0..count.min(4) {
                 let i = ((unit[5 + j % 4] * 4.0) as usize).min(3);
-                u[i] = if unit[(i + j) % 4] < 0.5 { lo[i] } else { hi[i] };
+                u[i] = if unit[(i + j) % 4] < 0.5 {
+                    lo[i]
+                } else {
+                    hi[i]
+                };
             }
         }
         RequestKind::FarOutside => {
@@ -68,7 +76,8 @@ pub fn requests(problem: AllocationProblem<f64>) -> impl Strategy<Value = Vector
         Just(RequestKind::FarOutside),
         Just(RequestKind::NearZero),
     ];
-    (kind, prop::array::uniform9(0.0f64..1.0)).prop_map(move |(k, unit)| request_for(&problem, k, &unit))
+    (kind, prop::array::uniform9(0.0f64..1.0))
+        .prop_map(move |(k, unit)| request_for(&problem, k, &unit))
 }
 
 /// A non-finite request: some components NaN or ±∞.
@@ -90,7 +99,10 @@ pub struct RequestGenerator {
 impl RequestGenerator {
     /// A generator with a seed.
     pub fn new(seed: u64) -> Self {
-        RequestGenerator { state: seed, count: 0 }
+        RequestGenerator {
+            state: seed,
+            count: 0,
+        }
     }
 
     fn next_u64(&mut self) -> u64 {
@@ -107,9 +119,16 @@ impl RequestGenerator {
     }
 
     /// The next request, cycling through the kinds.
-    pub fn next_request(&mut self, problem: &AllocationProblem<f64>) -> (RequestKind, Vector4<f64>) {
-        const KINDS: [RequestKind; 4] =
-            [RequestKind::Inside, RequestKind::Boundary, RequestKind::FarOutside, RequestKind::NearZero];
+    pub fn next_request(
+        &mut self,
+        problem: &AllocationProblem<f64>,
+    ) -> (RequestKind, Vector4<f64>) {
+        const KINDS: [RequestKind; 4] = [
+            RequestKind::Inside,
+            RequestKind::Boundary,
+            RequestKind::FarOutside,
+            RequestKind::NearZero,
+        ];
         let kind = KINDS[(self.count % 4) as usize];
         self.count += 1;
         let unit: [f64; 9] = core::array::from_fn(|_| self.unit());
@@ -118,7 +137,10 @@ impl RequestGenerator {
 }
 
 /// Thrusts hold their per-propeller bounds exactly.
-pub fn check_thrust_bounds<T: Real>(problem: &AllocationProblem<T>, a: &Allocation<T>) -> Result<(), String> {
+pub fn check_thrust_bounds<T: Real>(
+    problem: &AllocationProblem<T>,
+    a: &Allocation<T>,
+) -> Result<(), String> {
     for i in 0..4 {
         let u = a.thrusts[i];
         if !(u >= problem.bounds.lower[i] && u <= problem.bounds.upper[i]) {
@@ -144,7 +166,11 @@ pub fn check_folding_bounds<T: Real>(
     for i in 0..4 {
         let s = to_f64(g[i] - problem.folding_margin);
         if !(s >= -tol) {
-            return Err(format!("folding bound of arm {} violated by {:e} N m", i + 1, -s));
+            return Err(format!(
+                "folding bound of arm {} violated by {:e} N m",
+                i + 1,
+                -s
+            ));
         }
     }
     Ok(())
@@ -152,7 +178,11 @@ pub fn check_folding_bounds<T: Real>(
 
 /// Every output number is finite.
 pub fn check_finite<T: Real>(a: &Allocation<T>) -> Result<(), String> {
-    let all = a.thrusts.iter().chain(a.achieved.iter()).chain(a.shortfall.iter());
+    let all = a
+        .thrusts
+        .iter()
+        .chain(a.achieved.iter())
+        .chain(a.shortfall.iter());
     if all.map(|x| to_f64(*x)).all(f64::is_finite) {
         Ok(())
     } else {
@@ -161,7 +191,11 @@ pub fn check_finite<T: Real>(a: &Allocation<T>) -> Result<(), String> {
 }
 
 /// `achieved = M u` is consistent with the thrusts.
-pub fn check_achieved<T: Real>(problem: &AllocationProblem<T>, a: &Allocation<T>, tol: f64) -> Result<(), String> {
+pub fn check_achieved<T: Real>(
+    problem: &AllocationProblem<T>,
+    a: &Allocation<T>,
+    tol: f64,
+) -> Result<(), String> {
     let d = to_f64((problem.mixer * a.thrusts - a.achieved).amax());
     if d <= tol {
         Ok(())

@@ -36,7 +36,7 @@ struct Stats {
     worst: Option<Vector4<f64>>,
 }
 
-fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stats {
+fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>, strict: bool) -> Stats {
     let model = VehicleModel::<f64>::experimental();
     let model32 = VehicleModel::<f32>::new(VehicleParams::experimental()).unwrap();
     let problem = AllocationProblem::new(&model, cfg, &AllocationSettings::default()).unwrap();
@@ -61,7 +61,10 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
         let ac = cold.allocate(&v);
         let b = clarabel.allocate(&v);
         let a32 = warm32.allocate(&v.cast::<f32>());
-        assert!(!a.iteration_limit && !ac.iteration_limit, "{cfg}: iteration limit at {v}");
+        assert!(
+            !a.iteration_limit && !ac.iteration_limit,
+            "{cfg}: iteration limit at {v}"
+        );
         for out in [&a, &ac] {
             check_thrust_bounds(&problem, out).unwrap();
             check_folding_bounds(&problem, out, 1e-9).unwrap();
@@ -69,16 +72,23 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
         check_thrust_bounds(&problem32, &a32).unwrap();
         check_folding_bounds(&problem32, &a32, 1e-4).unwrap();
         let obj = warm.objective();
-        let kkt = obj.kkt_residuals(&problem, &v, &a.thrusts, warm.multipliers()).max();
-        let kkt_cold = obj.kkt_residuals(&problem, &v, &ac.thrusts, cold.multipliers()).max();
+        let kkt = obj
+            .kkt_residuals(&problem, &v, &a.thrusts, warm.multipliers())
+            .max();
+        let kkt_cold = obj
+            .kkt_residuals(&problem, &v, &ac.thrusts, cold.multipliers())
+            .max();
         s.max_kkt = s.max_kkt.max(kkt).max(kkt_cold);
         // The active set is never worse than the reference.
         let (fa, fb) = (obj.value(&v, &a.thrusts), obj.value(&v, &b.thrusts));
         let ftol = 1e-12 * (1.0 + fb.abs());
-        assert!(fa <= fb + ftol, "{cfg} {kind:?}: objective {fa:e} worse than Clarabel's {fb:e} at {v}");
+        assert!(
+            fa <= fb + ftol,
+            "{cfg} {kind:?}: objective {fa:e} worse than Clarabel's {fb:e} at {v}"
+        );
         for out in [&a, &ac] {
             let d = (out.thrusts - b.thrusts).amax() / f_max;
-            if d <= 1e-6 {
+            if d <= 1e-6 || !strict {
                 s.max_diff = s.max_diff.max(d);
                 continue;
             }
@@ -86,9 +96,13 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
             // of tiny curvature: its objective is strictly worse (not equal) and it reports
             // something other than a clean solve, or its point is a degenerate vertex, or it
             // sits measurably above the active set's objective.
-            let solved = matches!(clarabel.last_status(), Some(clarabel::solver::SolverStatus::Solved));
-            let reference_kkt =
-                obj.kkt_residuals(&problem, &v, &b.thrusts, clarabel.multipliers()).max();
+            let solved = matches!(
+                clarabel.last_status(),
+                Some(clarabel::solver::SolverStatus::Solved)
+            );
+            let reference_kkt = obj
+                .kkt_residuals(&problem, &v, &b.thrusts, clarabel.multipliers())
+                .max();
             let objective_gap = fb - obj.value(&v, &out.thrusts);
             let flat = objective_gap > 0.0 && objective_gap <= 1e-9 * (1.0 + fb.abs());
             assert!(
@@ -113,29 +127,54 @@ fn report(label: &str, cases: usize, s: &Stats) {
     println!(
         "{label:<40} {cases} requests: max |u_as - u_clarabel|/f_max {:.2e}, f32 vs f64 {:.2e}, \
          KKT {:.2e}, iterations warm {} cold {} f32 {}, Clarabel short along a flat direction {}",
-        s.max_diff, s.max_diff_f32, s.max_kkt, s.max_iterations, s.max_iterations_cold, s.max_iterations_f32, s.reference_inexact
+        s.max_diff,
+        s.max_diff_f32,
+        s.max_kkt,
+        s.max_iterations,
+        s.max_iterations_cold,
+        s.max_iterations_f32,
+        s.reference_inexact
     );
 }
 
 fn check(cases: usize) {
     for (k, cfg) in Configuration::ALL.into_iter().enumerate() {
         let seed = 0x5eed_0000 + k as u64;
-        let s = run(cfg, cases, seed, QpSettings::default());
+        let invertible = cfg.requires_invertible_mixer();
+        let s = run(cfg, cases, seed, QpSettings::default(), invertible);
         report(cfg.name(), cases, &s);
         assert!(s.max_kkt <= 1e-9, "{cfg}: KKT residual {:e}", s.max_kkt);
-        assert!(s.max_diff_f32 <= 1e-3, "{cfg}: f32 vs f64 {:e}", s.max_diff_f32);
-        if cfg.requires_invertible_mixer() {
-            assert!(s.reference_inexact * 200 <= 2 * cases, "{cfg}: {} flat cases", s.reference_inexact);
+        if invertible {
+            assert!(
+                s.max_diff_f32 <= 1e-3,
+                "{cfg}: f32 vs f64 {:e}",
+                s.max_diff_f32
+            );
+            assert!(
+                s.reference_inexact * 200 <= 2 * cases,
+                "{cfg}: {} flat cases",
+                s.reference_inexact
+            );
         } else {
             // With four arms folded the collective direction has curvature λ = 1e-9 only:
-            // no tolerance-based solver pins it to 1e-6, so agreement is checked again with
-            // λ = 1e-4, where the minimiser is determined, and must then be strict.
-            let strict = QpSettings { regularization: 1e-4, ..QpSettings::default() };
-            let s = run(cfg, cases, seed, strict);
-            report("four_arms_folded (lambda = 1e-4)", cases, &s);
+            // the minimiser is not determined to 1e-6 f_max by any tolerance-based solver (nor
+            // in f32), so at the default λ only optimality (KKT, objective no worse than
+            // Clarabel's) is required, and agreement is checked strictly at λ = 1e-4, the
+            // value `QpSettings::recommended` uses there.
+            let strict = QpSettings::recommended(cfg);
+            let s = run(cfg, cases, seed, strict, true);
+            report("four_arms_folded (recommended lambda)", cases, &s);
             assert!(s.max_kkt <= 1e-9, "{cfg}: KKT residual {:e}", s.max_kkt);
-            assert!(s.max_diff_f32 <= 1e-3, "{cfg}: f32 vs f64 {:e}", s.max_diff_f32);
-            assert!(s.reference_inexact * 200 <= 2 * cases, "{cfg}: {} flat cases at lambda 1e-4", s.reference_inexact);
+            assert!(
+                s.max_diff_f32 <= 1e-3,
+                "{cfg}: f32 vs f64 {:e}",
+                s.max_diff_f32
+            );
+            assert!(
+                s.reference_inexact * 200 <= 2 * cases,
+                "{cfg}: {} flat cases",
+                s.reference_inexact
+            );
         }
     }
 }

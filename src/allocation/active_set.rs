@@ -36,6 +36,9 @@ use super::qp::{QpObjective, QpSettings};
 use super::Allocator;
 use crate::scalar::{c, Real};
 
+/// Solves a warm start may spend before restarting cold.
+const WARM_BUDGET: u16 = 4;
+
 /// The working set in insertion order (at most four independent rows).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 struct WorkingSet {
@@ -60,7 +63,9 @@ impl WorkingSet {
         self.len = self.len.saturating_sub(1);
     }
     fn as_set(&self) -> ConstraintSet {
-        self.idx[..self.len].iter().fold(ConstraintSet::default(), |s, k| s.with(*k as usize))
+        self.idx[..self.len]
+            .iter()
+            .fold(ConstraintSet::default(), |s, k| s.with(*k as usize))
     }
 }
 
@@ -91,14 +96,20 @@ pub struct ActiveSetAllocator<T> {
 
 impl<T: Real> ActiveSetAllocator<T> {
     /// The solver for `problem` with `settings`.
-    pub fn new(problem: AllocationProblem<T>, settings: QpSettings<T>) -> Result<Self, AllocationError> {
+    pub fn new(
+        problem: AllocationProblem<T>,
+        settings: QpSettings<T>,
+    ) -> Result<Self, AllocationError> {
         settings.validate()?;
         let objective = QpObjective::new(&problem, &settings);
         let hessian_inverse = objective
             .hessian_in_coordinates
             .cholesky()
             .map(|ch| ch.inverse())
-            .ok_or(AllocationError::SettingOutOfRange { field: "regularization", value: 0.0 })?;
+            .ok_or(AllocationError::SettingOutOfRange {
+                field: "regularization",
+                value: 0.0,
+            })?;
         let basis_inverse = problem
             .basis
             .try_inverse()
@@ -212,33 +223,29 @@ impl<T: Real> ActiveSetAllocator<T> {
         // Rows are unit vectors, so slacks are distances in coordinates.
         let feas_tol = eps * c(8.0) * (T::one() + w.amax());
         let warm_ok = (0..12).all(|k| self.slack(k, &w) >= -feas_tol)
-            && ws.idx[..ws.len].iter().all(|k| self.slack(*k as usize, &w).abs() <= feas_tol);
+            && ws.idx[..ws.len]
+                .iter()
+                .all(|k| self.slack(*k as usize, &w).abs() <= feas_tol);
         if !warm_ok {
             w = self.safe_w;
             ws = WorkingSet::default();
         }
         let mu_tol = eps * c(32.0) * (T::one() + q.amax());
         let mut iterations: u16 = 0;
-        if warm_ok {
-            // Warm probe: in a control loop the previous working set is usually still the
-            // optimal one, and one solve confirms it. If not, restart from the safe point with
-            // an empty working set (a stale working set costs more drops than it saves), so
-            // a warm call never needs more than one iteration more than a cold one.
-            iterations = 1;
-            if let Some((target, mu)) = self.solve_eqp(q, &ws) {
-                let feasible = (0..12).all(|k| self.slack(k, &target) >= -feas_tol);
-                if feasible && mu[..ws.len].iter().all(|m| *m >= -mu_tol) {
-                    self.store_multipliers(&ws, &mu);
-                    self.w = target;
-                    self.working = ws;
-                    return (target, iterations, false);
-                }
-            }
-            ws = WorkingSet::default();
-            w = self.safe_w;
-        }
+        // Warm start: continue from the previous solution and working set, which in a control
+        // loop are usually optimal or one change away. A warm start that has not converged
+        // after WARM_BUDGET solves (the previous request was unrelated) restarts from the safe
+        // point with an empty working set, so a warm call costs at most WARM_BUDGET more
+        // iterations than a cold one.
+        let mut restart_pending = warm_ok && w != self.safe_w;
         let mut degenerate = false;
         while iterations < self.settings.max_iterations {
+            if restart_pending && iterations == WARM_BUDGET {
+                restart_pending = false;
+                w = self.safe_w;
+                ws = WorkingSet::default();
+                degenerate = false;
+            }
             iterations += 1;
             let Some((target, mu)) = self.solve_eqp(q, &ws) else {
                 // Numerically dependent working set: drop the newest row and retry.
@@ -320,7 +327,9 @@ impl<T: Real> ActiveSetAllocator<T> {
 /// pivot vanishes (below `ε²` of the largest entry: legitimate pivots of the constraint block
 /// are of order `|a|²/|H|`, far below `ε |H|`, so only a truly dependent working set fails).
 fn lu_factor<T: Real>(a: &mut [[T; 8]; 8], perm: &mut [usize; 8], n: usize) -> Option<()> {
-    let scale = (0..n).fold(T::zero(), |m, i| (0..n).fold(m, |m, j| m.max(a[i][j].abs())));
+    let scale = (0..n).fold(T::zero(), |m, i| {
+        (0..n).fold(m, |m, j| m.max(a[i][j].abs()))
+    });
     let tiny = scale * T::default_epsilon() * T::default_epsilon();
     for (i, p) in perm.iter_mut().enumerate() {
         *p = i;

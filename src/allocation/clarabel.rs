@@ -29,7 +29,9 @@ pub struct ClarabelAllocator {
 
 impl std::fmt::Debug for ClarabelAllocator {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ClarabelAllocator").field("problem", &self.problem).finish()
+        f.debug_struct("ClarabelAllocator")
+            .field("problem", &self.problem)
+            .finish()
     }
 }
 
@@ -51,22 +53,35 @@ fn settings() -> DefaultSettings<f64> {
 
 impl ClarabelAllocator {
     /// The solver for `problem` with `settings`.
-    pub fn new(problem: AllocationProblem<f64>, qp: QpSettings<f64>) -> Result<Self, AllocationError> {
+    pub fn new(
+        problem: AllocationProblem<f64>,
+        qp: QpSettings<f64>,
+    ) -> Result<Self, AllocationError> {
         qp.validate()?;
         let objective = QpObjective::new(&problem, &qp);
         let h = objective.hessian;
         // Upper triangle of P, column by column.
-        let p_dense: Vec<Vec<f64>> =
-            (0..4).map(|i| (0..4).map(|j| if j >= i { h[(i, j)] } else { 0.0 }).collect()).collect();
+        let p_dense: Vec<Vec<f64>> = (0..4)
+            .map(|i| {
+                (0..4)
+                    .map(|j| if j >= i { h[(i, j)] } else { 0.0 })
+                    .collect()
+            })
+            .collect();
         let p = CscMatrix::from(&p_dense);
-        let a_dense: Vec<Vec<f64>> =
-            (0..12).map(|k| (0..4).map(|j| -problem.rows[k][j]).collect()).collect();
+        let a_dense: Vec<Vec<f64>> = (0..12)
+            .map(|k| (0..4).map(|j| -problem.rows[k][j]).collect())
+            .collect();
         let a = CscMatrix::from(&a_dense);
         let b: Vec<f64> = problem.rhs.iter().map(|x| -x).collect();
         let q = vec![0.0; 4];
         let cones = [NonnegativeConeT(12)];
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
-            .map_err(|_| AllocationError::SettingOutOfRange { field: "clarabel", value: f64::NAN })?;
+        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings()).map_err(|_| {
+            AllocationError::SettingOutOfRange {
+                field: "clarabel",
+                value: f64::NAN,
+            }
+        })?;
         Ok(ClarabelAllocator {
             problem,
             objective,
@@ -82,7 +97,12 @@ impl ClarabelAllocator {
     /// thrust space) and keep the result if it is primal and dual feasible. Interior-point
     /// iterates stop a small distance from the boundary; along the yaw direction, where the
     /// objective's curvature is small, that distance shows up in the thrusts.
-    fn polish(&mut self, request: &Vector4<f64>, u: &Vector4<f64>, z: &[f64]) -> Option<Vector4<f64>> {
+    fn polish(
+        &mut self,
+        request: &Vector4<f64>,
+        u: &Vector4<f64>,
+        z: &[f64],
+    ) -> Option<Vector4<f64>> {
         let p = &self.problem;
         let slacks = p.slacks(u);
         let active: Vec<usize> = (0..12).filter(|k| z[*k] > slacks[*k].max(0.0)).collect();
@@ -153,11 +173,17 @@ impl Allocator<f64> for ClarabelAllocator {
         }
         let sol = &self.solver.solution;
         self.last_status = Some(sol.status);
-        let solved = ok && matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved);
+        let solved = ok
+            && matches!(
+                sol.status,
+                SolverStatus::Solved | SolverStatus::AlmostSolved
+            );
         let raw = Vector4::new(sol.x[0], sol.x[1], sol.x[2], sol.x[3]);
         if !solved || !raw.iter().all(|x| x.is_finite()) {
             let iterations = sol.iterations as u16;
-            let mut out = self.problem.finish(request, self.problem.safe_thrusts, iterations);
+            let mut out = self
+                .problem
+                .finish(request, self.problem.safe_thrusts, iterations);
             out.iteration_limit = true;
             return out;
         }

@@ -39,6 +39,8 @@ pub struct HierarchicalAllocator<T> {
     problem: AllocationProblem<T>,
     /// Half-width of the box bounding the first coordinate, from the thrust box.
     span: T,
+    /// `R_k`: the largest `|w_k|` any thrusts in the box produce, per coordinate.
+    reach: Vector4<T>,
 }
 
 /// Which step decided the output (for tests and diagnostics).
@@ -56,10 +58,20 @@ impl<T: Real> HierarchicalAllocator<T> {
     /// The clamp for `problem`.
     pub fn new(problem: AllocationProblem<T>) -> Self {
         // |w_0| ≤ Σ_j |(B⁻¹)_{0j}| max(|lo_j|, |hi_j|): bound the first coordinate over the box.
-        let inv = problem.basis.try_inverse().unwrap_or_else(nalgebra::Matrix4::zeros);
-        let reach = problem.bounds.lower.abs().sup(&problem.bounds.upper.abs());
-        let span = (0..4).fold(T::one(), |s, j| s + inv[(0, j)].abs() * reach[j]);
-        HierarchicalAllocator { problem, span }
+        let inv = problem
+            .basis
+            .try_inverse()
+            .unwrap_or_else(nalgebra::Matrix4::zeros);
+        let thrust_reach = problem.bounds.lower.abs().sup(&problem.bounds.upper.abs());
+        let reach = Vector4::from_fn(|k, _| {
+            (0..4).fold(T::zero(), |s, j| s + inv[(k, j)].abs() * thrust_reach[j])
+        });
+        let span = reach[0] + T::one();
+        HierarchicalAllocator {
+            problem,
+            span,
+            reach,
+        }
     }
 
     /// The allocation and the step that produced it.
@@ -68,12 +80,12 @@ impl<T: Real> HierarchicalAllocator<T> {
         if !is_finite_request(request) {
             return (p.non_finite(), ClampStep::Exact);
         }
-        let r = *request;
+        let r = self.within_reach(request);
         let direct = p.basis * r;
         if p.is_feasible(&direct, p.tolerance(&direct)) {
-            return (self.finish(&r, &direct), ClampStep::Exact);
+            return (self.finish(request, &direct), ClampStep::Exact);
         }
-        let tol = T::default_epsilon() * c(1e3);
+        let tol = T::default_epsilon() * c(16.0);
         // Step 2: polygon in (f, y), w = (f, r_x, r_y, y r_z).
         let base = Vector4::new(T::zero(), r[1], r[2], T::zero());
         let yaw = Vector4::new(T::zero(), T::zero(), T::zero(), r[3]);
@@ -83,14 +95,23 @@ impl<T: Real> HierarchicalAllocator<T> {
             let f = r[0].max(lo).min(hi);
             let y = q.max_y_at(f).max(T::zero()).min(T::one());
             let w = Vector4::new(f, r[1], r[2], y * r[3]);
-            return (self.finish(&r, &(p.basis * w)), ClampStep::YawThenThrust);
+            return (
+                self.finish(request, &(p.basis * w)),
+                ClampStep::YawThenThrust,
+            );
         }
         // Step 3: polygon in (f, ρ), w = (f, ρ r_x, ρ r_y, 0).
         let roll_pitch = Vector4::new(T::zero(), r[1], r[2], T::zero());
         let q = self.polygon(&Vector4::zeros(), &Vector4::x(), &roll_pitch, tol);
         let (rho, f) = if q.is_empty() {
             // Unreachable: the zero-torque safe point lies in this polygon. Stay safe anyway.
-            (T::zero(), (p.basis.try_inverse().unwrap_or_else(nalgebra::Matrix4::zeros) * p.safe_thrusts)[0])
+            (
+                T::zero(),
+                (p.basis
+                    .try_inverse()
+                    .unwrap_or_else(nalgebra::Matrix4::zeros)
+                    * p.safe_thrusts)[0],
+            )
         } else {
             let (rho, lo, hi) = q.top(tol);
             (rho.max(T::zero()).min(T::one()), r[0].max(lo).min(hi))
@@ -100,7 +121,26 @@ impl<T: Real> HierarchicalAllocator<T> {
         let dir = p.basis * yaw;
         let y = feasible_interval(&p.bounds, Some(&p.folding), p.folding_margin, &u0, &dir)
             .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
-        (self.finish(&r, &(u0 + dir * y)), ClampStep::RollPitch)
+        (self.finish(request, &(u0 + dir * y)), ClampStep::RollPitch)
+    }
+
+    /// The request with each axis limited to what any thrusts can produce: `f_Σ` and `τ_z`
+    /// clamped, `(τ_x, τ_y)` scaled together (keeping their direction). No output changes —
+    /// the reductions below would cut further anyway — but huge requests stay well scaled.
+    fn within_reach(&self, request: &Vector4<T>) -> Vector4<T> {
+        let mut r = *request;
+        let lim = |x: T, reach: T| x.max(-reach).min(reach);
+        r[0] = lim(r[0], self.reach[0]);
+        r[3] = lim(r[3], self.reach[3]);
+        let mut k = T::one();
+        for i in 1..3 {
+            if r[i].abs() > self.reach[i] {
+                k = k.min(self.reach[i] / r[i].abs());
+            }
+        }
+        r[1] *= k;
+        r[2] *= k;
+        r
     }
 
     /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`.
@@ -123,7 +163,8 @@ impl<T: Real> HierarchicalAllocator<T> {
 
     fn finish(&self, request: &Vector4<T>, u: &Vector4<T>) -> Allocation<T> {
         // Rounding can leave u a few ulps outside the box: the thrust bounds hold exactly.
-        self.problem.finish(request, self.problem.bounds.clamp(u), 0)
+        self.problem
+            .finish(request, self.problem.bounds.clamp(u), 0)
     }
 }
 

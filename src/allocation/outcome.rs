@@ -98,8 +98,10 @@ impl Status {
             Status::Exact => "exact".to_string(),
             Status::NonFiniteRequest => "non_finite_request".to_string(),
             Status::Reduced { axes } => {
-                let names: Vec<&str> =
-                    (0..4).filter(|k| axes.contains(*k)).map(|k| AxisSet::NAMES[k]).collect();
+                let names: Vec<&str> = (0..4)
+                    .filter(|k| axes.contains(*k))
+                    .map(|k| AxisSet::NAMES[k])
+                    .collect();
                 format!("reduced({})", names.join(","))
             }
         }

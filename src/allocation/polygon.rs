@@ -36,7 +36,10 @@ impl<T: Real> Polygon<T> {
 
     /// Keeps the part with `a x + b y + c ≥ −tol`.
     pub fn clip(&self, a: T, b: T, c: T, tol: T) -> Self {
-        let mut out = Polygon { pts: [[T::zero(); 2]; CAPACITY], len: 0 };
+        let mut out = Polygon {
+            pts: [[T::zero(); 2]; CAPACITY],
+            len: 0,
+        };
         let side = |p: &[T; 2]| a * p[0] + b * p[1] + c + tol;
         for k in 0..self.len {
             let cur = self.pts[k];
@@ -50,8 +53,10 @@ impl<T: Real> Polygon<T> {
             let crosses = (sc > T::zero() && sn < T::zero()) || (sc < T::zero() && sn > T::zero());
             if crosses && out.len < CAPACITY {
                 let t = sc / (sc - sn);
-                out.pts[out.len] =
-                    [cur[0] + t * (next[0] - cur[0]), cur[1] + t * (next[1] - cur[1])];
+                out.pts[out.len] = [
+                    cur[0] + t * (next[0] - cur[0]),
+                    cur[1] + t * (next[1] - cur[1]),
+                ];
                 out.len += 1;
             }
         }
@@ -60,9 +65,11 @@ impl<T: Real> Polygon<T> {
 
     /// `[min x, max x]` over the polygon.
     pub fn x_range(&self) -> (T, T) {
-        self.vertices().iter().fold((self.pts[0][0], self.pts[0][0]), |(lo, hi), p| {
-            (lo.min(p[0]), hi.max(p[0]))
-        })
+        self.vertices()
+            .iter()
+            .fold((self.pts[0][0], self.pts[0][0]), |(lo, hi), p| {
+                (lo.min(p[0]), hi.max(p[0]))
+            })
     }
 
     /// Largest `y` of the polygon on the vertical line at `x` (which must cross it).
@@ -94,7 +101,10 @@ impl<T: Real> Polygon<T> {
 
     /// Largest `y`, and the `x` range of the vertices within `tol` of it.
     pub fn top(&self, tol: T) -> (T, T, T) {
-        let ymax = self.vertices().iter().fold(self.pts[0][1], |m, p| m.max(p[1]));
+        let ymax = self
+            .vertices()
+            .iter()
+            .fold(self.pts[0][1], |m, p| m.max(p[1]));
         let mut lo = None::<T>;
         let mut hi = None::<T>;
         for p in self.vertices() {
@@ -103,7 +113,11 @@ impl<T: Real> Polygon<T> {
                 hi = Some(hi.map_or(p[0], |h: T| h.max(p[0])));
             }
         }
-        (ymax, lo.unwrap_or(self.pts[0][0]), hi.unwrap_or(self.pts[0][0]))
+        (
+            ymax,
+            lo.unwrap_or(self.pts[0][0]),
+            hi.unwrap_or(self.pts[0][0]),
+        )
     }
 }
 

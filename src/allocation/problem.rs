@@ -36,7 +36,10 @@ pub struct AllocationSettings<T> {
 
 impl<T: Real> Default for AllocationSettings<T> {
     fn default() -> Self {
-        AllocationSettings { idle_margin: T::zero(), folding_margin: T::zero() }
+        AllocationSettings {
+            idle_margin: T::zero(),
+            folding_margin: T::zero(),
+        }
     }
 }
 
@@ -149,7 +152,13 @@ impl<T: Real> AllocationProblem<T> {
         let prop = &model.params.propeller;
         let bounds = ThrustBounds::for_configuration(configuration, prop, settings.idle_margin);
         let relaxed = ThrustBounds::for_configuration(configuration, prop, T::zero());
-        Self::with_bounds(model, configuration, bounds, relaxed, settings.folding_margin)
+        Self::with_bounds(
+            model,
+            configuration,
+            bounds,
+            relaxed,
+            settings.folding_margin,
+        )
     }
 
     /// The problem with explicit thrust bounds; `fallback_bounds` replace them (and `δ` is
@@ -293,7 +302,11 @@ impl<T: Real> AllocationProblem<T> {
             thrusts: u,
             achieved,
             shortfall,
-            status: if axes.is_empty() { Status::Exact } else { Status::Reduced { axes } },
+            status: if axes.is_empty() {
+                Status::Exact
+            } else {
+                Status::Reduced { axes }
+            },
             iterations,
             active,
             clipped: 0,
@@ -364,8 +377,12 @@ mod tests {
     use super::*;
 
     fn problem(cfg: Configuration) -> AllocationProblem<f64> {
-        AllocationProblem::new(&VehicleModel::experimental(), cfg, &AllocationSettings::default())
-            .unwrap()
+        AllocationProblem::new(
+            &VehicleModel::experimental(),
+            cfg,
+            &AllocationSettings::default(),
+        )
+        .unwrap()
     }
 
     #[test]
@@ -379,7 +396,11 @@ mod tests {
             0.0, 0.0, 1.0, 0.0, //
             0.0, 0.0, 0.0, 1.0,
         );
-        assert!((p.mixer_basis - expected).amax() < 1e-12, "{}", p.mixer_basis);
+        assert!(
+            (p.mixer_basis - expected).amax() < 1e-12,
+            "{}",
+            p.mixer_basis
+        );
         assert!((p.basis.column(0).sum() - 1.0).abs() < 1e-12);
     }
 
@@ -387,7 +408,11 @@ mod tests {
     fn safe_thrusts_hover_unfolded_and_are_feasible_everywhere() {
         for cfg in Configuration::ALL {
             let p = problem(cfg);
-            assert!(p.is_feasible(&p.safe_thrusts, 1e-12), "{cfg}: {}", p.safe_thrusts);
+            assert!(
+                p.is_feasible(&p.safe_thrusts, 1e-12),
+                "{cfg}: {}",
+                p.safe_thrusts
+            );
         }
         let p = problem(Configuration::Unfolded);
         assert!((p.safe_thrusts - Vector4::repeat(0.624 * 9.81 / 4.0)).amax() < 1e-12);
@@ -395,18 +420,37 @@ mod tests {
 
     #[test]
     fn an_unreachable_folding_margin_is_relaxed_and_reported() {
-        let settings = AllocationSettings { idle_margin: 0.0, folding_margin: 10.0 };
-        let p =
-            AllocationProblem::new(&VehicleModel::experimental(), Configuration::Unfolded, &settings)
-                .unwrap();
+        let settings = AllocationSettings {
+            idle_margin: 0.0,
+            folding_margin: 10.0,
+        };
+        let p = AllocationProblem::new(
+            &VehicleModel::experimental(),
+            Configuration::Unfolded,
+            &settings,
+        )
+        .unwrap();
         assert!(p.margin_relaxed);
         assert_eq!(p.folding_margin, 0.0);
     }
 
     #[test]
     fn negative_margins_are_misuse() {
-        let settings = AllocationSettings { idle_margin: -1.0, folding_margin: 0.0 };
-        let e = AllocationProblem::new(&VehicleModel::<f64>::experimental(), Configuration::Unfolded, &settings);
-        assert!(matches!(e, Err(AllocationError::SettingOutOfRange { field: "idle_margin", .. })));
+        let settings = AllocationSettings {
+            idle_margin: -1.0,
+            folding_margin: 0.0,
+        };
+        let e = AllocationProblem::new(
+            &VehicleModel::<f64>::experimental(),
+            Configuration::Unfolded,
+            &settings,
+        );
+        assert!(matches!(
+            e,
+            Err(AllocationError::SettingOutOfRange {
+                field: "idle_margin",
+                ..
+            })
+        ));
     }
 }

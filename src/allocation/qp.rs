@@ -61,6 +61,19 @@ impl<T: Real> Default for QpSettings<T> {
 }
 
 impl<T: Real> QpSettings<T> {
+    /// The defaults, with `λ = 10⁻⁴` where `M` is singular (four arms folded). There `λ` is
+    /// the only curvature along the collective direction `Σ u` (which produces no wrench): at
+    /// `10⁻⁹` the collective is numerically undetermined in `f32` and only loosely determined
+    /// by tolerance-based solvers in `f64`; at `10⁻⁴` it is pinned while the torque bias stays
+    /// below `2·10⁻⁴` relative.
+    pub fn recommended(configuration: crate::Configuration) -> Self {
+        let mut s = Self::default();
+        if !configuration.requires_invertible_mixer() {
+            s.regularization = c(1e-4);
+        }
+        s
+    }
+
     /// Checks the settings: finite non-negative weights (the torque weights positive),
     /// `λ > 0`, finite reference, at least one iteration.
     pub fn validate(&self) -> Result<(), AllocationError> {
@@ -76,13 +89,19 @@ impl<T: Real> QpSettings<T> {
         }
         non_negative_setting("regularization", self.regularization)?;
         if self.regularization <= T::zero() {
-            return Err(AllocationError::SettingOutOfRange { field: "regularization", value: 0.0 });
+            return Err(AllocationError::SettingOutOfRange {
+                field: "regularization",
+                value: 0.0,
+            });
         }
         for k in 0..4 {
             non_negative_setting("reference", self.reference[k].abs())?;
         }
         if self.max_iterations == 0 {
-            return Err(AllocationError::SettingOutOfRange { field: "max_iterations", value: 0.0 });
+            return Err(AllocationError::SettingOutOfRange {
+                field: "max_iterations",
+                value: 0.0,
+            });
         }
         Ok(())
     }
@@ -135,8 +154,7 @@ impl<T: Real> QpObjective<T> {
 
     /// The objective's value at `u`, without its constant term.
     pub fn value(&self, request: &Vector4<T>, u: &Vector4<T>) -> T {
-        (u.transpose() * self.hessian * u)[0] * c(0.5)
-            + self.linear_term_in_thrusts(request).dot(u)
+        (u.transpose() * self.hessian * u)[0] * c(0.5) + self.linear_term_in_thrusts(request).dot(u)
     }
 
     /// KKT residuals of `(u, μ)` for `request` (multipliers in constraint order).
@@ -152,9 +170,8 @@ impl<T: Real> QpObjective<T> {
             grad -= problem.rows[k].transpose() * *mu;
         }
         let slacks = problem.slacks(u);
-        let scale = T::one()
-            + self.linear_term_in_thrusts(request).amax()
-            + (self.hessian * u).amax();
+        let scale =
+            T::one() + self.linear_term_in_thrusts(request).amax() + (self.hessian * u).amax();
         let mut r = KktResiduals {
             stationarity: grad.amax() / scale,
             primal: T::zero(),
@@ -187,6 +204,9 @@ pub struct KktResiduals<T> {
 impl<T: Real> KktResiduals<T> {
     /// The largest of the four.
     pub fn max(&self) -> T {
-        self.stationarity.max(self.primal).max(self.dual).max(self.complementarity)
+        self.stationarity
+            .max(self.primal)
+            .max(self.dual)
+            .max(self.complementarity)
     }
 }

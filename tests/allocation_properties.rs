@@ -1,0 +1,351 @@
+//! Properties every allocator keeps, in every configuration (proptest, with the strategies
+//! and invariant checkers of `hinged_quad::testing`).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT::NonnegativeConeT,
+};
+use hinged_quad::allocation::hierarchical::ClampStep;
+use hinged_quad::allocation::{
+    ActiveSetAllocator, AllocationProblem, AllocationSettings, Allocator, ClarabelAllocator,
+    HierarchicalAllocator, PseudoinverseAllocator, QpSettings, Status,
+};
+use hinged_quad::testing::{
+    check_achieved, check_finite, check_folding_bounds, check_thrust_bounds, non_finite_requests,
+    requests,
+};
+use hinged_quad::thrust_bounds::ThrustBounds;
+use hinged_quad::{Configuration, VehicleModel, VehicleParams};
+use nalgebra::Vector4;
+use proptest::prelude::*;
+
+fn model() -> &'static VehicleModel<f64> {
+    static M: std::sync::OnceLock<VehicleModel<f64>> = std::sync::OnceLock::new();
+    M.get_or_init(VehicleModel::experimental)
+}
+
+fn problem(cfg: Configuration) -> AllocationProblem<f64> {
+    AllocationProblem::new(model(), cfg, &AllocationSettings::default()).unwrap()
+}
+
+fn problem32(cfg: Configuration) -> AllocationProblem<f32> {
+    let m = VehicleModel::<f32>::new(VehicleParams::experimental()).unwrap();
+    AllocationProblem::new(&m, cfg, &AllocationSettings::default()).unwrap()
+}
+
+/// Every configuration with a request drawn from its own feasible-set geometry.
+fn configuration_and_request() -> impl Strategy<Value = (Configuration, Vector4<f64>)> {
+    prop::sample::select(Configuration::ALL.to_vec())
+        .prop_flat_map(|cfg| (Just(cfg), requests(problem(cfg))))
+}
+
+/// The largest margin `s` with which some `(f_Σ, y)`, `τ_z = y r_z`, `y ∈ [0, 1]`, keeps every
+/// bound for fixed `(τ_x, τ_y)` — an LP solved by Clarabel, independent of the clamp's
+/// polygon clipping.
+fn best_margin_keeping_roll_pitch(p: &AllocationProblem<f64>, r: &Vector4<f64>) -> Option<f64> {
+    // Variables (x = f_Σ, y, s); maximise s.
+    let base = p.basis * Vector4::new(0.0, r[1], r[2], 0.0);
+    let dx = p.basis.column(0).into_owned();
+    let dy = p.basis.column(3).into_owned() * r[3];
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for k in 0..12 {
+        let row = p.rows[k];
+        // row·(base + x dx + y dy) − rhs ≥ s  ⇔  −(row·dx) x − (row·dy) y + s ≤ row·base − rhs
+        a.push(vec![-(row * dx)[0], -(row * dy)[0], 1.0]);
+        b.push((row * base)[0] - p.rhs[k]);
+    }
+    a.push(vec![0.0, -1.0, 0.0]); // y ≥ 0
+    b.push(0.0);
+    a.push(vec![0.0, 1.0, 0.0]); // y ≤ 1
+    b.push(1.0);
+    a.push(vec![0.0, 0.0, 1.0]); // s ≤ 1 (bounded)
+    b.push(1.0);
+    let n = a.len();
+    let pm = CscMatrix::<f64>::zeros((3, 3));
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .unwrap();
+    let mut solver = DefaultSolver::new(
+        &pm,
+        &[0.0, 0.0, -1.0],
+        &CscMatrix::from(&a),
+        &b,
+        &[NonnegativeConeT(n)],
+        settings,
+    )
+    .ok()?;
+    solver.solve();
+    (solver.solution.status == SolverStatus::Solved).then(|| solver.solution.x[2])
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    /// Pseudoinverse: thrust bounds hold exactly; a folding violation is always reported.
+    #[test]
+    fn pseudoinverse_keeps_thrust_bounds_and_reports_folding_violations((cfg, v) in configuration_and_request()) {
+        let p = problem(cfg);
+        let out = PseudoinverseAllocator::new(p).allocate(&v);
+        check_thrust_bounds(&p, &out).map_err(TestCaseError::fail)?;
+        check_finite(&out).map_err(TestCaseError::fail)?;
+        let g = p.folding * out.thrusts;
+        for i in 0..4 {
+            let violated = g[i] < -p.tolerance(&out.thrusts);
+            prop_assert_eq!(violated, out.folding_violated & (1 << i) != 0, "arm {}", i + 1);
+        }
+    }
+
+    /// The hierarchical clamp keeps every thrust and folding bound for every finite request.
+    #[test]
+    fn hierarchical_clamp_keeps_every_bound((cfg, v) in configuration_and_request()) {
+        let p = problem(cfg);
+        let out = HierarchicalAllocator::new(p).allocate(&v);
+        check_thrust_bounds(&p, &out).map_err(TestCaseError::fail)?;
+        check_folding_bounds(&p, &out, 1e-9).map_err(TestCaseError::fail)?;
+        check_achieved(&p, &out, 1e-12).map_err(TestCaseError::fail)?;
+    }
+
+    /// The same in f32 (folding bounds to 1e-4 N m).
+    #[test]
+    fn hierarchical_clamp_keeps_every_bound_in_f32((cfg, v) in configuration_and_request()) {
+        let p = problem32(cfg);
+        let out = HierarchicalAllocator::new(p).allocate(&v.cast::<f32>());
+        check_thrust_bounds(&p, &out).map_err(TestCaseError::fail)?;
+        check_folding_bounds(&p, &out, 1e-4).map_err(TestCaseError::fail)?;
+    }
+
+    /// The clamp reduces roll or pitch only when no change of yaw (toward 0) and thrust
+    /// could keep the bounds: checked by an independent LP.
+    #[test]
+    fn hierarchical_clamp_never_reduces_roll_pitch_while_yaw_or_thrust_could_give_way(
+        (cfg, v) in configuration_and_request()
+    ) {
+        let p = problem(cfg);
+        let (out, step) = HierarchicalAllocator::new(p).allocate_with_step(&v);
+        let margin = best_margin_keeping_roll_pitch(&p, &v);
+        match step {
+            ClampStep::RollPitch => {
+                prop_assert!(margin.is_some_and(|m| m < 1e-7), "roll/pitch reduced although margin {:?}", margin);
+            }
+            _ => {
+                prop_assert!(out.shortfall[1].abs() < 1e-9 && out.shortfall[2].abs() < 1e-9, "{:?}", out);
+            }
+        }
+        if margin.is_some_and(|m| m > 1e-7) {
+            prop_assert_ne!(step, ClampStep::RollPitch);
+        }
+    }
+
+    /// The hierarchical clamp never reverses the requested yaw torque.
+    #[test]
+    fn hierarchical_clamp_reduces_yaw_toward_zero_without_reversing_it((cfg, v) in configuration_and_request()) {
+        prop_assume!(cfg.requires_invertible_mixer());
+        let p = problem(cfg);
+        let (out, step) = HierarchicalAllocator::new(p).allocate_with_step(&v);
+        if step != ClampStep::Exact {
+            prop_assert!(out.achieved[3] * v[3] >= -1e-9, "{} vs {}", out.achieved[3], v[3]);
+            prop_assert!(out.achieved[3].abs() <= v[3].abs() + 1e-9);
+        }
+    }
+
+    /// The active-set QP keeps every bound, f64 and f32.
+    #[test]
+    fn active_set_keeps_every_bound((cfg, v) in configuration_and_request()) {
+        let p = problem(cfg);
+        let mut a = ActiveSetAllocator::new(p, QpSettings::default()).unwrap();
+        let out = a.allocate(&v);
+        check_thrust_bounds(&p, &out).map_err(TestCaseError::fail)?;
+        check_folding_bounds(&p, &out, 1e-9).map_err(TestCaseError::fail)?;
+        prop_assert!(!out.iteration_limit);
+        let p32 = problem32(cfg);
+        let mut a32 = ActiveSetAllocator::new(p32, QpSettings::default()).unwrap();
+        let out32 = a32.allocate(&v.cast::<f32>());
+        check_thrust_bounds(&p32, &out32).map_err(TestCaseError::fail)?;
+        check_folding_bounds(&p32, &out32, 1e-4).map_err(TestCaseError::fail)?;
+    }
+
+    /// A request that some thrusts inside every bound produce is met exactly by the QP
+    /// (up to the regularisation bias, below 1e-7 relative).
+    #[test]
+    fn a_feasible_request_is_met_exactly_by_the_qp(cfg in prop::sample::select(Configuration::ALL.to_vec()), unit in prop::array::uniform4(0.0f64..1.0)) {
+        prop_assume!(cfg.requires_invertible_mixer());
+        let p = problem(cfg);
+        let u = Vector4::from_fn(|i, _| p.bounds.lower[i] + (p.bounds.upper[i] - p.bounds.lower[i]) * unit[i]);
+        prop_assume!(p.is_feasible(&u, 0.0));
+        let v = p.mixer * u;
+        let mut a = ActiveSetAllocator::new(p, QpSettings::default()).unwrap();
+        let out = a.allocate(&v);
+        prop_assert_eq!(out.status, Status::Exact, "{:?}", out);
+        prop_assert!((out.achieved - v).amax() <= 1e-7 * (1.0 + v.amax()));
+        let mut c = ClarabelAllocator::new(p, QpSettings::default()).unwrap();
+        let outc = c.allocate(&v);
+        prop_assert!((outc.achieved - v).amax() <= 1e-6 * (1.0 + v.amax()), "Clarabel {:?}", outc);
+    }
+
+    /// Non-finite requests never produce non-finite thrusts, for every allocator.
+    #[test]
+    fn non_finite_requests_return_the_safe_thrusts(cfg in prop::sample::select(Configuration::ALL.to_vec()), v in non_finite_requests()) {
+        let p = problem(cfg);
+        let mut allocators: Vec<Box<dyn Allocator<f64>>> = vec![
+            Box::new(PseudoinverseAllocator::new(p)),
+            Box::new(HierarchicalAllocator::new(p)),
+            Box::new(ActiveSetAllocator::new(p, QpSettings::default()).unwrap()),
+            Box::new(ClarabelAllocator::new(p, QpSettings::default()).unwrap()),
+        ];
+        for a in allocators.iter_mut() {
+            let out = a.allocate(&v);
+            check_finite(&out).map_err(TestCaseError::fail)?;
+            prop_assert_eq!(out.status, Status::NonFiniteRequest);
+            prop_assert_eq!(out.thrusts, p.safe_thrusts);
+        }
+    }
+
+    /// Enormous finite requests are handled like any other.
+    #[test]
+    fn huge_requests_keep_every_bound(cfg in prop::sample::select(Configuration::ALL.to_vec()), v in prop::array::uniform4(-1e12f64..1e12)) {
+        let v = Vector4::from(v);
+        let p = problem(cfg);
+        let out = HierarchicalAllocator::new(p).allocate(&v);
+        check_thrust_bounds(&p, &out).map_err(TestCaseError::fail)?;
+        check_folding_bounds(&p, &out, 1e-9).map_err(TestCaseError::fail)?;
+        let out = ActiveSetAllocator::new(p, QpSettings::default()).unwrap().allocate(&v);
+        check_thrust_bounds(&p, &out).map_err(TestCaseError::fail)?;
+        check_folding_bounds(&p, &out, 1e-9).map_err(TestCaseError::fail)?;
+    }
+}
+
+#[test]
+fn with_zero_margins_the_qp_is_feasible_at_u_equals_zero_in_every_configuration() {
+    for cfg in Configuration::ALL {
+        let p = problem(cfg);
+        assert!(p.is_feasible(&Vector4::zeros(), 0.0), "{cfg}");
+        assert!(!p.margin_relaxed);
+    }
+}
+
+#[test]
+fn an_infeasible_folding_margin_falls_back_to_zero_and_every_output_says_so() {
+    let settings = AllocationSettings {
+        idle_margin: 0.0,
+        folding_margin: 5.0,
+    };
+    let p = AllocationProblem::new(model(), Configuration::Unfolded, &settings).unwrap();
+    let out = ActiveSetAllocator::new(p, QpSettings::default())
+        .unwrap()
+        .allocate(&Vector4::new(6.0, 0.0, 0.0, 0.0));
+    assert!(out.margin_relaxed);
+    check_folding_bounds(&p, &out, 1e-9).unwrap();
+}
+
+#[test]
+fn a_reachable_folding_margin_is_kept_by_every_bound_enforcing_allocator() {
+    let settings = AllocationSettings {
+        idle_margin: 0.2,
+        folding_margin: 0.02,
+    };
+    for cfg in Configuration::ALL {
+        let p = AllocationProblem::new(model(), cfg, &settings).unwrap();
+        assert!(!p.margin_relaxed, "{cfg}");
+        let v = Vector4::new(6.0, 0.3, -0.2, 0.15);
+        for out in [
+            HierarchicalAllocator::new(p).allocate(&v),
+            ActiveSetAllocator::new(p, QpSettings::default())
+                .unwrap()
+                .allocate(&v),
+        ] {
+            check_thrust_bounds(&p, &out).unwrap();
+            check_folding_bounds(&p, &out, 1e-9).unwrap();
+            for i in 0..4 {
+                assert!(
+                    out.thrusts[i].abs() >= 0.2 - 1e-12,
+                    "{cfg}: idle margin {}",
+                    out.thrusts
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn with_four_arms_folded_and_no_active_bound_the_qp_is_the_pseudoinverse() {
+    // sec:contorl: the paper allocates with M_τ⁺ there. The QP's minimiser with no active
+    // bound is the minimum-norm thrusts about u_ref; the pseudoinverse adds the requested
+    // collective along the null vector. With the collective of u_ref = −1 N each (the
+    // paper's fold command) both must coincide, and all four propellers stay reversed.
+    let cfg = Configuration::FourArmsFolded;
+    let p = problem(cfg);
+    let tau = Vector4::new(-4.0, 0.02, -0.03, 0.01);
+    let pinv = PseudoinverseAllocator::new(p).allocate(&tau);
+    assert!(pinv.clipped == 0 && pinv.folding_violated == 0, "{pinv:?}");
+    let settings = QpSettings {
+        reference: Vector4::repeat(-1.0),
+        ..QpSettings::default()
+    };
+    let qp = ActiveSetAllocator::new(p, settings).unwrap().allocate(&tau);
+    assert!(qp.active.is_empty(), "{qp:?}");
+    assert!(
+        (qp.thrusts - pinv.thrusts).amax() < 1e-6,
+        "{} vs {}",
+        qp.thrusts,
+        pinv.thrusts
+    );
+    assert!((qp.achieved - tau).fixed_rows::<3>(1).amax() < 1e-7);
+}
+
+#[test]
+fn a_propeller_pinned_by_equal_bounds_is_handled_without_cycling() {
+    // lower = upper for propeller 1: two opposite, always-active rows (redundant pair).
+    let cfg = Configuration::Unfolded;
+    let mut b = ThrustBounds::for_configuration(cfg, &model().params.propeller, 0.0);
+    b.lower[0] = 2.0;
+    b.upper[0] = 2.0;
+    let p = AllocationProblem::with_bounds(model(), cfg, b, b, 0.0).unwrap();
+    let mut a = ActiveSetAllocator::new(p, QpSettings::default()).unwrap();
+    for v in [
+        Vector4::new(6.1, 0.0, 0.0, 0.0),
+        Vector4::new(9.0, 0.4, -0.3, 0.05),
+        Vector4::zeros(),
+    ] {
+        let out = a.allocate(&v);
+        assert!(!out.iteration_limit, "{out:?}");
+        assert_eq!(out.thrusts[0], 2.0);
+        check_folding_bounds(&p, &out, 1e-9).unwrap();
+    }
+}
+
+#[test]
+fn at_the_iteration_limit_the_output_is_still_feasible_and_flagged() {
+    let p = problem(Configuration::Unfolded);
+    let settings = QpSettings {
+        max_iterations: 1,
+        ..QpSettings::default()
+    };
+    let mut a = ActiveSetAllocator::new(p, settings).unwrap();
+    let out = a.allocate(&Vector4::new(40.0, 2.0, -2.0, 0.5));
+    assert!(out.iteration_limit);
+    assert_eq!(out.iterations, 1);
+    check_thrust_bounds(&p, &out).unwrap();
+    check_folding_bounds(&p, &out, 1e-9).unwrap();
+}
+
+#[test]
+fn warm_start_confirms_an_unchanged_active_set_in_one_iteration() {
+    let p = problem(Configuration::Unfolded);
+    let mut a = ActiveSetAllocator::new(p, QpSettings::default()).unwrap();
+    // Saturating yaw: a folding bound becomes active.
+    let v = Vector4::new(6.12, 0.0, 0.0, 0.1);
+    let first = a.allocate(&v);
+    assert!(!first.active.is_empty());
+    // Arms 1 and 3 bind together (the request is symmetric).
+    assert_eq!(first.active, a.working_set());
+    assert_eq!(a.working_set().len(), 2);
+    // More thrust keeps the same active set: one solve confirms it.
+    let again = a.allocate(&(v + Vector4::new(0.01, 0.0, 0.0, 0.0)));
+    assert_eq!(again.iterations, 1, "{again:?}");
+    // A little roll releases one arm: one drop, two solves.
+    let rolled = a.allocate(&(v + Vector4::new(0.01, 0.001, 0.0, 0.0)));
+    assert_eq!(rolled.iterations, 2, "{rolled:?}");
+    assert_eq!(a.working_set().len(), 1);
+}
