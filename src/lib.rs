@@ -1,6 +1,10 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
+// Index loops mirror the matrix notation of the paper (rows k, thrusts i); keep them.
+#![allow(clippy::needless_range_loop)]
+// `!(x > tiny)` is deliberate: it is also true for NaN, which must take the safe branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod allocation;
 #[cfg(feature = "std")]

@@ -162,9 +162,27 @@ impl<T: Real> HierarchicalAllocator<T> {
     }
 
     fn finish(&self, request: &Vector4<T>, u: &Vector4<T>) -> Allocation<T> {
-        // Rounding can leave u a few ulps outside the box: the thrust bounds hold exactly.
-        self.problem
-            .finish(request, self.problem.bounds.clamp(u), 0)
+        let p = &self.problem;
+        // Rounding (in f32 mostly) can leave the chosen point slightly outside a bound. Pull
+        // it toward the safe point, which is feasible, just far enough: a 1-D reduction whose
+        // accuracy does not depend on the polygon's.
+        let u = p.bounds.clamp(u);
+        let tol = T::default_epsilon() * c(16.0) * (T::one() + u.amax());
+        let u = if p.is_feasible(&u, tol) {
+            u
+        } else {
+            let d = u - p.safe_thrusts;
+            let t = feasible_interval(
+                &p.bounds,
+                Some(&p.folding),
+                p.folding_margin,
+                &p.safe_thrusts,
+                &d,
+            )
+            .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
+            p.bounds.clamp(&(p.safe_thrusts + d * t))
+        };
+        p.finish(request, u, 0)
     }
 }
 

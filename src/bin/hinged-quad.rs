@@ -3,9 +3,18 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use std::io::{BufRead, Write};
+
+use clap::{Parser, Subcommand, ValueEnum};
+use hinged_quad::allocation::{
+    ActiveSetAllocator, Allocation, AllocationProblem, AllocationSettings, Allocator,
+    ClarabelAllocator, HierarchicalAllocator, PseudoinverseAllocator, QpSettings,
+};
 use hinged_quad::analysis::{analyze, plot::feasible_sets_svg};
+use hinged_quad::scalar::{to_f64, Real};
 use hinged_quad::vehicle_file::{load_vehicle, Vehicle};
+use hinged_quad::{Configuration, VehicleModel};
+use nalgebra::Vector4;
 
 #[derive(Parser)]
 #[command(
@@ -32,12 +41,82 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Allocate thrusts for requests read as JSON lines on stdin
+    /// (`{"f_sigma": N, "tau": [x, y, z]}`), one JSON line out per request.
+    Allocate {
+        /// The allocator.
+        #[arg(long, value_enum)]
+        method: Method,
+        /// The configuration.
+        #[arg(long, value_parser = parse_configuration)]
+        configuration: Configuration,
+        /// Vehicle file (TOML); default: the embedded experimental vehicle.
+        #[arg(long)]
+        vehicle: Option<PathBuf>,
+        /// QP priority weights s_f,s_x,s_y,s_z (default 1,40,40,10).
+        #[arg(long, value_parser = parse_weights)]
+        weights: Option<[f64; 4]>,
+        /// QP regularisation λ > 0 (default 1e-9; 1e-4 with four arms folded).
+        #[arg(long)]
+        regularization: Option<f64>,
+        /// Folding margin δ ≥ 0, N m: every hinge holds at least this torque (default 0).
+        #[arg(long, default_value_t = 0.0)]
+        margin: f64,
+        /// Idle margin ≥ 0, N: no propeller comes closer than this to zero thrust.
+        #[arg(long, default_value_t = 0.0)]
+        idle_margin: f64,
+        /// Compute in single precision (the flight controller's arithmetic).
+        #[arg(long)]
+        f32: bool,
+    },
+}
+
+/// Allocation methods of `allocate`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Method {
+    /// Pseudoinverse with clipping.
+    Pinv,
+    /// The paper's hierarchical clamp, generalised.
+    Hierarchical,
+    /// The QP solved by Clarabel (f64 only).
+    QpClarabel,
+    /// The QP solved by the no_std active-set solver.
+    QpActiveSet,
+}
+
+fn parse_configuration(s: &str) -> Result<Configuration, String> {
+    Configuration::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Configuration::ALL.iter().map(|c| c.name()).collect();
+        format!(
+            "unknown configuration {s:?}; expected one of {}",
+            names.join(", ")
+        )
+    })
+}
+
+fn parse_weights(s: &str) -> Result<[f64; 4], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 4 {
+        return Err(format!(
+            "expected four comma-separated weights s_f,s_x,s_y,s_z, got {s:?}"
+        ));
+    }
+    let mut w = [0.0; 4];
+    for (k, p) in parts.iter().enumerate() {
+        w[k] = p
+            .trim()
+            .parse()
+            .map_err(|_| format!("weight {} = {p:?} is not a number", k + 1))?;
+    }
+    Ok(w)
 }
 
 /// Exit code for a vehicle file that cannot be used.
 const EXIT_BAD_VEHICLE: u8 = 2;
 /// Exit code for an output that cannot be written.
 const EXIT_IO: u8 = 1;
+/// Exit code of `allocate` when some input line was malformed (every other line answered).
+const EXIT_MALFORMED_LINE: u8 = 3;
 
 fn vehicle(path: Option<&PathBuf>) -> Result<Vehicle, ExitCode> {
     match path {
@@ -90,6 +169,180 @@ fn run(cli: Cli) -> Result<(), ExitCode> {
             }
             Ok(())
         }
+        Command::Allocate {
+            method,
+            configuration,
+            vehicle: path,
+            weights,
+            regularization,
+            margin,
+            idle_margin,
+            f32,
+        } => {
+            let v = vehicle(path.as_ref())?;
+            let o = AllocateOptions {
+                method,
+                configuration,
+                weights,
+                regularization,
+                margin,
+                idle_margin,
+            };
+            allocate_command(&v, &o, f32)
+        }
+    }
+}
+
+/// One request line: `{"f_sigma": N, "tau": [x, y, z]}`.
+fn parse_request(line: &str) -> Result<Vector4<f64>, String> {
+    let v: serde_json::Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
+    let obj = v
+        .as_object()
+        .ok_or("expected an object {\"f_sigma\": .., \"tau\": [x, y, z]}")?;
+    for key in obj.keys() {
+        if key != "f_sigma" && key != "tau" {
+            return Err(format!("unknown field {key:?}"));
+        }
+    }
+    let f = obj.get("f_sigma").ok_or("missing field \"f_sigma\"")?;
+    let f = f
+        .as_f64()
+        .ok_or_else(|| format!("f_sigma = {f}: not a number"))?;
+    let tau = obj.get("tau").ok_or("missing field \"tau\"")?;
+    let tau = tau
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| format!("tau = {tau}: expected [x, y, z]"))?;
+    let mut out = Vector4::new(f, 0.0, 0.0, 0.0);
+    for k in 0..3 {
+        out[k + 1] = tau[k]
+            .as_f64()
+            .ok_or_else(|| format!("tau[{k}] = {}: not a number", tau[k]))?;
+    }
+    Ok(out)
+}
+
+fn answer<T: Real>(a: &Allocation<T>) -> serde_json::Value {
+    let v = |x: &Vector4<T>| (0..4).map(|k| to_f64(x[k])).collect::<Vec<f64>>();
+    serde_json::json!({
+        "thrusts": v(&a.thrusts),
+        "achieved": v(&a.achieved),
+        "status": a.status.label(),
+        "iterations": a.iterations,
+        "active": a.active.iter().map(hinged_quad::allocation::ConstraintSet::name).collect::<Vec<_>>(),
+        "margin_relaxed": a.margin_relaxed,
+        "folding_violated": a.folding_violated,
+        "clipped": a.clipped,
+    })
+}
+
+/// Answers every stdin line; returns whether every line was well formed.
+fn serve<T: Real>(alloc: &mut dyn Allocator<T>) -> Result<bool, ExitCode> {
+    let stdin = std::io::stdin();
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    let mut all_ok = true;
+    for (n, line) in stdin.lock().lines().enumerate() {
+        let line = line.map_err(|e| {
+            eprintln!("error: reading stdin: {e}");
+            ExitCode::from(EXIT_IO)
+        })?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let reply = match parse_request(&line) {
+            Ok(v) => answer(&alloc.allocate(&v.map(|x| hinged_quad::scalar::c::<T>(x)))),
+            Err(e) => {
+                all_ok = false;
+                serde_json::json!({ "error": format!("line {}: {e}", n + 1), "line": n + 1 })
+            }
+        };
+        writeln!(out, "{reply}").map_err(|_| ExitCode::from(EXIT_IO))?;
+    }
+    out.flush().map_err(|_| ExitCode::from(EXIT_IO))?;
+    Ok(all_ok)
+}
+
+struct AllocateOptions {
+    method: Method,
+    configuration: Configuration,
+    weights: Option<[f64; 4]>,
+    regularization: Option<f64>,
+    margin: f64,
+    idle_margin: f64,
+}
+
+fn build_and_serve<T: Real>(
+    model: &VehicleModel<T>,
+    o: &AllocateOptions,
+) -> Result<bool, ExitCode> {
+    let misuse = |e: hinged_quad::allocation::AllocationError| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_BAD_VEHICLE)
+    };
+    let settings = AllocationSettings {
+        idle_margin: hinged_quad::scalar::c::<T>(o.idle_margin),
+        folding_margin: hinged_quad::scalar::c::<T>(o.margin),
+    };
+    let problem = AllocationProblem::new(model, o.configuration, &settings).map_err(misuse)?;
+    if problem.margin_relaxed {
+        eprintln!(
+            "warning: the margins cannot be met at zero torque in {}; relaxed to 0",
+            o.configuration
+        );
+    }
+    let mut qp = QpSettings::<T>::recommended(o.configuration);
+    if let Some(w) = o.weights {
+        qp.weights = Vector4::from(w).map(|x| hinged_quad::scalar::c::<T>(x));
+    }
+    if let Some(l) = o.regularization {
+        qp.regularization = hinged_quad::scalar::c::<T>(l);
+    }
+    match o.method {
+        Method::Pinv => serve(&mut PseudoinverseAllocator::new(problem)),
+        Method::Hierarchical => serve(&mut HierarchicalAllocator::new(problem)),
+        Method::QpActiveSet => serve(&mut ActiveSetAllocator::new(problem, qp).map_err(misuse)?),
+        Method::QpClarabel => unreachable!("handled by the f64 path"),
+    }
+}
+
+fn allocate_command(v: &Vehicle, o: &AllocateOptions, single: bool) -> Result<(), ExitCode> {
+    let bad = |e: hinged_quad::ModelError| {
+        eprintln!("error: invalid vehicle: {e}");
+        ExitCode::from(EXIT_BAD_VEHICLE)
+    };
+    let ok = if o.method == Method::QpClarabel {
+        if single {
+            eprintln!("error: --f32 is not available with qp-clarabel (Clarabel computes in f64)");
+            return Err(ExitCode::from(EXIT_BAD_VEHICLE));
+        }
+        let model = v.model().map_err(bad)?;
+        let settings = AllocationSettings {
+            idle_margin: o.idle_margin,
+            folding_margin: o.margin,
+        };
+        let misuse = |e: hinged_quad::allocation::AllocationError| {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_BAD_VEHICLE)
+        };
+        let problem = AllocationProblem::new(&model, o.configuration, &settings).map_err(misuse)?;
+        let mut qp = QpSettings::recommended(o.configuration);
+        if let Some(w) = o.weights {
+            qp.weights = Vector4::from(w);
+        }
+        if let Some(l) = o.regularization {
+            qp.regularization = l;
+        }
+        serve(&mut ClarabelAllocator::new(problem, qp).map_err(misuse)?)?
+    } else if single {
+        let model = VehicleModel::<f32>::new(v.params.cast()).map_err(bad)?;
+        build_and_serve(&model, o)?
+    } else {
+        build_and_serve(&v.model().map_err(bad)?, o)?
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(ExitCode::from(EXIT_MALFORMED_LINE))
     }
 }
 

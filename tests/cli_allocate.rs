@@ -1,0 +1,182 @@
+//! `hinged-quad allocate`: JSON lines in, one JSON line out per request, in order.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use serde_json::Value;
+
+fn allocate(args: &[&str], input: &str) -> (Option<i32>, Vec<Value>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hinged-quad"))
+        .arg("allocate")
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let lines = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("every output line is JSON"))
+        .collect();
+    (
+        out.status.code(),
+        lines,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const REQUESTS: &str = "{\"f_sigma\": 6.12, \"tau\": [0.0, 0.0, 0.0]}\n{\"f_sigma\": 6.12, \"tau\": [0.0, 0.0, 0.2]}\n";
+
+#[test]
+fn every_method_answers_every_line_in_order() {
+    for method in ["pinv", "hierarchical", "qp-clarabel", "qp-active-set"] {
+        let (code, lines, err) = allocate(
+            &["--method", method, "--configuration", "unfolded"],
+            REQUESTS,
+        );
+        assert_eq!(code, Some(0), "{method}: {err}");
+        assert_eq!(lines.len(), 2, "{method}");
+        assert_eq!(lines[0]["status"], "exact", "{method}: {}", lines[0]);
+        let u: Vec<f64> = lines[0]["thrusts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        for x in &u {
+            assert!(
+                (x - 6.12 / 4.0).abs() < 1e-6,
+                "{method}: hover thrusts {u:?}"
+            );
+        }
+        assert_eq!(lines[0]["achieved"].as_array().unwrap().len(), 4);
+        assert!(lines[0]["iterations"].as_u64().is_some());
+        // 0.2 N m of yaw at hover is beyond the folding bounds (0.0675 N m).
+        let status = lines[1]["status"].as_str().unwrap();
+        if method == "pinv" {
+            assert_ne!(
+                lines[1]["folding_violated"], 0,
+                "{method}: pinv does not enforce folding bounds"
+            );
+        } else {
+            assert!(
+                status.starts_with("reduced(") && status.contains("tau_z"),
+                "{method}: {status}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_malformed_line_gets_an_error_naming_its_line_and_the_run_goes_on() {
+    let input = "{\"f_sigma\": 6.12, \"tau\": [0, 0, 0]}\nnot json\n{\"f_sigma\": 6.12, \"tau\": [0, 0]}\n{\"f_sigma\": 6.12, \"tau\": [0, 0, 0.01]}\n";
+    let (code, lines, _) = allocate(
+        &[
+            "--method",
+            "qp-active-set",
+            "--configuration",
+            "two_arms_folded_24",
+        ],
+        input,
+    );
+    assert_eq!(code, Some(3));
+    assert_eq!(lines.len(), 4);
+    assert!(
+        lines[1]["error"].as_str().unwrap().starts_with("line 2:"),
+        "{}",
+        lines[1]
+    );
+    assert!(
+        lines[2]["error"].as_str().unwrap().contains("tau"),
+        "{}",
+        lines[2]
+    );
+    assert_eq!(lines[2]["line"], 3);
+    assert!(lines[3]["thrusts"].is_array());
+}
+
+#[test]
+fn f32_and_options_are_accepted() {
+    let (code, lines, err) = allocate(
+        &[
+            "--method",
+            "qp-active-set",
+            "--configuration",
+            "four_arms_folded",
+            "--f32",
+            "--weights",
+            "1,40,40,10",
+            "--regularization",
+            "1e-4",
+            "--margin",
+            "0.001",
+        ],
+        "{\"f_sigma\": 0, \"tau\": [0.01, 0.0, 0.0]}\n",
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let u: Vec<f64> = lines[0]["thrusts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        u.iter().all(|x| *x <= 0.0),
+        "folded propellers stay reversed: {u:?}"
+    );
+}
+
+#[test]
+fn misuse_is_an_error_with_exit_code_2() {
+    let (code, _, err) = allocate(
+        &[
+            "--method",
+            "qp-clarabel",
+            "--configuration",
+            "unfolded",
+            "--f32",
+        ],
+        "",
+    );
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--f32"), "{err}");
+    let (code, _, err) = allocate(
+        &[
+            "--method",
+            "qp-active-set",
+            "--configuration",
+            "unfolded",
+            "--weights",
+            "1,2,3",
+        ],
+        "",
+    );
+    assert_eq!(code, Some(2));
+    assert!(err.contains("four"), "{err}");
+    let (code, _, err) = allocate(
+        &["--method", "qp-active-set", "--configuration", "folded"],
+        "",
+    );
+    assert_eq!(code, Some(2));
+    assert!(err.contains("unknown configuration"), "{err}");
+    let (code, _, err) = allocate(
+        &[
+            "--method",
+            "qp-active-set",
+            "--configuration",
+            "unfolded",
+            "--regularization=-1",
+        ],
+        "",
+    );
+    assert_eq!(code, Some(2));
+    assert!(err.contains("regularization"), "{err}");
+}
