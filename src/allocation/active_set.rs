@@ -77,6 +77,9 @@ pub struct ActiveSetAllocator<T> {
     objective: QpObjective<T>,
     /// `H_w⁻¹`.
     hessian_inverse: Matrix4<T>,
+    /// Solve equality-constrained steps through the Schur complement (`H_w` well
+    /// conditioned) rather than the full KKT matrix.
+    use_schur: bool,
     /// `B⁻¹`, thrusts to coordinates.
     basis_inverse: Matrix4<T>,
     /// Coordinates of the safe point (cold start).
@@ -110,6 +113,10 @@ impl<T: Real> ActiveSetAllocator<T> {
                 field: "regularization",
                 value: 0.0,
             })?;
+        // cond(H_w) from its diagonal extremes after Cholesky succeeded: cheap and enough to
+        // tell the well-conditioned configurations (H_w ≈ S²) from four arms folded (λ only).
+        let diag = objective.hessian_in_coordinates.diagonal();
+        let use_schur = diag.max() < diag.min() * c(1e5);
         let basis_inverse = problem
             .basis
             .try_inverse()
@@ -134,6 +141,7 @@ impl<T: Real> ActiveSetAllocator<T> {
             settings,
             objective,
             hessian_inverse,
+            use_schur,
             basis_inverse,
             safe_w,
             w: safe_w,
@@ -179,6 +187,9 @@ impl<T: Real> ActiveSetAllocator<T> {
         if ws.len == 0 {
             return Some((-(self.hessian_inverse * q), [T::zero(); 4]));
         }
+        if self.use_schur {
+            return self.solve_eqp_schur(q, ws);
+        }
         let n = 4 + ws.len;
         let mut a = [[T::zero(); 8]; 8];
         let mut rhs = [T::zero(); 8];
@@ -202,6 +213,60 @@ impl<T: Real> ActiveSetAllocator<T> {
         let mut mu = [T::zero(); 4];
         mu[..ws.len].copy_from_slice(&rhs[4..n]);
         Some((w, mu))
+    }
+
+    /// The same through the Schur complement `S = A_W H⁻¹ A_Wᵀ` (`k × k`, Cholesky) with the
+    /// precomputed `H⁻¹`, plus one step of iterative refinement on the full KKT residual. Used
+    /// where `H_w` is well conditioned (every configuration with invertible `M`, where
+    /// `H_w ≈ S²`): a fraction of the cost of factorising the KKT matrix.
+    fn solve_eqp_schur(&self, q: &Vector4<T>, ws: &WorkingSet) -> Option<(Vector4<T>, [T; 4])> {
+        let k = ws.len;
+        let hinv = &self.hessian_inverse;
+        let h = &self.objective.hessian_in_coordinates;
+        let rows: [RowVector4<T>; 4] = core::array::from_fn(|r| {
+            if r < k {
+                self.rows[ws.idx[r] as usize]
+            } else {
+                RowVector4::zeros()
+            }
+        });
+        let y: [Vector4<T>; 4] = core::array::from_fn(|r| hinv * rows[r].transpose());
+        let mut s = [[T::zero(); 4]; 4];
+        for i in 0..k {
+            for j in 0..k {
+                s[i][j] = (rows[i] * y[j])[0];
+            }
+        }
+        let chol = cholesky4(&s, k)?;
+        let hq = hinv * q;
+        let mut mu = [T::zero(); 4];
+        for i in 0..k {
+            mu[i] = self.rhs[ws.idx[i] as usize] + (rows[i] * hq)[0];
+        }
+        let mu = chol_solve4(&chol, &mu, k);
+        let mut w = -hq;
+        for i in 0..k {
+            w += y[i] * mu[i];
+        }
+        // One refinement step: r1 = −q − (H w − Aᵀ μ), r2 = b − A w.
+        let mut r1 = -q - h * w;
+        for i in 0..k {
+            r1 += rows[i].transpose() * mu[i];
+        }
+        let hr1 = hinv * r1;
+        let mut dmu = [T::zero(); 4];
+        for i in 0..k {
+            let r2 = self.rhs[ws.idx[i] as usize] - (rows[i] * w)[0];
+            dmu[i] = r2 - (rows[i] * hr1)[0];
+        }
+        let dmu = chol_solve4(&chol, &dmu, k);
+        let mut dw = hr1;
+        for i in 0..k {
+            dw += y[i] * dmu[i];
+        }
+        let w = w + dw;
+        let mu: [T; 4] = core::array::from_fn(|i| mu[i] + dmu[i]);
+        (w.iter().chain(mu.iter()).all(|v| v.is_finite())).then_some((w, mu))
     }
 
     /// Multipliers of the working set in constraint order (thrust-space scaling).
@@ -321,6 +386,51 @@ impl<T: Real> ActiveSetAllocator<T> {
         self.working = ws;
         (w, iterations, true)
     }
+}
+
+/// Cholesky factor of the leading `k × k` block of a symmetric positive definite matrix;
+/// `None` if a pivot is not positive (a dependent working set).
+fn cholesky4<T: Real>(s: &[[T; 4]; 4], k: usize) -> Option<[[T; 4]; 4]> {
+    let scale = (0..k).fold(T::zero(), |m, i| m.max(s[i][i].abs()));
+    let tiny = scale * T::default_epsilon() * T::default_epsilon();
+    let mut l = [[T::zero(); 4]; 4];
+    for i in 0..k {
+        for j in 0..=i {
+            let mut sum = s[i][j];
+            for p in 0..j {
+                sum -= l[i][p] * l[j][p];
+            }
+            if i == j {
+                if !(sum > tiny) {
+                    return None;
+                }
+                l[i][i] = sum.sqrt();
+            } else {
+                l[i][j] = sum / l[j][j];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// Solves `L Lᵀ x = b` for the leading `k` entries.
+fn chol_solve4<T: Real>(l: &[[T; 4]; 4], b: &[T; 4], k: usize) -> [T; 4] {
+    let mut x = [T::zero(); 4];
+    for i in 0..k {
+        let mut s = b[i];
+        for p in 0..i {
+            s -= l[i][p] * x[p];
+        }
+        x[i] = s / l[i][i];
+    }
+    for i in (0..k).rev() {
+        let mut s = x[i];
+        for p in i + 1..k {
+            s -= l[p][i] * x[p];
+        }
+        x[i] = s / l[i][i];
+    }
+    x
 }
 
 /// LU factorisation with partial pivoting of the leading `n × n` block, in place; `None` if a
