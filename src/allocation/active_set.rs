@@ -8,9 +8,14 @@
 //!    constraints: the previous call's solution and working set (warm start: the constraints
 //!    do not change between calls, so the previous solution is feasible), or the problem's
 //!    zero-torque safe point with `W = ∅` on the first call.
-//! 2. Solve the equality-constrained QP on `W` through its KKT system
-//!    `[H_w −A_Wᵀ; A_W 0] [w*; μ] = [−q_w; b_W]` (Gaussian elimination with partial
-//!    pivoting, at most 8×8; the unconstrained case uses the precomputed `H_w⁻¹`).
+//! 2. Solve the equality-constrained QP on `W`. Where `M` is invertible, `H_w ≈ S²` is well
+//!    conditioned: the solver works in coordinates scaled to a unit-diagonal Hessian
+//!    (`z = D⁻¹ w`) and solves through the Schur complement `A_W H⁻¹ A_Wᵀ` (Cholesky, at most
+//!    4×4) with the precomputed `H⁻¹`. With four arms folded, where `λ` alone curves the
+//!    collective direction, it factorises the KKT system
+//!    `[H −A_Wᵀ; A_W 0] [z*; μ] = [−q; b_W]` instead (Gaussian elimination with partial
+//!    pivoting, at most 8×8). Both take one step of iterative refinement. Constraint rows are
+//!    scaled to unit length, so slacks and tolerances are distances.
 //! 3. If `w* = w`: stop if every `μ ≥ 0` (optimal), else drop the most negative multiplier's
 //!    constraint. Otherwise step toward `w*` until the first blocking constraint, and add it.
 //!    A blocking constraint is never in the span of `W` (its normal has `a·p < 0` while
@@ -75,8 +80,12 @@ pub struct ActiveSetAllocator<T> {
     problem: AllocationProblem<T>,
     settings: QpSettings<T>,
     objective: QpObjective<T>,
-    /// `H_w⁻¹`.
+    /// `H = D H_w D`, the Hessian in the solver's scaled coordinates `z = D⁻¹ w`.
+    hessian: Matrix4<T>,
+    /// `H⁻¹`.
     hessian_inverse: Matrix4<T>,
+    /// `D` (diagonal): `w = D z`.
+    scaling: Vector4<T>,
     /// Solve equality-constrained steps through the Schur complement (`H_w` well
     /// conditioned) rather than the full KKT matrix.
     use_schur: bool,
@@ -105,27 +114,37 @@ impl<T: Real> ActiveSetAllocator<T> {
     ) -> Result<Self, AllocationError> {
         settings.validate()?;
         let objective = QpObjective::new(&problem, &settings);
-        let hessian_inverse = objective
-            .hessian_in_coordinates
-            .cholesky()
-            .map(|ch| ch.inverse())
-            .ok_or(AllocationError::SettingOutOfRange {
+        let h_w = objective.hessian_in_coordinates;
+        // cond(H_w) from its diagonal extremes: enough to tell the configurations with
+        // invertible M (H_w ≈ S², well conditioned) from four arms folded (λ alone on the
+        // collective direction).
+        let diag = h_w.diagonal();
+        let use_schur = diag.min() > T::zero() && diag.max() < diag.min() * c(1e5);
+        // Where it is well conditioned, scale the coordinates to a unit-diagonal Hessian
+        // (z = D⁻¹ w): the Schur complement is then accurate in f32 too.
+        let scaling = if use_schur {
+            diag.map(|d| T::one() / d.sqrt())
+        } else {
+            Vector4::repeat(T::one())
+        };
+        let d = Matrix4::from_diagonal(&scaling);
+        let hessian = d * h_w * d;
+        let hessian_inverse = hessian.cholesky().map(|ch| ch.inverse()).ok_or(
+            AllocationError::SettingOutOfRange {
                 field: "regularization",
                 value: 0.0,
-            })?;
-        // cond(H_w) from its diagonal extremes after Cholesky succeeded: cheap and enough to
-        // tell the well-conditioned configurations (H_w ≈ S²) from four arms folded (λ only).
-        let diag = objective.hessian_in_coordinates.diagonal();
-        let use_schur = diag.max() < diag.min() * c(1e5);
+            },
+        )?;
         let basis_inverse = problem
             .basis
             .try_inverse()
             .ok_or(AllocationError::DegenerateMixer(problem.configuration))?;
-        let safe_w = basis_inverse * problem.safe_thrusts;
+        let safe_w = (basis_inverse * problem.safe_thrusts).component_div(&scaling);
         let mut rows = problem.rows_in_coordinates;
         let mut rhs = problem.rhs;
         let mut row_norm = [T::one(); 12];
         for k in 0..12 {
+            rows[k] = rows[k] * d;
             let n = rows[k].norm();
             if n > T::zero() {
                 row_norm[k] = n;
@@ -140,7 +159,9 @@ impl<T: Real> ActiveSetAllocator<T> {
             problem,
             settings,
             objective,
+            hessian,
             hessian_inverse,
+            scaling,
             use_schur,
             basis_inverse,
             safe_w,
@@ -193,7 +214,7 @@ impl<T: Real> ActiveSetAllocator<T> {
         let n = 4 + ws.len;
         let mut a = [[T::zero(); 8]; 8];
         let mut rhs = [T::zero(); 8];
-        let h = &self.objective.hessian_in_coordinates;
+        let h = &self.hessian;
         for i in 0..4 {
             for j in 0..4 {
                 a[i][j] = h[(i, j)];
@@ -222,7 +243,7 @@ impl<T: Real> ActiveSetAllocator<T> {
     fn solve_eqp_schur(&self, q: &Vector4<T>, ws: &WorkingSet) -> Option<(Vector4<T>, [T; 4])> {
         let k = ws.len;
         let hinv = &self.hessian_inverse;
-        let h = &self.objective.hessian_in_coordinates;
+        let h = &self.hessian;
         let rows: [RowVector4<T>; 4] = core::array::from_fn(|r| {
             if r < k {
                 self.rows[ws.idx[r] as usize]
@@ -524,9 +545,15 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
             self.multipliers = [T::zero(); 12];
             return self.problem.non_finite();
         }
-        let q = self.objective.linear_term(request);
+        let q = self
+            .objective
+            .linear_term(request)
+            .component_mul(&self.scaling);
         let (w, iterations, limit) = self.iterate(&q);
-        let u = self.problem.bounds.clamp(&(self.problem.basis * w));
+        let u = self
+            .problem
+            .bounds
+            .clamp(&(self.problem.basis * w.component_mul(&self.scaling)));
         let mut out = self.problem.finish(request, u, iterations);
         out.iteration_limit = limit;
         out
