@@ -144,7 +144,7 @@ impl<T: Real> ActiveSetAllocator<T> {
         let mut rhs = problem.rhs;
         let mut row_norm = [T::one(); 12];
         for k in 0..12 {
-            rows[k] = rows[k] * d;
+            rows[k] *= d;
             let n = rows[k].norm();
             if n > T::zero() {
                 row_norm[k] = n;
