@@ -100,8 +100,12 @@ pub struct ActiveSetAllocator<T> {
     multipliers: [T; 12],
     /// Constraint rows in coordinates, scaled to unit length (`a_k B / σ_k`).
     rows: [RowVector4<T>; 12],
-    /// Right-hand sides scaled alike (`b_k / σ_k`).
+    /// Right-hand sides scaled alike (`b_k / σ_k`), relaxed by `ε_k` for the iteration.
     rhs: [T; 12],
+    /// The exact scaled right-hand sides.
+    rhs_exact: [T; 12],
+    /// The largest relaxation `ε_12`.
+    relax_max: T,
     /// `σ_k = ‖a_k B‖`.
     row_norm: [T; 12],
 }
@@ -152,9 +156,18 @@ impl<T: Real> ActiveSetAllocator<T> {
                 rhs[k] /= n;
             }
         }
+        // Relax constraint k by ε_k = 32 (k + 1) ε (a distance: rows are unit vectors):
+        // distinct, and far below any tolerance (≤ 9·10⁻¹⁴ in f64, 5·10⁻⁵ in f32). Degenerate
+        // vertices such as u = 0, where eight constraints meet, become nearby simple vertices,
+        // so the iteration cannot stall on ties.
+        let rhs_exact = rhs;
+        let relax = T::default_epsilon() * c(32.0);
+        let rhs: [T; 12] = core::array::from_fn(|k| rhs_exact[k] - relax * c((k + 1) as f64));
         Ok(ActiveSetAllocator {
             rows,
             rhs,
+            rhs_exact,
+            relax_max: relax * c(12.0),
             row_norm,
             problem,
             settings,
@@ -204,12 +217,17 @@ impl<T: Real> ActiveSetAllocator<T> {
 
     /// Minimiser on the working set and its multipliers (`None` if the KKT system is
     /// numerically singular).
-    fn solve_eqp(&self, q: &Vector4<T>, ws: &WorkingSet) -> Option<(Vector4<T>, [T; 4])> {
+    fn solve_eqp(
+        &self,
+        q: &Vector4<T>,
+        ws: &WorkingSet,
+        b: &[T; 12],
+    ) -> Option<(Vector4<T>, [T; 4])> {
         if ws.len == 0 {
             return Some((-(self.hessian_inverse * q), [T::zero(); 4]));
         }
         if self.use_schur {
-            return self.solve_eqp_schur(q, ws);
+            return self.solve_eqp_schur(q, ws, b);
         }
         let n = 4 + ws.len;
         let mut a = [[T::zero(); 8]; 8];
@@ -227,7 +245,7 @@ impl<T: Real> ActiveSetAllocator<T> {
                 a[4 + r][j] = row[j];
                 a[j][4 + r] = -row[j];
             }
-            rhs[4 + r] = self.rhs[*k as usize];
+            rhs[4 + r] = b[*k as usize];
         }
         solve_refined(&a, &mut rhs, n)?;
         let w = Vector4::new(rhs[0], rhs[1], rhs[2], rhs[3]);
@@ -240,7 +258,12 @@ impl<T: Real> ActiveSetAllocator<T> {
     /// precomputed `H⁻¹`, plus one step of iterative refinement on the full KKT residual. Used
     /// where `H_w` is well conditioned (every configuration with invertible `M`, where
     /// `H_w ≈ S²`): a fraction of the cost of factorising the KKT matrix.
-    fn solve_eqp_schur(&self, q: &Vector4<T>, ws: &WorkingSet) -> Option<(Vector4<T>, [T; 4])> {
+    fn solve_eqp_schur(
+        &self,
+        q: &Vector4<T>,
+        ws: &WorkingSet,
+        b: &[T; 12],
+    ) -> Option<(Vector4<T>, [T; 4])> {
         let k = ws.len;
         let hinv = &self.hessian_inverse;
         let h = &self.hessian;
@@ -262,7 +285,7 @@ impl<T: Real> ActiveSetAllocator<T> {
         let hq = hinv * q;
         let mut mu = [T::zero(); 4];
         for i in 0..k {
-            mu[i] = self.rhs[ws.idx[i] as usize] + (rows[i] * hq)[0];
+            mu[i] = b[ws.idx[i] as usize] + (rows[i] * hq)[0];
         }
         let mu = chol_solve4(&chol, &mu, k);
         let mut w = -hq;
@@ -277,7 +300,7 @@ impl<T: Real> ActiveSetAllocator<T> {
         let hr1 = hinv * r1;
         let mut dmu = [T::zero(); 4];
         for i in 0..k {
-            let r2 = self.rhs[ws.idx[i] as usize] - (rows[i] * w)[0];
+            let r2 = b[ws.idx[i] as usize] - (rows[i] * w)[0];
             dmu[i] = r2 - (rows[i] * hr1)[0];
         }
         let dmu = chol_solve4(&chol, &dmu, k);
@@ -288,6 +311,34 @@ impl<T: Real> ActiveSetAllocator<T> {
         let w = w + dw;
         let mu: [T; 4] = core::array::from_fn(|i| mu[i] + dmu[i]);
         (w.iter().chain(mu.iter()).all(|v| v.is_finite())).then_some((w, mu))
+    }
+
+    /// The iteration runs on constraints relaxed by tiny, distinct amounts (see
+    /// [`ActiveSetAllocator::new`]), which breaks the ties of degenerate vertices. At the end
+    /// the working set's equality-constrained QP is solved once more with the exact right-hand
+    /// sides; that point is returned if it is feasible (to the largest relaxation) and its
+    /// multipliers are non-negative (the usual case), otherwise the relaxed solution. Either
+    /// breaks a bound by at most the largest relaxation, below 10⁻¹³ in f64. The warm start
+    /// keeps the relaxed point.
+    fn polish(
+        &mut self,
+        q: &Vector4<T>,
+        ws: &WorkingSet,
+        w: &Vector4<T>,
+        feas_tol: T,
+        mu_tol: T,
+    ) -> Vector4<T> {
+        if let Some((z, mu)) = self.solve_eqp(q, ws, &self.rhs_exact) {
+            // At a degenerate vertex the exact point may break a constraint outside W by the
+            // difference of two relaxations: allow what the relaxed solution allows anyway.
+            let tol = feas_tol + self.relax_max;
+            let feasible = (0..12).all(|k| (self.rows[k] * z)[0] - self.rhs_exact[k] >= -tol);
+            if feasible && mu[..ws.len].iter().all(|m| *m >= -mu_tol) {
+                self.store_multipliers(ws, &mu);
+                return z;
+            }
+        }
+        *w
     }
 
     /// Multipliers of the working set in constraint order (thrust-space scaling).
@@ -333,7 +384,7 @@ impl<T: Real> ActiveSetAllocator<T> {
                 degenerate = false;
             }
             iterations += 1;
-            let Some((target, mu)) = self.solve_eqp(q, &ws) else {
+            let Some((target, mu)) = self.solve_eqp(q, &ws, &self.rhs) else {
                 // Numerically dependent working set: drop the newest row and retry.
                 ws.remove_at(ws.len.saturating_sub(1));
                 continue;
@@ -397,7 +448,7 @@ impl<T: Real> ActiveSetAllocator<T> {
                     None => {
                         self.w = w;
                         self.working = ws;
-                        return (w, iterations, false);
+                        return (self.polish(q, &ws, &w, feas_tol, mu_tol), iterations, false);
                     }
                     Some((pos, _)) => ws.remove_at(pos),
                 }
