@@ -57,6 +57,7 @@ fn request_sets(p: &AllocationProblem<f64>, weight: f64) -> Vec<(&'static str, V
 }
 
 struct Timing {
+    samples: Vec<f64>,
     median_ns: f64,
     p99_ns: f64,
     worst_ns: f64,
@@ -87,6 +88,7 @@ fn time<T: nalgebra::RealField + Copy>(
     ns.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let n = ns.len();
     Timing {
+        samples: ns.clone(),
         median_ns: ns[n / 2],
         p99_ns: ns[(n * 99) / 100],
         worst_ns: ns[n - 1],
@@ -109,6 +111,8 @@ fn main() {
         let weight = model.params.gravity * model.configuration(cfg).unwrap().geometry.total_mass;
         let qp = QpSettings::recommended(cfg);
         let qp32 = QpSettings::<f32>::recommended(cfg);
+        let mut pooled: Vec<Vec<f64>> = vec![Vec::new(); 5];
+        let mut names: Vec<&str> = Vec::new();
         for (name, reqs) in request_sets(&p, weight) {
             let reqs = if quick { reqs[..50].to_vec() } else { reqs };
             let reqs32: Vec<Vector4<f32>> = reqs.iter().map(|v| v.cast()).collect();
@@ -154,6 +158,31 @@ fn main() {
                 "| {} | {name} | Clarabel / active set f64 | {ratio:.0}× | | | |",
                 cfg.name()
             );
+            names = rows.iter().map(|r| r.0).collect();
+            for (k, (_, t)) in rows.iter().enumerate() {
+                pooled[k].extend_from_slice(&t.samples);
+            }
         }
+        // The four kinds pooled (Clarabel ran each request once, the others `repeats` times:
+        // each pool still weighs the kinds equally).
+        let mut medians = Vec::new();
+        for (k, all) in pooled.iter_mut().enumerate() {
+            all.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            let n = all.len();
+            medians.push(all[n / 2]);
+            println!(
+                "| {} | **all four** | {} | {:.3} | {:.3} | {:.3} | |",
+                cfg.name(),
+                names[k],
+                all[n / 2] / 1e3,
+                all[(n * 99) / 100] / 1e3,
+                all[n - 1] / 1e3
+            );
+        }
+        println!(
+            "| {} | **all four** | Clarabel / active set f64 | {:.0}× | | | |",
+            cfg.name(),
+            medians[4] / medians[2]
+        );
     }
 }
