@@ -119,15 +119,29 @@ impl<T: Real> ActiveSetAllocator<T> {
         settings.validate()?;
         let objective = QpObjective::new(&problem, &settings);
         let h_w = objective.hessian_in_coordinates;
-        // cond(H_w) from its diagonal extremes: enough to tell the configurations with
-        // invertible M (H_w ≈ S², well conditioned) from four arms folded (λ alone on the
-        // collective direction).
+        // Scale the coordinates to a unit-diagonal Hessian (z = D⁻¹ w). Where M is
+        // invertible H_w ≈ S², and with four arms folded H_w is block diagonal (the collective
+        // direction, curved by λ alone, is orthogonal to the torque columns), so the scaled
+        // Hessian is close to the identity in every configuration and the Schur complement is
+        // accurate in f32 too.
         let diag = h_w.diagonal();
-        let use_schur = diag.min() > T::zero() && diag.max() < diag.min() * c(1e5);
-        // Where it is well conditioned, scale the coordinates to a unit-diagonal Hessian
-        // (z = D⁻¹ w): the Schur complement is then accurate in f32 too.
+        if !(diag.min() > T::zero()) {
+            return Err(AllocationError::SettingOutOfRange {
+                field: "regularization",
+                value: 0.0,
+            });
+        }
+        let unit = diag.map(|d| T::one() / d.sqrt());
+        let d = Matrix4::from_diagonal(&unit);
+        let eig = nalgebra::SymmetricEigen::new(d * h_w * d).eigenvalues;
+        // A very uneven scaling (λ ≪ S², as with four arms folded at λ = 1e-9) makes the scaled
+        // constraint rows nearly parallel: there the solver keeps the unscaled coordinates and
+        // factorises the full KKT matrix.
+        let use_schur = eig.min() > T::zero()
+            && eig.max() < eig.min() * c(1e3)
+            && unit.max() < unit.min() * c(1e4);
         let scaling = if use_schur {
-            diag.map(|d| T::one() / d.sqrt())
+            unit
         } else {
             Vector4::repeat(T::one())
         };
