@@ -28,10 +28,13 @@
 //! the thrusts satisfy every bound; the status then says so. The multipliers of the last
 //! solve are returned for KKT checks.
 //!
-//! **Worst case.** Each iteration costs one KKT solve of size `4 + |W| ≤ 8`. In the
-//! differential runs (100 000 requests per configuration, cold and warm) the largest count
-//! observed is recorded in `benches/README.md`; the default limit of 40 is a safety net, and
-//! a test drives the solver through degenerate and redundant constraints to check it.
+//! **Worst case.** Each iteration costs one equality-constrained solve (≈ 0.25 µs on the
+//! benchmark machine). In the differential run (10⁵ requests per configuration, warm and cold,
+//! f64 and f32, requests inside, on faces and vertices, far outside and at the degenerate
+//! vertex `u = 0`) no call needed more than 16; a warm start that has not converged after
+//! four solves restarts cold, so warm calls cost at most four more than cold ones. The
+//! default limit of 40 is a safety net; tests drive the solver through redundant rows and
+//! the degenerate vertex and check the flagged, still feasible output at the limit.
 
 use nalgebra::{Matrix4, RowVector4, Vector4};
 

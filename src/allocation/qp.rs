@@ -45,7 +45,8 @@ pub struct QpSettings<T> {
     /// `u_ref`: thrusts the regularisation pulls toward, N (default 0: minimum norm).
     pub reference: Vector4<T>,
     /// Hard limit on active-set iterations (each one equality-constrained solve; default 40,
-    /// three times the worst case observed in the 100 000-request differential runs).
+    /// 2.5 times the worst case of 16 observed in the 10⁵-requests-per-configuration
+    /// differential run).
     pub max_iterations: u16,
 }
 
