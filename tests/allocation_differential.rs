@@ -137,44 +137,41 @@ fn report(label: &str, cases: usize, s: &Stats) {
     );
 }
 
+/// The strict criteria: KKT, f32 agreement, and at most 1 % of comparisons where Clarabel
+/// stopped short along a flat direction.
+fn assert_strict(label: &str, cases: usize, s: &Stats) {
+    assert!(s.max_kkt <= 1e-9, "{label}: KKT residual {:e}", s.max_kkt);
+    assert!(
+        s.max_diff_f32 <= 1e-3,
+        "{label}: f32 vs f64 {:e}",
+        s.max_diff_f32
+    );
+    assert!(
+        s.reference_inexact * 100 <= cases,
+        "{label}: {} flat cases",
+        s.reference_inexact
+    );
+}
+
 fn check(cases: usize) {
     for (k, cfg) in Configuration::ALL.into_iter().enumerate() {
         let seed = 0x5eed_0000 + k as u64;
         let invertible = cfg.requires_invertible_mixer();
         let s = run(cfg, cases, seed, QpSettings::default(), invertible);
         report(cfg.name(), cases, &s);
-        assert!(s.max_kkt <= 1e-9, "{cfg}: KKT residual {:e}", s.max_kkt);
         if invertible {
-            assert!(
-                s.max_diff_f32 <= 1e-3,
-                "{cfg}: f32 vs f64 {:e}",
-                s.max_diff_f32
-            );
-            assert!(
-                s.reference_inexact * 200 <= 2 * cases,
-                "{cfg}: {} flat cases",
-                s.reference_inexact
-            );
+            assert_strict(cfg.name(), cases, &s);
         } else {
             // With four arms folded the collective direction has curvature λ = 1e-9 only:
             // the minimiser is not determined to 1e-6 f_max by any tolerance-based solver (nor
             // in f32), so at the default λ only optimality (KKT, objective no worse than
             // Clarabel's) is required, and agreement is checked strictly at λ = 1e-4, the
             // value `QpSettings::recommended` uses there.
-            let strict = QpSettings::recommended(cfg);
-            let s = run(cfg, cases, seed, strict, true);
-            report("four_arms_folded (recommended lambda)", cases, &s);
             assert!(s.max_kkt <= 1e-9, "{cfg}: KKT residual {:e}", s.max_kkt);
-            assert!(
-                s.max_diff_f32 <= 1e-3,
-                "{cfg}: f32 vs f64 {:e}",
-                s.max_diff_f32
-            );
-            assert!(
-                s.reference_inexact * 200 <= 2 * cases,
-                "{cfg}: {} flat cases",
-                s.reference_inexact
-            );
+            let s = run(cfg, cases, seed, QpSettings::recommended(cfg), true);
+            let label = "four_arms_folded (recommended lambda)";
+            report(label, cases, &s);
+            assert_strict(label, cases, &s);
         }
     }
 }

@@ -271,6 +271,18 @@ struct AllocateOptions {
     idle_margin: f64,
 }
 
+/// The QP settings: recommended for the configuration, with the command line's overrides.
+fn qp_settings<T: Real>(o: &AllocateOptions) -> QpSettings<T> {
+    let mut qp = QpSettings::<T>::recommended(o.configuration);
+    if let Some(w) = o.weights {
+        qp.weights = Vector4::from(w).map(|x| hinged_quad::scalar::c::<T>(x));
+    }
+    if let Some(l) = o.regularization {
+        qp.regularization = hinged_quad::scalar::c::<T>(l);
+    }
+    qp
+}
+
 fn build_and_serve<T: Real>(
     model: &VehicleModel<T>,
     o: &AllocateOptions,
@@ -290,13 +302,7 @@ fn build_and_serve<T: Real>(
             o.configuration
         );
     }
-    let mut qp = QpSettings::<T>::recommended(o.configuration);
-    if let Some(w) = o.weights {
-        qp.weights = Vector4::from(w).map(|x| hinged_quad::scalar::c::<T>(x));
-    }
-    if let Some(l) = o.regularization {
-        qp.regularization = hinged_quad::scalar::c::<T>(l);
-    }
+    let qp = qp_settings::<T>(o);
     match o.method {
         Method::Pinv => serve(&mut PseudoinverseAllocator::new(problem)),
         Method::Hierarchical => serve(&mut HierarchicalAllocator::new(problem)),
@@ -325,14 +331,7 @@ fn allocate_command(v: &Vehicle, o: &AllocateOptions, single: bool) -> Result<()
             ExitCode::from(EXIT_BAD_VEHICLE)
         };
         let problem = AllocationProblem::new(&model, o.configuration, &settings).map_err(misuse)?;
-        let mut qp = QpSettings::recommended(o.configuration);
-        if let Some(w) = o.weights {
-            qp.weights = Vector4::from(w);
-        }
-        if let Some(l) = o.regularization {
-            qp.regularization = l;
-        }
-        serve(&mut ClarabelAllocator::new(problem, qp).map_err(misuse)?)?
+        serve(&mut ClarabelAllocator::new(problem, qp_settings(o)).map_err(misuse)?)?
     } else if single {
         let model = VehicleModel::<f32>::new(v.params.cast()).map_err(bad)?;
         build_and_serve(&model, o)?
