@@ -9,9 +9,12 @@
 pub mod allocation;
 #[cfg(feature = "std")]
 pub mod analysis;
+pub mod attitude_gains;
 pub mod configuration;
 pub mod folding_bounds;
 pub mod geometry;
+#[cfg(feature = "lqr")]
+pub mod lqr;
 pub mod mixer;
 pub mod model;
 pub mod scalar;

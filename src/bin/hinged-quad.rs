@@ -41,6 +41,18 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// LQR attitude gains K (τ = −K x) of every configuration.
+    Gains {
+        /// Vehicle file (TOML); default: the embedded experimental vehicle.
+        #[arg(long)]
+        vehicle: Option<PathBuf>,
+        /// Print one JSON document.
+        #[arg(long)]
+        json: bool,
+        /// Print the Rust module that carries the gains into the no_std core.
+        #[arg(long, conflicts_with = "json")]
+        rust: bool,
+    },
     /// Allocate thrusts for requests read as JSON lines on stdin
     /// (`{"f_sigma": N, "tau": [x, y, z]}`), one JSON line out per request.
     Allocate {
@@ -166,6 +178,58 @@ fn run(cli: Cli) -> Result<(), ExitCode> {
                 }
             } else {
                 print!("{}", report.to_text());
+            }
+            Ok(())
+        }
+        Command::Gains {
+            vehicle: path,
+            json,
+            rust,
+        } => {
+            let v = vehicle(path.as_ref())?;
+            let model = v.model().map_err(|e| {
+                eprintln!("error: invalid vehicle: {e}");
+                ExitCode::from(EXIT_BAD_VEHICLE)
+            })?;
+            let gains = hinged_quad::lqr::all_attitude_gains(&model).map_err(|(cfg, e)| {
+                eprintln!("error: configuration {cfg}: {e}");
+                ExitCode::from(EXIT_BAD_VEHICLE)
+            })?;
+            if rust {
+                print!("{}", hinged_quad::lqr::gains_module(&v.name, &gains));
+            } else if json {
+                let mut cfgs = serde_json::Map::new();
+                for g in &gains {
+                    cfgs.insert(
+                        g.configuration.name().to_string(),
+                        serde_json::json!({
+                            "K": g.k,
+                            "Q_diagonal": g.q_diagonal,
+                            "R_tau": g.r_tau,
+                            "riccati_relative_residual": g.solution.relative_residual,
+                            "closed_loop_eigenvalues": g.solution.closed_loop_eigenvalues,
+                        }),
+                    );
+                }
+                println!(
+                    "{}",
+                    serde_json::json!({ "vehicle": v.name, "configurations": cfgs })
+                );
+            } else {
+                println!(
+                    "Attitude LQR gains of {} (τ = −K x, x = (φ_e, θ_e, ψ_e, ω_x, ω_y, ω_z))",
+                    v.name
+                );
+                for g in &gains {
+                    println!(
+                        "\n== {} ==  (Riccati residual {:.1e})",
+                        g.configuration, g.solution.relative_residual
+                    );
+                    for row in g.k {
+                        let cells: Vec<String> = row.iter().map(|x| format!("{x:>10.4}")).collect();
+                        println!("  [{} ]", cells.join(""));
+                    }
+                }
             }
             Ok(())
         }
