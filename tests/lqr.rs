@@ -1,4 +1,5 @@
 //! LQR attitude synthesis: Riccati accuracy, stability, the closed form of decoupled axes,
+#![allow(clippy::needless_range_loop)]
 //! the committed no_std gains.
 
 use hinged_quad::attitude_gains::{AttitudeGains, EXPERIMENTAL_ATTITUDE_GAINS};
