@@ -1,6 +1,6 @@
 //! LQR attitude synthesis: Riccati accuracy, stability, the closed form of decoupled axes,
-#![allow(clippy::needless_range_loop)]
 //! the committed no_std gains.
+#![allow(clippy::needless_range_loop)]
 
 use hinged_quad::attitude_gains::{AttitudeGains, EXPERIMENTAL_ATTITUDE_GAINS};
 use hinged_quad::lqr::{all_attitude_gains, attitude_lqr, gains_module, FOUR_ARMS_YAW_COST_FACTOR};
