@@ -11,6 +11,7 @@ pub mod allocation;
 pub mod analysis;
 pub mod attitude_gains;
 pub mod configuration;
+pub mod control;
 pub mod folding_bounds;
 pub mod geometry;
 #[cfg(feature = "lqr")]
@@ -18,6 +19,7 @@ pub mod lqr;
 pub mod mixer;
 pub mod model;
 pub mod scalar;
+pub mod states;
 #[cfg(feature = "testing")]
 pub mod testing;
 pub mod thrust_bounds;

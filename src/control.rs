@@ -1,0 +1,270 @@
+//! The cascaded controller of `fig:control` (`sec:contorl`), in the `no_std` core.
+//!
+//! Position setpoint → (position controller) desired acceleration, hence the desired thrust
+//! direction `z_B` and the total thrust `f_Σ` → (attitude controller) the rotation vector from
+//! the desired to the current attitude and the LQR torque `τ = −K x` (`sec:attCtrl`) →
+//! (allocation) thrusts → (propeller model) speed commands. With four arms folded there is no
+//! thrust along `z_B`: the position controller is skipped and a desired attitude is commanded
+//! directly.
+//!
+//! Frames: `E` is the inertial frame with `z_E` up; `B` the body frame; the attitude is the
+//! rotation `R^{EB}` taking body coordinates to inertial ones (`v^E = R^{EB} v^B`). Nothing
+//! here allocates.
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector3, Vector4};
+
+use crate::attitude_gains::AttitudeGains;
+use crate::scalar::{c, Real};
+
+/// The vehicle's estimated state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleState<T: Real> {
+    /// Position of the centre of mass, frame `E`, m.
+    pub position_e: Vector3<T>,
+    /// Velocity, frame `E`, m/s.
+    pub velocity_e: Vector3<T>,
+    /// Attitude `R^{EB}` (body to inertial).
+    pub attitude: UnitQuaternion<T>,
+    /// Angular velocity `ω_{BE}^B`, frame `B`, rad/s.
+    pub angular_velocity_b: Vector3<T>,
+}
+
+/// A position setpoint (with feed-forward) and the desired yaw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PositionSetpoint<T: Real> {
+    /// Desired position, frame `E`, m.
+    pub position_e: Vector3<T>,
+    /// Desired velocity, frame `E`, m/s.
+    pub velocity_e: Vector3<T>,
+    /// Feed-forward acceleration, frame `E`, m/s².
+    pub acceleration_e: Vector3<T>,
+    /// Desired yaw (heading of `x_B` about `z_E`), rad.
+    pub yaw: T,
+}
+
+/// Gains and limits of the position controller (a PD law on each axis of `E`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PositionGains<T> {
+    /// Position gain per axis of `E`, 1/s² (default ω² with ω = 2 rad/s: 4).
+    pub kp: Vector3<T>,
+    /// Velocity gain per axis, 1/s (default 2ζω with ζ = 0.7: 2.8).
+    pub kd: Vector3<T>,
+    /// Largest angle between the commanded thrust direction and `z_E`, rad (default 45°).
+    pub max_tilt: T,
+    /// Smallest commanded vertical acceleration (specific thrust along `z_E`), m/s²
+    /// (default 0.5: never command free fall through the position loop).
+    pub min_vertical_acceleration: T,
+}
+
+impl<T: Real> Default for PositionGains<T> {
+    fn default() -> Self {
+        PositionGains {
+            kp: Vector3::repeat(c(4.0)),
+            kd: Vector3::repeat(c(2.8)),
+            max_tilt: c(core::f64::consts::FRAC_PI_4),
+            min_vertical_acceleration: c(0.5),
+        }
+    }
+}
+
+/// Quadratic propeller model: `f = k⁺ ω²` spinning forward, `f = −k⁻ ω²` in reverse.
+///
+/// Assumptions: thrust depends on speed alone (no inflow, battery or ground effect), the
+/// motor reaches the commanded speed (the ESC tracks it, `sec:contorl`), and the direction of
+/// rotation is the sign of the thrust. The defaults put `f_max = 7.8 N` and `f_min = −3.4 N` at
+/// the same top speed of 2 000 rad/s (`fig:propCalib`: much less thrust in reverse at equal
+/// speed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PropellerModel<T> {
+    /// `k⁺`: forward thrust coefficient, N s² / rad² (default 7.8 / 2000²).
+    pub forward_coefficient: T,
+    /// `k⁻`: reverse thrust coefficient, N s² / rad² (default 3.4 / 2000²).
+    pub reverse_coefficient: T,
+}
+
+impl<T: Real> Default for PropellerModel<T> {
+    fn default() -> Self {
+        PropellerModel {
+            forward_coefficient: c(7.8 / 4.0e6),
+            reverse_coefficient: c(3.4 / 4.0e6),
+        }
+    }
+}
+
+impl<T: Real> PropellerModel<T> {
+    /// Signed speed command (rad/s; negative: reverse) for each thrust (N).
+    pub fn speeds(&self, thrusts: &Vector4<T>) -> Vector4<T> {
+        thrusts.map(|f| {
+            if f >= T::zero() {
+                (f / self.forward_coefficient).sqrt()
+            } else {
+                -(-f / self.reverse_coefficient).sqrt()
+            }
+        })
+    }
+}
+
+/// Output of the position controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThrustCommand<T: Real> {
+    /// `f_Σ`, N.
+    pub total_thrust: T,
+    /// The desired attitude `R^{EB}_d`.
+    pub attitude: UnitQuaternion<T>,
+    /// The desired (specific) acceleration that produced it, frame `E`, m/s².
+    pub acceleration_e: Vector3<T>,
+}
+
+/// Position controller: desired acceleration `a = a_ff + K_d (v_d − v) + K_p (p_d − p) + g z_E`,
+/// tilt-limited; desired `z_B = a/|a|`; `f_Σ = m a · z_B` (the projection on the current
+/// thrust axis, so that a tilted vehicle does not climb while it rotates); desired attitude
+/// from `z_B` and the yaw.
+pub fn position_control<T: Real>(
+    gains: &PositionGains<T>,
+    state: &VehicleState<T>,
+    setpoint: &PositionSetpoint<T>,
+    mass: T,
+    gravity: T,
+) -> ThrustCommand<T> {
+    let mut a = setpoint.acceleration_e
+        + gains
+            .kd
+            .component_mul(&(setpoint.velocity_e - state.velocity_e))
+        + gains
+            .kp
+            .component_mul(&(setpoint.position_e - state.position_e))
+        + Vector3::z() * gravity;
+    a.z = a.z.max(gains.min_vertical_acceleration);
+    // Tilt limit: |a_xy| ≤ a_z tan(max_tilt), keeping the horizontal direction.
+    let horizontal = (a.x * a.x + a.y * a.y).sqrt();
+    let limit = a.z * gains.max_tilt.tan();
+    if horizontal > limit && horizontal > T::zero() {
+        let k = limit / horizontal;
+        a.x *= k;
+        a.y *= k;
+    }
+    let z_desired = a.normalize();
+    let z_current = state.attitude * Vector3::z();
+    ThrustCommand {
+        total_thrust: (a.dot(&z_current) * mass).max(T::zero()),
+        attitude: attitude_from_thrust_direction(&z_desired, setpoint.yaw),
+        acceleration_e: a,
+    }
+}
+
+/// The attitude whose `z_B` is `z` and whose `x_B` lies in the vertical plane of heading `yaw`.
+pub fn attitude_from_thrust_direction<T: Real>(z: &Vector3<T>, yaw: T) -> UnitQuaternion<T> {
+    let (s, co) = yaw.sin_cos();
+    let heading = Vector3::new(co, s, T::zero());
+    let y = z.cross(&heading);
+    let y = if y.norm() > c(1e-6) {
+        y.normalize()
+    } else {
+        // z horizontal along the heading: fall back on the perpendicular heading.
+        z.cross(&Vector3::new(-s, co, T::zero())).normalize()
+    };
+    let x = y.cross(z);
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, *z]))
+}
+
+/// The rotation vector `(φ_e, θ_e, ψ_e)` of the rotation from the desired attitude to the
+/// current one, in frame `B` (`sec:attCtrl`): `r = log(R_dᵀ R)`.
+pub fn attitude_error<T: Real>(
+    current: &UnitQuaternion<T>,
+    desired: &UnitQuaternion<T>,
+) -> Vector3<T> {
+    (desired.inverse() * current).scaled_axis()
+}
+
+/// The attitude controller: `τ = −K (r, ω − ω_d)` with `r` from [`attitude_error`].
+pub fn attitude_control<T: Real>(
+    gains: &AttitudeGains<T>,
+    state: &VehicleState<T>,
+    desired: &UnitQuaternion<T>,
+    desired_rate_b: &Vector3<T>,
+) -> Vector3<T> {
+    let r = attitude_error(&state.attitude, desired);
+    gains.torque(&r, &(state.angular_velocity_b - desired_rate_b))
+}
+
+/// Yaw (heading of `x_B` about `z_E`) of an attitude, rad.
+pub fn yaw_of<T: Real>(attitude: &UnitQuaternion<T>) -> T {
+    let x = attitude * Vector3::x();
+    x.y.atan2(x.x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hover_state() -> VehicleState<f64> {
+        VehicleState {
+            position_e: Vector3::zeros(),
+            velocity_e: Vector3::zeros(),
+            attitude: UnitQuaternion::identity(),
+            angular_velocity_b: Vector3::zeros(),
+        }
+    }
+
+    #[test]
+    fn hover_at_the_setpoint_commands_the_weight_and_level_attitude() {
+        let sp = PositionSetpoint {
+            position_e: Vector3::zeros(),
+            velocity_e: Vector3::zeros(),
+            acceleration_e: Vector3::zeros(),
+            yaw: 0.0,
+        };
+        let cmd = position_control(&PositionGains::default(), &hover_state(), &sp, 0.624, 9.81);
+        assert!((cmd.total_thrust - 0.624 * 9.81).abs() < 1e-12);
+        assert!(cmd.attitude.angle() < 1e-12);
+    }
+
+    #[test]
+    fn a_far_setpoint_is_tilt_limited() {
+        let sp = PositionSetpoint {
+            position_e: Vector3::new(100.0, 0.0, 0.0),
+            velocity_e: Vector3::zeros(),
+            acceleration_e: Vector3::zeros(),
+            yaw: 0.0,
+        };
+        let cmd = position_control(&PositionGains::default(), &hover_state(), &sp, 0.624, 9.81);
+        let z = cmd.attitude * Vector3::z();
+        assert!((z.z.acos() - core::f64::consts::FRAC_PI_4).abs() < 1e-9);
+        assert!(z.x > 0.0, "tilts toward the setpoint");
+    }
+
+    #[test]
+    fn attitude_error_is_the_rotation_vector_from_desired_to_current() {
+        let current = UnitQuaternion::from_euler_angles(0.1, 0.0, 0.0);
+        let desired = UnitQuaternion::identity();
+        let r = attitude_error(&current, &desired);
+        assert!((r - Vector3::new(0.1, 0.0, 0.0)).norm() < 1e-12);
+        // The LQR pushes back: roll error +0.1 rad gives a negative roll torque.
+        let tau = attitude_control(
+            &AttitudeGains::experimental(crate::Configuration::Unfolded),
+            &VehicleState {
+                attitude: current,
+                ..hover_state()
+            },
+            &desired,
+            &Vector3::zeros(),
+        );
+        assert!(tau.x < 0.0);
+    }
+
+    #[test]
+    fn desired_attitude_has_the_requested_yaw_and_thrust_direction() {
+        let z = Vector3::new(0.2, -0.1, 1.0).normalize();
+        let q = attitude_from_thrust_direction(&z, 0.7f64);
+        assert!(((q * Vector3::z()) - z).norm() < 1e-12);
+        assert!((yaw_of(&q) - 0.7).abs() < 0.05);
+    }
+
+    #[test]
+    fn propeller_speeds_follow_the_quadratic_model_in_both_directions() {
+        let m = PropellerModel::<f64>::default();
+        let w = m.speeds(&Vector4::new(7.8, 0.0, -3.4, 1.95));
+        assert!((w[0] - 2000.0).abs() < 1e-9 && w[1] == 0.0 && (w[2] + 2000.0).abs() < 1e-9);
+        assert!((w[3] - 1000.0).abs() < 1e-9);
+    }
+}
