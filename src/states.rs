@@ -106,7 +106,7 @@ impl TwoArmsPair for TwoArms24 {}
 impl TwoArmsPair for TwoArms13 {}
 impl TwoArmsPair for TwoArms24Payload {}
 
-/// Settings of the four-arms transitions.
+/// Settings of the four-arms transitions (timeouts: see [`TransitionSettings::for_vehicle`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TransitionSettings<T> {
     /// Constant thrust on every propeller while folding all four arms, N (default −1, the
@@ -120,6 +120,17 @@ pub struct TransitionSettings<T> {
     /// Unfolding completes by itself after this long, s (default 0.5: twice the 0.25 s of
     /// t₃ → t₄).
     pub unfold_four_timeout: T,
+}
+
+impl<T: Real> TransitionSettings<T> {
+    /// The default thrusts with timeouts of twice the vehicle's measured arm-motion times.
+    pub fn for_vehicle(times: &crate::vehicle::TransitionTimes<T>) -> Self {
+        TransitionSettings {
+            fold_four_timeout: times.fold_four_arms * c(2.0),
+            unfold_four_timeout: times.unfold_four_arms * c(2.0),
+            ..Self::default()
+        }
+    }
 }
 
 impl<T: Real> Default for TransitionSettings<T> {
@@ -173,7 +184,7 @@ impl<T: Real> FlightContext<T> {
             gains,
             position: PositionGains::default(),
             propeller: PropellerModel::default(),
-            transitions: TransitionSettings::default(),
+            transitions: TransitionSettings::for_vehicle(&model.params.transition_times),
         })
     }
 

@@ -80,6 +80,20 @@ pub struct AttitudeCosts<T> {
     pub thrust_reverse: T,
 }
 
+/// Measured durations of the arms' motion during the configuration changes
+/// (`sec:tunnel`, `sec:vertGap`), s. Transitions time out after a multiple of these.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TransitionTimes<T> {
+    /// Arms 2 and 4 folding while the vehicle hovers (paper: 0.25 s).
+    pub fold_two_arms: T,
+    /// Arms 2 and 4 unfolding (paper: 0.5 s).
+    pub unfold_two_arms: T,
+    /// All four arms folding under the constant fold thrust (paper: 0.38 s, t₁ → t₂).
+    pub fold_four_arms: T,
+    /// All four arms unfolding under the constant unfold thrust (paper: 0.25 s, t₃ → t₄).
+    pub unfold_four_arms: T,
+}
+
 /// The complete parameter set of one vehicle (SI units throughout).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VehicleParams<T> {
@@ -107,6 +121,8 @@ pub struct VehicleParams<T> {
     pub payload: Option<PayloadParams<T>>,
     /// Attitude-controller costs.
     pub attitude_costs: AttitudeCosts<T>,
+    /// Measured arm-motion durations of the configuration changes.
+    pub transition_times: TransitionTimes<T>,
 }
 
 /// What is wrong with a parameter.
@@ -209,6 +225,10 @@ pub mod field {
     pub const COST_YAW_RATE: &str = "attitude_costs.yaw_rate_s2_rad2";
     pub const COST_THRUST_FORWARD: &str = "attitude_costs.thrust_forward_n2";
     pub const COST_THRUST_REVERSE: &str = "attitude_costs.thrust_reverse_n2";
+    pub const FOLD_TWO: &str = "transition_times.fold_two_arms_s";
+    pub const UNFOLD_TWO: &str = "transition_times.unfold_two_arms_s";
+    pub const FOLD_FOUR: &str = "transition_times.fold_four_arms_s";
+    pub const UNFOLD_FOUR: &str = "transition_times.unfold_four_arms_s";
 }
 
 /// Sign flips (x, y) that place hinge `i` from hinge 1 (`experimental-vehicle.md`).
@@ -270,6 +290,12 @@ impl<T: Real> VehicleParams<T> {
                 yaw_rate: c(0.0),
                 thrust_forward: c(1.0),
                 thrust_reverse: c(2.25),
+            },
+            transition_times: TransitionTimes {
+                fold_two_arms: c(0.25),
+                unfold_two_arms: c(0.5),
+                fold_four_arms: c(0.38),
+                unfold_four_arms: c(0.25),
             },
         }
     }
@@ -367,6 +393,12 @@ impl<T: Real> VehicleParams<T> {
                 thrust_forward: s(a.thrust_forward),
                 thrust_reverse: s(a.thrust_reverse),
             },
+            transition_times: TransitionTimes {
+                fold_two_arms: s(self.transition_times.fold_two_arms),
+                unfold_two_arms: s(self.transition_times.unfold_two_arms),
+                fold_four_arms: s(self.transition_times.fold_four_arms),
+                unfold_four_arms: s(self.transition_times.unfold_four_arms),
+            },
         }
     }
 
@@ -375,7 +407,8 @@ impl<T: Real> VehicleParams<T> {
     /// Checks: finite values everywhere; positive masses, gravity and `κ`; `f_min < 0 < f_max`
     /// and `f_des ∈ (f_min, 0)`; `θ ∈ (−45°, 45°)`; every inertia symmetric, positive definite
     /// and physical (triangle inequality of the principal moments); a propeller that is not on
-    /// the hinge axis; non-negative state costs and positive thrust costs.
+    /// the hinge axis; non-negative state costs and positive thrust costs; positive
+    /// transition times.
     pub fn validate(&self) -> Result<(), ParameterError> {
         positive(field::GRAVITY, self.gravity)?;
         positive(field::ARM_MASS, self.arm_mass)?;
@@ -428,6 +461,11 @@ impl<T: Real> VehicleParams<T> {
         non_negative(field::COST_YAW_RATE, a.yaw_rate)?;
         positive(field::COST_THRUST_FORWARD, a.thrust_forward)?;
         positive(field::COST_THRUST_REVERSE, a.thrust_reverse)?;
+        let t = &self.transition_times;
+        positive(field::FOLD_TWO, t.fold_two_arms)?;
+        positive(field::UNFOLD_TWO, t.unfold_two_arms)?;
+        positive(field::FOLD_FOUR, t.fold_four_arms)?;
+        positive(field::UNFOLD_FOUR, t.unfold_four_arms)?;
         Ok(())
     }
 }

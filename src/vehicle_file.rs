@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::model::{ModelError, VehicleModel};
 use crate::vehicle::{
-    AttitudeCosts, ConfigurationInertias, PayloadParams, PropellerParams, VehicleParams,
+    AttitudeCosts, ConfigurationInertias, PayloadParams, PropellerParams, TransitionTimes,
+    VehicleParams,
 };
 
 /// A vehicle read from a file: its name and its parameters.
@@ -87,6 +88,16 @@ struct FileRoot {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     payload: Option<FilePayload>,
     attitude_costs: FileCosts,
+    transition_times: FileTransitions,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileTransitions {
+    fold_two_arms_s: f64,
+    unfold_two_arms_s: f64,
+    fold_four_arms_s: f64,
+    unfold_four_arms_s: f64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -199,6 +210,12 @@ impl From<&FileRoot> for VehicleParams<f64> {
                 thrust_forward: f.attitude_costs.thrust_forward_n2,
                 thrust_reverse: f.attitude_costs.thrust_reverse_n2,
             },
+            transition_times: TransitionTimes {
+                fold_two_arms: f.transition_times.fold_two_arms_s,
+                unfold_two_arms: f.transition_times.unfold_two_arms_s,
+                fold_four_arms: f.transition_times.fold_four_arms_s,
+                unfold_four_arms: f.transition_times.unfold_four_arms_s,
+            },
         }
     }
 }
@@ -247,6 +264,12 @@ impl From<&Vehicle> for FileRoot {
                 yaw_rate_s2_rad2: p.attitude_costs.yaw_rate,
                 thrust_forward_n2: p.attitude_costs.thrust_forward,
                 thrust_reverse_n2: p.attitude_costs.thrust_reverse,
+            },
+            transition_times: FileTransitions {
+                fold_two_arms_s: p.transition_times.fold_two_arms,
+                unfold_two_arms_s: p.transition_times.unfold_two_arms,
+                fold_four_arms_s: p.transition_times.fold_four_arms,
+                unfold_four_arms_s: p.transition_times.unfold_four_arms,
             },
         }
     }

@@ -193,6 +193,14 @@ fn negative_state_cost_is_rejected() {
 }
 
 #[test]
+fn a_non_positive_transition_time_is_rejected() {
+    assert_mentions(
+        &with_line("fold_four_arms_s", "fold_four_arms_s = 0.0"),
+        &["transition_times.fold_four_arms_s", "positive"],
+    );
+}
+
+#[test]
 fn without_a_payload_table_the_vehicle_is_still_valid() {
     let start = SHIPPED.find("[payload]").unwrap();
     let end = SHIPPED.find("[attitude_costs]").unwrap();
