@@ -19,6 +19,8 @@ pub mod lqr;
 pub mod mixer;
 pub mod model;
 pub mod scalar;
+#[cfg(feature = "std")]
+pub mod simulation;
 pub mod states;
 #[cfg(feature = "testing")]
 pub mod testing;

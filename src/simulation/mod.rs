@@ -1,0 +1,609 @@
+//! A multibody simulator of the vehicle (`sec:sysModel`): the central body and four arms on
+//! free hinges, in full 3-D, with gravity, propeller thrust and reaction torque
+//! (`eq:thrustToTorque`), hinge stops as unilateral constraints with inelastic impacts, and
+//! first-order motors with a reversal delay. Nothing is linearised or dropped: this is the
+//! ground truth the folding bounds' assumptions are tested against. Host only (`std`).
+//!
+//! **Coordinates.** Position `p` of the body's centre of mass `B` and velocity `v` (frame `E`,
+//! `z_E` up), attitude `R^{EB}` and body rate `ω` (frame `B`), and the hinge angles `β_i`
+//! (0 unfolded, π/2 folded; arm frame `R^{BA_i} = R^{BH_i} R_y(β_i)`) with rates `β̇_i`: ten
+//! generalised speeds `ν = (v, ω, β̇)`.
+//!
+//! **Dynamics** (Kane's method). Each body's centre-of-mass velocity and angular velocity are
+//! linear in `ν`: `(v_b, Ω_b) = J_b ν`; with the velocity-product accelerations `(a_b⁰, α_b⁰)`
+//! (exact, computed from `ν`),
+//!
+//! ```text
+//! M ν̇ = Σ_b J_bᵀ ([F_b; T_b] − [m_b a_b⁰; I_b α_b⁰ + Ω_b × I_b Ω_b]) + Σ_i e_i λ_i
+//! M   = Σ_b J_bᵀ diag(m_b, I_b) J_b
+//! ```
+//!
+//! The stop torques `λ_i` act only on arms
+//! resting at a stop, and only while they push into it: the arm is held (`β̈_i = 0`) if the
+//! required `λ_i` has the stop's sign (≥ 0 at the unfolded stop, ≤ 0 at the folded one), and
+//! released otherwise. An arm reaching a stop with speed stops inelastically: the impulse
+//! `Δν = −M⁻¹ e_i β̇_i / (M⁻¹)_{ii}` sets `β̇_i = 0` and, being internal, conserves the system's
+//! momentum and angular momentum.
+//!
+//! **Integration.** Fixed step ([`SimulatorSettings::step`], default 0.5 ms), classical
+//! Runge–Kutta 4 on the smooth dynamics between events; stop contacts and impacts are
+//! resolved at the end of each step.
+//!
+//! **Inertia of the central body.** The vehicle file gives whole-vehicle inertias (measured);
+//! the simulator needs the body's own, `J_B = J_{Σ,u} − Σ_i (arm i at C) − m_B S(d_{BC})ᵀ S(d_{BC})`,
+//! derived from the unfolded measurement. The folded configurations' inertias then follow from
+//! the geometry ([`MultibodyModel::vehicle_inertia`]); they differ from the measured ones by the
+//! measurement's own inconsistencies.
+
+use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
+
+use crate::configuration::FoldPattern;
+use crate::control::VehicleState;
+use crate::geometry::Geometry;
+use crate::vehicle::VehicleParams;
+
+/// Hinge angle of a folded arm, rad.
+pub const FOLDED: f64 = core::f64::consts::FRAC_PI_2;
+
+/// Settings of the simulator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimulatorSettings {
+    /// Integration step, s (default 5e-4).
+    pub step: f64,
+    /// First-order time constant of a motor's thrust response, s (default 0.02).
+    pub motor_time_constant: f64,
+    /// Time a propeller needs to change its direction of rotation: its thrust stays at zero
+    /// this long before following a command of the other sign, s (default 0.1).
+    pub reversal_delay: f64,
+    /// Gravity on (default true).
+    pub gravity: bool,
+    /// All hinges welded (a rigid vehicle, the paper's conventional-quadcopter baseline).
+    pub hinges_locked: bool,
+}
+
+impl Default for SimulatorSettings {
+    fn default() -> Self {
+        SimulatorSettings {
+            step: 5e-4,
+            motor_time_constant: 0.02,
+            reversal_delay: 0.1,
+            gravity: true,
+            hinges_locked: false,
+        }
+    }
+}
+
+/// The mass properties and geometry the simulator integrates.
+#[derive(Clone, Debug)]
+pub struct MultibodyModel {
+    /// The vehicle's parameters.
+    pub params: VehicleParams<f64>,
+    /// `J_B`: the central body's inertia at its centre of mass, frame `B`, kg m².
+    pub body_inertia: Matrix3<f64>,
+    hinge_b: [Vector3<f64>; 4],
+    body_from_hinge: [Matrix3<f64>; 4],
+}
+
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    v.cross_matrix()
+}
+
+fn rot_y(b: f64) -> Matrix3<f64> {
+    let (s, c) = b.sin_cos();
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+fn parallel_axis(m: f64, d: &Vector3<f64>) -> Matrix3<f64> {
+    (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * m
+}
+
+impl MultibodyModel {
+    /// The model of a vehicle; `None` if the derived body inertia is not positive definite.
+    pub fn new(params: &VehicleParams<f64>) -> Option<Self> {
+        let g = Geometry::new(params, FoldPattern::UNFOLDED);
+        let cm = g.vehicle_com_from_body_com;
+        let mut arms = Matrix3::zeros();
+        for i in 0..4 {
+            let r = g.body_from_arm[i];
+            arms += r * params.arm_inertia * r.transpose()
+                + parallel_axis(params.arm_mass, &(g.arm_com_from_body_com[i] - cm));
+        }
+        let body_inertia = params.inertia.unfolded - arms - parallel_axis(params.body_mass, &(-cm));
+        body_inertia.cholesky()?;
+        let body_from_hinge = core::array::from_fn(|i| {
+            let (s, c) = params.hinge_yaw(i).sin_cos();
+            Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+        });
+        Some(MultibodyModel {
+            params: *params,
+            body_inertia,
+            hinge_b: core::array::from_fn(|i| -params.body_com_from_hinge(i)),
+            body_from_hinge,
+        })
+    }
+
+    /// `R^{BA_i}` at hinge angle `beta`.
+    pub fn body_from_arm(&self, i: usize, beta: f64) -> Matrix3<f64> {
+        self.body_from_hinge[i] * rot_y(beta)
+    }
+
+    /// `d_{A_iB}^B` at hinge angle `beta`.
+    pub fn arm_com(&self, i: usize, beta: f64) -> Vector3<f64> {
+        self.hinge_b[i] - self.body_from_arm(i, beta) * self.params.hinge_from_arm_com
+    }
+
+    /// `d_{CB}^B`: the whole vehicle's centre of mass at hinge angles `beta`.
+    pub fn vehicle_com(&self, beta: &[f64; 4]) -> Vector3<f64> {
+        let m = self.params.total_mass(false);
+        (0..4).fold(Vector3::zeros(), |s, i| {
+            s + self.arm_com(i, beta[i]) * self.params.arm_mass
+        }) / m
+    }
+
+    /// The whole vehicle's inertia at its centre of mass, frame `B`, at hinge angles `beta`.
+    pub fn vehicle_inertia(&self, beta: &[f64; 4]) -> Matrix3<f64> {
+        let cm = self.vehicle_com(beta);
+        let mut j = self.body_inertia + parallel_axis(self.params.body_mass, &(-cm));
+        for i in 0..4 {
+            let r = self.body_from_arm(i, beta[i]);
+            j += r * self.params.arm_inertia * r.transpose()
+                + parallel_axis(self.params.arm_mass, &(self.arm_com(i, beta[i]) - cm));
+        }
+        j
+    }
+}
+
+/// The simulated state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimState {
+    /// Time, s.
+    pub time: f64,
+    /// Position of the body's centre of mass, frame `E`, m.
+    pub position: Vector3<f64>,
+    /// Its velocity, frame `E`, m/s.
+    pub velocity: Vector3<f64>,
+    /// `R^{EB}`.
+    pub attitude: UnitQuaternion<f64>,
+    /// Body rate `ω_{BE}^B`, rad/s.
+    pub angular_velocity: Vector3<f64>,
+    /// Hinge angles `β_i`, rad (0 unfolded, π/2 folded).
+    pub hinge_angle: [f64; 4],
+    /// Hinge rates, rad/s.
+    pub hinge_rate: [f64; 4],
+    /// Actual propeller thrusts, N.
+    pub thrust: [f64; 4],
+    /// Remaining reversal wait of each motor, s.
+    pub reversal_wait: [f64; 4],
+}
+
+impl SimState {
+    /// At rest at `position`, level, arms per `fold`, propellers at `thrust`.
+    pub fn at_rest(position: Vector3<f64>, fold: FoldPattern, thrust: [f64; 4]) -> Self {
+        SimState {
+            time: 0.0,
+            position,
+            velocity: Vector3::zeros(),
+            attitude: UnitQuaternion::identity(),
+            angular_velocity: Vector3::zeros(),
+            hinge_angle: core::array::from_fn(|i| if fold.is_folded(i) { FOLDED } else { 0.0 }),
+            hinge_rate: [0.0; 4],
+            thrust,
+            reversal_wait: [0.0; 4],
+        }
+    }
+}
+
+/// Per-body kinematics for one state.
+struct Kinematics {
+    /// Jacobians (6×10) of the bodies: body, arms 1..4.
+    jac: [DMatrix<f64>; 5],
+    /// Velocity-product accelerations (a⁰, α⁰), frame E.
+    bias: [(Vector3<f64>, Vector3<f64>); 5],
+    /// Angular velocities, frame E.
+    omega: [Vector3<f64>; 5],
+    /// Inertias, frame E.
+    inertia: [Matrix3<f64>; 5],
+    /// Masses.
+    mass: [f64; 5],
+    /// Arm frames in E.
+    arm_rot: [Matrix3<f64>; 4],
+    /// Arm centres of mass relative to B, frame E.
+    arm_pos: [Vector3<f64>; 4],
+}
+
+/// The simulator.
+#[derive(Clone, Debug)]
+pub struct Simulator {
+    /// Mass properties and geometry.
+    pub model: MultibodyModel,
+    /// Settings.
+    pub settings: SimulatorSettings,
+    /// The state.
+    pub state: SimState,
+    /// Stop torque `λ_i` on each arm in the last evaluation (N m, along `y_{A_i}`; > 0 pushes
+    /// toward folded), 0 when the arm is free.
+    pub stop_torque: [f64; 4],
+}
+
+impl Simulator {
+    /// A simulator of `model` starting at `state`.
+    pub fn new(model: MultibodyModel, settings: SimulatorSettings, state: SimState) -> Self {
+        Simulator {
+            model,
+            settings,
+            state,
+            stop_torque: [0.0; 4],
+        }
+    }
+
+    fn kinematics(&self, s: &SimState) -> Kinematics {
+        let p = &self.model.params;
+        let r = s.attitude.to_rotation_matrix().into_inner();
+        let w_e = r * s.angular_velocity;
+        let mut jac: [DMatrix<f64>; 5] = core::array::from_fn(|_| DMatrix::zeros(6, 10));
+        let mut bias = [(Vector3::zeros(), Vector3::zeros()); 5];
+        let mut omega = [w_e; 5];
+        let mut inertia = [r * self.model.body_inertia * r.transpose(); 5];
+        let mut mass = [p.arm_mass; 5];
+        mass[0] = p.body_mass;
+        let mut arm_rot = [Matrix3::identity(); 4];
+        let mut arm_pos = [Vector3::zeros(); 4];
+        for k in 0..3 {
+            jac[0][(k, k)] = 1.0;
+        }
+        jac[0].view_mut((3, 3), (3, 3)).copy_from(&r);
+        for i in 0..4 {
+            let b = i + 1;
+            let beta = s.hinge_angle[i];
+            let ra = r * self.model.body_from_arm(i, beta);
+            let rho_h = r * self.model.hinge_b[i];
+            let rho_a = r * self.model.arm_com(i, beta);
+            let y = r * self.model.body_from_hinge[i].column(1);
+            let arm_from_hinge = rho_a - rho_h;
+            let big_omega = w_e + y * s.hinge_rate[i];
+            for k in 0..3 {
+                jac[b][(k, k)] = 1.0;
+            }
+            jac[b]
+                .view_mut((0, 3), (3, 3))
+                .copy_from(&(-skew(&rho_a) * r));
+            jac[b]
+                .view_mut((0, 6 + i), (3, 1))
+                .copy_from(&y.cross(&arm_from_hinge));
+            jac[b].view_mut((3, 3), (3, 3)).copy_from(&r);
+            jac[b].view_mut((3, 6 + i), (3, 1)).copy_from(&y);
+            let wy = w_e.cross(&y) * s.hinge_rate[i];
+            let a0 = w_e.cross(&w_e.cross(&rho_h))
+                + wy.cross(&arm_from_hinge)
+                + big_omega.cross(&big_omega.cross(&arm_from_hinge));
+            bias[b] = (a0, wy);
+            omega[b] = big_omega;
+            inertia[b] = ra * p.arm_inertia * ra.transpose();
+            arm_rot[i] = ra;
+            arm_pos[i] = rho_a;
+        }
+        Kinematics {
+            jac,
+            bias,
+            omega,
+            inertia,
+            mass,
+            arm_rot,
+            arm_pos,
+        }
+    }
+
+    fn mass_matrix(k: &Kinematics) -> DMatrix<f64> {
+        let mut m = DMatrix::zeros(10, 10);
+        for b in 0..5 {
+            let mut d = DMatrix::zeros(6, 6);
+            for i in 0..3 {
+                d[(i, i)] = k.mass[b];
+            }
+            d.view_mut((3, 3), (3, 3)).copy_from(&k.inertia[b]);
+            m += k.jac[b].transpose() * d * &k.jac[b];
+        }
+        m
+    }
+
+    /// Generalised forces `Σ J_bᵀ ([F; T] − bias terms)`.
+    fn forces(&self, s: &SimState, k: &Kinematics) -> DVector<f64> {
+        let p = &self.model.params;
+        let g = if self.settings.gravity {
+            Vector3::new(0.0, 0.0, -p.gravity)
+        } else {
+            Vector3::zeros()
+        };
+        let mut f = DVector::zeros(10);
+        for b in 0..5 {
+            let mut force = g * k.mass[b] - k.bias[b].0 * k.mass[b];
+            let mut torque =
+                -(k.inertia[b] * k.bias[b].1) - k.omega[b].cross(&(k.inertia[b] * k.omega[b]));
+            if b > 0 {
+                let i = b - 1;
+                let z = k.arm_rot[i].column(2).into_owned();
+                let thrust = s.thrust[i];
+                let kappa = if thrust >= 0.0 {
+                    p.propeller.kappa_forward
+                } else {
+                    p.propeller.kappa_reverse
+                };
+                let sign = if i % 2 == 0 { -1.0 } else { 1.0 };
+                force += z * thrust;
+                // Thrust acts on the propeller axis: its moment about the arm's centre of mass.
+                let lever = k.arm_rot[i] * p.propeller_from_arm_com;
+                torque += lever.cross(&(z * thrust)) + z * (sign * kappa * thrust);
+            }
+            let mut w = DVector::zeros(6);
+            w.fixed_rows_mut::<3>(0).copy_from(&force);
+            w.fixed_rows_mut::<3>(3).copy_from(&torque);
+            f += k.jac[b].transpose() * w;
+        }
+        f
+    }
+
+    /// `ν̇` and the stop torques, with the unilateral stop logic.
+    fn accelerations(&self, s: &SimState) -> (DVector<f64>, [f64; 4]) {
+        let k = self.kinematics(s);
+        let m = Self::mass_matrix(&k);
+        let f = self.forces(s, &k);
+        // Candidate contacts: arms resting at a stop (or all, when welded).
+        let eps = 1e-9;
+        let mut held: [bool; 4] = core::array::from_fn(|i| {
+            self.settings.hinges_locked
+                || ((s.hinge_angle[i] <= eps || s.hinge_angle[i] >= FOLDED - eps)
+                    && s.hinge_rate[i].abs() <= 1e-9)
+        });
+        for _ in 0..5 {
+            let idx: Vec<usize> = (0..4).filter(|i| held[*i]).collect();
+            let n = 10 + idx.len();
+            let mut kkt = DMatrix::zeros(n, n);
+            kkt.view_mut((0, 0), (10, 10)).copy_from(&m);
+            let mut rhs = DVector::zeros(n);
+            rhs.rows_mut(0, 10).copy_from(&f);
+            for (r, i) in idx.iter().enumerate() {
+                kkt[(10 + r, 6 + i)] = 1.0;
+                kkt[(6 + i, 10 + r)] = -1.0;
+            }
+            let Some(x) = kkt.lu().solve(&rhs) else { break };
+            let mut lambda = [0.0; 4];
+            let mut release = None;
+            for (r, i) in idx.iter().enumerate() {
+                lambda[*i] = x[10 + r];
+                if !self.settings.hinges_locked {
+                    let at_unfolded = s.hinge_angle[*i] <= FOLDED / 2.0;
+                    let pushes_in = if at_unfolded {
+                        lambda[*i] >= 0.0
+                    } else {
+                        lambda[*i] <= 0.0
+                    };
+                    if !pushes_in && release.is_none() {
+                        release = Some(*i);
+                    }
+                }
+            }
+            match release {
+                Some(i) => held[i] = false,
+                None => return (x.rows(0, 10).into_owned(), lambda),
+            }
+        }
+        (
+            m.lu().solve(&f).unwrap_or_else(|| DVector::zeros(10)),
+            [0.0; 4],
+        )
+    }
+
+    fn advance(s: &SimState, nu_dot: &DVector<f64>, nu: &DVector<f64>, h: f64) -> SimState {
+        let mut n = *s;
+        n.position += Vector3::new(nu[0], nu[1], nu[2]) * h;
+        n.velocity += Vector3::new(nu_dot[0], nu_dot[1], nu_dot[2]) * h;
+        let w = Vector3::new(nu[3], nu[4], nu[5]);
+        n.attitude = s.attitude * UnitQuaternion::from_scaled_axis(w * h);
+        n.angular_velocity += Vector3::new(nu_dot[3], nu_dot[4], nu_dot[5]) * h;
+        for i in 0..4 {
+            n.hinge_angle[i] += nu[6 + i] * h;
+            n.hinge_rate[i] += nu_dot[6 + i] * h;
+        }
+        n
+    }
+
+    fn speeds(s: &SimState) -> DVector<f64> {
+        let mut nu = DVector::zeros(10);
+        nu.fixed_rows_mut::<3>(0).copy_from(&s.velocity);
+        nu.fixed_rows_mut::<3>(3).copy_from(&s.angular_velocity);
+        for i in 0..4 {
+            nu[6 + i] = s.hinge_rate[i];
+        }
+        nu
+    }
+
+    /// One integration step with the motors commanded to `command` (N).
+    pub fn step(&mut self, command: &[f64; 4]) {
+        let h = self.settings.step;
+        self.update_motors(command, h);
+        let s0 = self.state;
+        // RK4 on (p, v, R, ω, β, β̇) with the stop logic inside each evaluation.
+        let (a1, l1) = self.accelerations(&s0);
+        let v1 = Self::speeds(&s0);
+        let s1 = Self::advance(&s0, &a1, &v1, h / 2.0);
+        let (a2, _) = self.accelerations(&s1);
+        let v2 = Self::speeds(&s1);
+        let s2 = Self::advance(&s0, &a2, &v2, h / 2.0);
+        let (a3, _) = self.accelerations(&s2);
+        let v3 = Self::speeds(&s2);
+        let s3 = Self::advance(&s0, &a3, &v3, h);
+        let (a4, _) = self.accelerations(&s3);
+        let v4 = Self::speeds(&s3);
+        let acc = (a1 + a2 * 2.0 + a3 * 2.0 + a4) / 6.0;
+        let vel = (v1 + v2 * 2.0 + v3 * 2.0 + v4) / 6.0;
+        let mut next = Self::advance(&s0, &acc, &vel, h);
+        next.time = s0.time + h;
+        self.stop_torque = l1;
+        if !self.settings.hinges_locked && next.hinge_angle.iter().any(|b| *b < 0.0 || *b > FOLDED)
+        {
+            // Putting an arm back on its stop changes the geometry at fixed speeds; restore the
+            // system's linear and angular momentum exactly (the stop's impulse is internal).
+            let before = self.momenta(&next);
+            self.resolve_stops(&mut next);
+            self.restore_momenta(&mut next, &before);
+        }
+        self.state = next;
+    }
+
+    /// `A(q)` (6×10) with `[P; H_O] = A ν`: linear momentum and angular momentum about `E`'s
+    /// origin, frame `E`.
+    fn momentum_map(&self, s: &SimState) -> DMatrix<f64> {
+        let k = self.kinematics(s);
+        let mut a = DMatrix::zeros(6, 10);
+        for b in 0..5 {
+            let jv = k.jac[b].rows(0, 3).into_owned();
+            let jw = k.jac[b].rows(3, 3).into_owned();
+            let r = if b == 0 {
+                s.position
+            } else {
+                s.position + k.arm_pos[b - 1]
+            };
+            let lin = &jv * k.mass[b];
+            let rx = DMatrix::from_fn(3, 3, |i, j| skew(&r)[(i, j)]);
+            let inertia = DMatrix::from_fn(3, 3, |i, j| k.inertia[b][(i, j)]);
+            let ang = &rx * &lin + inertia * jw;
+            let mut top = a.rows_mut(0, 3);
+            top += &lin;
+            let mut bottom = a.rows_mut(3, 3);
+            bottom += ang;
+        }
+        a
+    }
+
+    fn momenta(&self, s: &SimState) -> DVector<f64> {
+        self.momentum_map(s) * Self::speeds(s)
+    }
+
+    /// Adjusts `(v, ω)` so that the momenta equal `target` (6 equations, 6 unknowns).
+    fn restore_momenta(&self, s: &mut SimState, target: &DVector<f64>) {
+        let a = self.momentum_map(s);
+        let nu = Self::speeds(s);
+        let residual = target - &a * &nu;
+        let a6 = a.columns(0, 6).into_owned();
+        if let Some(d) = a6.lu().solve(&residual) {
+            s.velocity += Vector3::new(d[0], d[1], d[2]);
+            s.angular_velocity += Vector3::new(d[3], d[4], d[5]);
+        }
+    }
+
+    /// Arms past a stop are put on it; an arm arriving with speed stops inelastically.
+    fn resolve_stops(&self, s: &mut SimState) {
+        if self.settings.hinges_locked {
+            return;
+        }
+        for i in 0..4 {
+            let (stop, past) = if s.hinge_angle[i] < 0.0 {
+                (0.0, s.hinge_rate[i] < 0.0)
+            } else if s.hinge_angle[i] > FOLDED {
+                (FOLDED, s.hinge_rate[i] > 0.0)
+            } else {
+                continue;
+            };
+            s.hinge_angle[i] = stop;
+            if past {
+                let k = self.kinematics(s);
+                let m = Self::mass_matrix(&k);
+                let Some(minv) = m.try_inverse() else {
+                    continue;
+                };
+                let mut nu = Self::speeds(s);
+                let col = minv.column(6 + i).into_owned();
+                nu -= col * (s.hinge_rate[i] / minv[(6 + i, 6 + i)]);
+                s.velocity = Vector3::new(nu[0], nu[1], nu[2]);
+                s.angular_velocity = Vector3::new(nu[3], nu[4], nu[5]);
+                for j in 0..4 {
+                    s.hinge_rate[j] = nu[6 + j];
+                }
+                s.hinge_rate[i] = 0.0;
+            }
+        }
+    }
+
+    fn update_motors(&mut self, command: &[f64; 4], h: f64) {
+        let s = &mut self.state;
+        let p = &self.model.params.propeller;
+        for i in 0..4 {
+            let target = command[i].clamp(p.thrust_min, p.thrust_max);
+            let f = s.thrust[i];
+            let reversing = target * f < 0.0 || (f == 0.0 && s.reversal_wait[i] > 0.0);
+            if reversing && f != 0.0 {
+                // Spin down toward zero first; then wait for the reversal.
+                let next = f + (0.0 - f) * (h / self.settings.motor_time_constant).min(1.0);
+                s.thrust[i] = if next.abs() < 0.05 { 0.0 } else { next };
+                if s.thrust[i] == 0.0 {
+                    s.reversal_wait[i] = self.settings.reversal_delay;
+                }
+            } else if s.reversal_wait[i] > 0.0 {
+                s.reversal_wait[i] = (s.reversal_wait[i] - h).max(0.0);
+            } else {
+                s.thrust[i] = f + (target - f) * (h / self.settings.motor_time_constant).min(1.0);
+            }
+        }
+    }
+
+    /// The state as the controller sees it: the whole vehicle's centre of mass and the body's
+    /// attitude and rate.
+    pub fn vehicle_state(&self) -> VehicleState<f64> {
+        let s = &self.state;
+        let k = self.kinematics(s);
+        let m = self.model.params.total_mass(false);
+        let nu = Self::speeds(s);
+        let mut pos = s.position * self.model.params.body_mass;
+        let mut vel = s.velocity * self.model.params.body_mass;
+        for i in 0..4 {
+            pos += (s.position + k.arm_pos[i]) * self.model.params.arm_mass;
+            let v = k.jac[i + 1].rows(0, 3) * &nu;
+            vel += Vector3::new(v[0], v[1], v[2]) * self.model.params.arm_mass;
+        }
+        VehicleState {
+            position_e: pos / m,
+            velocity_e: vel / m,
+            attitude: s.attitude,
+            angular_velocity_b: s.angular_velocity,
+        }
+    }
+
+    /// Total mechanical energy (kinetic + gravitational if gravity is on), J.
+    pub fn energy(&self) -> f64 {
+        let s = &self.state;
+        let k = self.kinematics(s);
+        let nu = Self::speeds(s);
+        let kinetic = 0.5 * (nu.transpose() * Self::mass_matrix(&k) * &nu)[0];
+        let p = &self.model.params;
+        let potential = if self.settings.gravity {
+            p.gravity
+                * (p.body_mass * s.position.z
+                    + (0..4)
+                        .map(|i| p.arm_mass * (s.position.z + k.arm_pos[i].z))
+                        .sum::<f64>())
+        } else {
+            0.0
+        };
+        kinetic + potential
+    }
+
+    /// Total angular momentum about the system's centre of mass, frame `E`, N m s.
+    pub fn angular_momentum(&self) -> Vector3<f64> {
+        let s = &self.state;
+        let k = self.kinematics(s);
+        let nu = Self::speeds(s);
+        let c = self.vehicle_state();
+        let mut h = Vector3::zeros();
+        for b in 0..5 {
+            let v = &k.jac[b] * &nu;
+            let vb = Vector3::new(v[0], v[1], v[2]);
+            let r = if b == 0 {
+                s.position
+            } else {
+                s.position + k.arm_pos[b - 1]
+            };
+            h += (r - c.position_e).cross(&(vb * k.mass[b])) + k.inertia[b] * k.omega[b];
+        }
+        h
+    }
+}

@@ -1,0 +1,277 @@
+//! Validation of the multibody simulator against independent references.
+
+use hinged_quad::configuration::FoldPattern;
+use hinged_quad::folding_bounds::{FoldingBoundSettings, FoldingBounds, ForceModel};
+use hinged_quad::geometry::Geometry;
+use hinged_quad::mixer::Mixer;
+use hinged_quad::simulation::{MultibodyModel, SimState, Simulator, SimulatorSettings, FOLDED};
+use hinged_quad::{Configuration, VehicleParams};
+use nalgebra::{UnitQuaternion, Vector3, Vector4};
+
+fn model() -> MultibodyModel {
+    MultibodyModel::new(&VehicleParams::experimental())
+        .expect("derived body inertia is positive definite")
+}
+
+#[test]
+fn the_derived_body_inertia_reproduces_the_measured_unfolded_inertia() {
+    let m = model();
+    let j = m.vehicle_inertia(&[0.0; 4]);
+    assert!((j - m.params.inertia.unfolded).amax() < 1e-15);
+    // The folded configurations follow from the geometry. Against the file's measured J_Σ,2f
+    // the moments agree to 3 % and the xy product to 1 % in magnitude — with the opposite
+    // sign: folding arms 2 and 4 (the x y > 0 quadrants) inward must raise I_xy = −Σ m x y, as
+    // derived (+1.068e-3), while the file (and the paper's W_2f, which the model reproduces
+    // from it) has −1.07e-3: the source data's product of inertia looks sign-flipped (a CAD
+    // convention P_xy = +Σ m x y). The test pins this so a corrected file is noticed.
+    let j2 = m.vehicle_inertia(&[0.0, FOLDED, 0.0, FOLDED]);
+    let measured = m.params.inertia.two_arms_folded_24;
+    for k in 0..3 {
+        assert!(
+            (j2[(k, k)] - measured[(k, k)]).abs() < 0.03 * measured[(k, k)],
+            "J_2f[{k}][{k}]"
+        );
+    }
+    assert!((j2[(0, 1)].abs() - measured[(0, 1)].abs()).abs() < 0.01 * measured[(0, 1)].abs());
+    assert!(j2[(0, 1)] > 0.0 && measured[(0, 1)] < 0.0);
+}
+
+#[test]
+fn with_hinges_locked_it_matches_a_single_rigid_body() {
+    let m = model();
+    let settings = SimulatorSettings {
+        hinges_locked: true,
+        motor_time_constant: 1e-9,
+        ..SimulatorSettings::default()
+    };
+    let u = [1.9, 1.4, 1.7, 1.2];
+    let mut sim = Simulator::new(
+        m.clone(),
+        settings,
+        SimState::at_rest(Vector3::zeros(), FoldPattern::UNFOLDED, u),
+    );
+    let p = VehicleParams::<f64>::experimental();
+    let g = Geometry::new(&p, FoldPattern::UNFOLDED);
+    let mixer = Mixer::from_geometry(&g, &p.propeller).matrix;
+    let j = m.vehicle_inertia(&[0.0; 4]);
+    let jinv = j.try_inverse().unwrap();
+    let mass = p.total_mass(false);
+    let wrench = mixer * Vector4::from(u);
+    let start = sim.vehicle_state();
+    // Reference: one rigid body, RK4 on (x, v, R, ω) with the same step.
+    let (mut x, mut v, mut q, mut w) = (
+        start.position_e,
+        start.velocity_e,
+        start.attitude,
+        start.angular_velocity_b,
+    );
+    let h = settings.step;
+    let deriv = |q: &UnitQuaternion<f64>, w: &Vector3<f64>| {
+        let acc = q * Vector3::new(0.0, 0.0, wrench[0]) / mass - Vector3::new(0.0, 0.0, p.gravity);
+        let tau = Vector3::new(wrench[1], wrench[2], wrench[3]);
+        (acc, jinv * (tau - w.cross(&(j * w))))
+    };
+    for _ in 0..2000 {
+        sim.step(&u);
+        let (a1, b1) = deriv(&q, &w);
+        let (q2, w2) = (
+            q * UnitQuaternion::from_scaled_axis(w * h / 2.0),
+            w + b1 * h / 2.0,
+        );
+        let (a2, b2) = deriv(&q2, &w2);
+        let (q3, w3) = (
+            q * UnitQuaternion::from_scaled_axis(w2 * h / 2.0),
+            w + b2 * h / 2.0,
+        );
+        let (a3, b3) = deriv(&q3, &w3);
+        let (q4, w4) = (q * UnitQuaternion::from_scaled_axis(w3 * h), w + b3 * h);
+        let (a4, b4) = deriv(&q4, &w4);
+        let vel = (v + (v + a1 * h / 2.0) * 2.0 + (v + a2 * h / 2.0) * 2.0 + (v + a3 * h)) / 6.0;
+        x += vel * h;
+        v += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * h / 6.0;
+        q *= UnitQuaternion::from_scaled_axis((w + w2 * 2.0 + w3 * 2.0 + w4) * h / 6.0);
+        w += (b1 + b2 * 2.0 + b3 * 2.0 + b4) * h / 6.0;
+    }
+    let s = sim.vehicle_state();
+    // After 1 s of tumbling: same position (1e-5 m) and attitude (1e-5 rad).
+    assert!((s.position_e - x).norm() < 1e-5, "{} vs {x}", s.position_e);
+    assert!(
+        s.attitude.angle_to(&q) < 1e-5,
+        "attitude differs by {}",
+        s.attitude.angle_to(&q)
+    );
+    assert!(
+        (s.angular_velocity_b - w).norm() < 1e-4,
+        "{} vs {w}",
+        s.angular_velocity_b
+    );
+}
+
+#[test]
+fn without_gravity_and_thrust_momentum_is_conserved_and_energy_between_impacts() {
+    let m = model();
+    let settings = SimulatorSettings {
+        gravity: false,
+        ..SimulatorSettings::default()
+    };
+    // Free arms halfway, body tumbling: the arms swing and hit their stops (inelastic: energy
+    // drops), angular momentum is conserved throughout.
+    let mut s0 = SimState::at_rest(Vector3::zeros(), FoldPattern::UNFOLDED, [0.0; 4]);
+    s0.hinge_angle = [0.7, 0.3, 1.1, 0.5];
+    s0.angular_velocity = Vector3::new(0.8, -0.5, 2.0);
+    let mut sim = Simulator::new(m.clone(), settings, s0);
+    let h0 = sim.angular_momentum();
+    let e0 = sim.energy();
+    let mut worst_step = 0.0f64;
+    for _ in 0..20_000 {
+        let before = sim.angular_momentum();
+        sim.step(&[0.0; 4]);
+        worst_step = worst_step.max((sim.angular_momentum() - before).norm() / h0.norm());
+    }
+    println!(
+        "worst single-step change {worst_step:e}, hinges {:?}",
+        sim.state.hinge_angle
+    );
+    let dh = (sim.angular_momentum() - h0).norm() / h0.norm();
+    // Contact switches and impacts are resolved at step ends, so a step across one is only
+    // first-order accurate: the stated tolerance is 1e-4 relative over 10 s of tumbling with
+    // impacts (measured 2.3e-5), 1e-6 without them (below).
+    assert!(
+        dh < 1e-4,
+        "angular momentum drifted by {dh:e} relative over 10 s"
+    );
+    assert!(sim.energy() <= e0 * (1.0 + 1e-9), "energy grew");
+    // Free arms swinging without reaching a stop: energy and momentum both conserved.
+    let mut s1 = SimState::at_rest(Vector3::zeros(), FoldPattern::UNFOLDED, [0.0; 4]);
+    s1.hinge_angle = [0.8; 4];
+    s1.hinge_rate = [0.02, -0.03, 0.01, -0.02];
+    s1.angular_velocity = Vector3::new(0.01, -0.01, 0.02);
+    let mut sim = Simulator::new(m, settings, s1);
+    let e0 = sim.energy();
+    let h0 = sim.angular_momentum();
+    let mut touched = false;
+    for _ in 0..20_000 {
+        sim.step(&[0.0; 4]);
+        touched |= sim
+            .state
+            .hinge_angle
+            .iter()
+            .any(|b| *b <= 0.0 || *b >= FOLDED);
+    }
+    assert!(!touched, "the test needs a motion without impacts");
+    let de = (sim.energy() - e0).abs() / e0;
+    let dh = (sim.angular_momentum() - h0).norm() / h0.norm();
+    println!("free swing: energy {de:e}, angular momentum {dh:e} relative over 10 s");
+    assert!(
+        de < 1e-6 && dh < 1e-6,
+        "energy {de:e}, angular momentum {dh:e} relative over 10 s"
+    );
+}
+
+#[test]
+fn the_stop_torque_agrees_with_the_folding_bound_model_near_hover() {
+    let m = model();
+    let p = VehicleParams::<f64>::experimental();
+    for cfg in [
+        Configuration::Unfolded,
+        Configuration::TwoArmsFolded24,
+        Configuration::FourArmsFolded,
+    ] {
+        let fold = cfg.fold_pattern();
+        let beta: [f64; 4] = core::array::from_fn(|i| if fold.is_folded(i) { FOLDED } else { 0.0 });
+        // G from the model with the simulator's own inertia and the full thrust vector.
+        let mut pp = p;
+        pp.inertia.unfolded = m.vehicle_inertia(&beta);
+        let g = Geometry::new(&pp, fold);
+        let mixer = Mixer::from_geometry(&g, &pp.propeller);
+        let settings = FoldingBoundSettings {
+            force_model: ForceModel::FullThrustVector,
+        };
+        let bounds =
+            FoldingBounds::new(&pp, &g, &mixer, &m.vehicle_inertia(&beta), &settings).unwrap();
+        let mut worst = 0.0f64;
+        for k in 0..40 {
+            let t = k as f64;
+            let u: [f64; 4] = core::array::from_fn(|i| {
+                let base = if fold.is_folded(i) { -1.2 } else { 2.5 };
+                base + 0.4 * ((t * 1.7 + i as f64 * 2.3).sin())
+            });
+            let mut s = SimState::at_rest(Vector3::zeros(), fold, u);
+            s.attitude =
+                UnitQuaternion::from_euler_angles(0.1 * (t * 0.3).sin(), 0.1 * (t * 0.7).cos(), t);
+            let omega = Vector3::new((t * 1.1).sin(), (t * 0.9).cos(), (t * 0.5).sin()) * 0.05;
+            s.angular_velocity = omega;
+            let settings = SimulatorSettings {
+                motor_time_constant: 1e-9,
+                ..SimulatorSettings::default()
+            };
+            let mut sim = Simulator::new(m.clone(), settings, s);
+            sim.step(&u);
+            let model_torque = bounds.hinge_torque * Vector4::from(u);
+            for i in 0..4 {
+                // G's sign convention: y_A·τ_r is the torque the arm exerts on the body; the stop
+                // torque acts on the arm, so λ = −y_A·τ_r.
+                let diff = (sim.stop_torque[i] + model_torque[i]).abs();
+                worst = worst.max(diff);
+            }
+        }
+        println!("{cfg}: worst |λ − (−H u)| = {worst:e} N m at |ω| ≤ 0.087 rad/s");
+        assert!(
+            worst < 2e-4,
+            "{cfg}: stop torque and folding-bound model differ by {worst:e} N m"
+        );
+    }
+}
+
+/// Time (s) until every arm in `arms` has reached `target`, from the state `s0` under the
+/// constant command `u`.
+fn time_to_reach(s0: SimState, u: [f64; 4], arms: &[usize], target: f64) -> f64 {
+    let mut sim = Simulator::new(model(), SimulatorSettings::default(), s0);
+    for _ in 0..8000 {
+        sim.step(&u);
+        if arms
+            .iter()
+            .all(|i| (sim.state.hinge_angle[*i] - target).abs() < 1e-9)
+        {
+            return sim.state.time;
+        }
+    }
+    f64::INFINITY
+}
+
+#[test]
+fn arms_fold_and_unfold_in_times_of_the_order_of_the_papers() {
+    let weight = 0.624 * 9.81;
+    // Four arms at −1 N from hover thrusts (sec:vertGap: about 0.38 s).
+    let hover = SimState::at_rest(Vector3::zeros(), FoldPattern::UNFOLDED, [weight / 4.0; 4]);
+    let fold4 = time_to_reach(hover, [-1.0; 4], &[0, 1, 2, 3], FOLDED);
+    // All four back at +1 N (about 0.25 s).
+    let folded = SimState::at_rest(Vector3::zeros(), FoldPattern::ALL_FOLDED, [-1.0; 4]);
+    let unfold4 = time_to_reach(folded, [1.0; 4], &[0, 1, 2, 3], 0.0);
+    // Arms 2 and 4 at f_des = −1.5 N while 1 and 3 carry the weight (sec:tunnel: 0.25 s).
+    let fold2 = time_to_reach(
+        hover,
+        [weight / 2.0, -1.5, weight / 2.0, -1.5],
+        &[1, 3],
+        FOLDED,
+    );
+    // And back with hover thrust (0.5 s).
+    let two = SimState::at_rest(
+        Vector3::zeros(),
+        Configuration::TwoArmsFolded24.fold_pattern(),
+        [weight / 2.0, -1.5, weight / 2.0, -1.5],
+    );
+    let unfold2 = time_to_reach(two, [weight / 4.0; 4], &[1, 3], 0.0);
+    println!("fold four {fold4:.3} s, unfold four {unfold4:.3} s, fold two {fold2:.3} s, unfold two {unfold2:.3} s");
+    for (t, paper) in [
+        (fold4, 0.38),
+        (unfold4, 0.25),
+        (fold2, 0.25),
+        (unfold2, 0.5),
+    ] {
+        assert!(
+            t > paper / 3.0 && t < paper * 3.0,
+            "{t} s vs the paper's {paper} s"
+        );
+    }
+}
