@@ -35,7 +35,12 @@
 //! the geometry ([`MultibodyModel::vehicle_inertia`]); they differ from the measured ones by the
 //! measurement's own inconsistencies.
 
-use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+type Jac = SMatrix<f64, 6, 10>;
+type Mass = SMatrix<f64, 10, 10>;
+type Nu = SVector<f64, 10>;
+type Kkt = SMatrix<f64, 14, 14>;
 
 use crate::configuration::FoldPattern;
 use crate::control::VehicleState;
@@ -196,7 +201,7 @@ impl SimState {
 /// Per-body kinematics for one state.
 struct Kinematics {
     /// Jacobians (6×10) of the bodies: body, arms 1..4.
-    jac: [DMatrix<f64>; 5],
+    jac: [Jac; 5],
     /// Velocity-product accelerations (a⁰, α⁰), frame E.
     bias: [(Vector3<f64>, Vector3<f64>); 5],
     /// Angular velocities, frame E.
@@ -240,7 +245,7 @@ impl Simulator {
         let p = &self.model.params;
         let r = s.attitude.to_rotation_matrix().into_inner();
         let w_e = r * s.angular_velocity;
-        let mut jac: [DMatrix<f64>; 5] = core::array::from_fn(|_| DMatrix::zeros(6, 10));
+        let mut jac = [Jac::zeros(); 5];
         let mut bias = [(Vector3::zeros(), Vector3::zeros()); 5];
         let mut omega = [w_e; 5];
         let mut inertia = [r * self.model.body_inertia * r.transpose(); 5];
@@ -251,7 +256,7 @@ impl Simulator {
         for k in 0..3 {
             jac[0][(k, k)] = 1.0;
         }
-        jac[0].view_mut((3, 3), (3, 3)).copy_from(&r);
+        jac[0].fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
         for i in 0..4 {
             let b = i + 1;
             let beta = s.hinge_angle[i];
@@ -293,28 +298,25 @@ impl Simulator {
         }
     }
 
-    fn mass_matrix(k: &Kinematics) -> DMatrix<f64> {
-        let mut m = DMatrix::zeros(10, 10);
+    fn mass_matrix(k: &Kinematics) -> Mass {
+        let mut m = Mass::zeros();
         for b in 0..5 {
-            let mut d = DMatrix::zeros(6, 6);
-            for i in 0..3 {
-                d[(i, i)] = k.mass[b];
-            }
-            d.view_mut((3, 3), (3, 3)).copy_from(&k.inertia[b]);
-            m += k.jac[b].transpose() * d * &k.jac[b];
+            let jv = k.jac[b].fixed_rows::<3>(0);
+            let jw = k.jac[b].fixed_rows::<3>(3);
+            m += jv.transpose() * jv * k.mass[b] + jw.transpose() * (k.inertia[b] * jw);
         }
         m
     }
 
     /// Generalised forces `Σ J_bᵀ ([F; T] − bias terms)`.
-    fn forces(&self, s: &SimState, k: &Kinematics) -> DVector<f64> {
+    fn forces(&self, s: &SimState, k: &Kinematics) -> Nu {
         let p = &self.model.params;
         let g = if self.settings.gravity {
             Vector3::new(0.0, 0.0, -p.gravity)
         } else {
             Vector3::zeros()
         };
-        let mut f = DVector::zeros(10);
+        let mut f = Nu::zeros();
         for b in 0..5 {
             let mut force = g * k.mass[b] - k.bias[b].0 * k.mass[b];
             let mut torque =
@@ -334,16 +336,14 @@ impl Simulator {
                 let lever = k.arm_rot[i] * p.propeller_from_arm_com;
                 torque += lever.cross(&(z * thrust)) + z * (sign * kappa * thrust);
             }
-            let mut w = DVector::zeros(6);
-            w.fixed_rows_mut::<3>(0).copy_from(&force);
-            w.fixed_rows_mut::<3>(3).copy_from(&torque);
-            f += k.jac[b].transpose() * w;
+            f += k.jac[b].fixed_rows::<3>(0).transpose() * force
+                + k.jac[b].fixed_rows::<3>(3).transpose() * torque;
         }
         f
     }
 
     /// `ν̇` and the stop torques, with the unilateral stop logic.
-    fn accelerations(&self, s: &SimState) -> (DVector<f64>, [f64; 4]) {
+    fn accelerations(&self, s: &SimState) -> (Nu, [f64; 4]) {
         let k = self.kinematics(s);
         let m = Self::mass_matrix(&k);
         let f = self.forces(s, &k);
@@ -355,45 +355,47 @@ impl Simulator {
                     && s.hinge_rate[i].abs() <= 1e-9)
         });
         for _ in 0..5 {
-            let idx: Vec<usize> = (0..4).filter(|i| held[*i]).collect();
-            let n = 10 + idx.len();
-            let mut kkt = DMatrix::zeros(n, n);
-            kkt.view_mut((0, 0), (10, 10)).copy_from(&m);
-            let mut rhs = DVector::zeros(n);
-            rhs.rows_mut(0, 10).copy_from(&f);
-            for (r, i) in idx.iter().enumerate() {
-                kkt[(10 + r, 6 + i)] = 1.0;
-                kkt[(6 + i, 10 + r)] = -1.0;
+            // KKT [M, −E; Eᵀ, 0], padded to 14×14 with identity rows for unused contacts.
+            let mut kkt = Kkt::identity();
+            kkt.fixed_view_mut::<10, 10>(0, 0).copy_from(&m);
+            let mut rhs = SVector::<f64, 14>::zeros();
+            rhs.fixed_rows_mut::<10>(0).copy_from(&f);
+            for i in 0..4 {
+                if held[i] {
+                    kkt[(10 + i, 10 + i)] = 0.0;
+                    kkt[(10 + i, 6 + i)] = 1.0;
+                    kkt[(6 + i, 10 + i)] = -1.0;
+                }
             }
             let Some(x) = kkt.lu().solve(&rhs) else { break };
             let mut lambda = [0.0; 4];
             let mut release = None;
-            for (r, i) in idx.iter().enumerate() {
-                lambda[*i] = x[10 + r];
+            for i in 0..4 {
+                if !held[i] {
+                    continue;
+                }
+                lambda[i] = x[10 + i];
                 if !self.settings.hinges_locked {
-                    let at_unfolded = s.hinge_angle[*i] <= FOLDED / 2.0;
+                    let at_unfolded = s.hinge_angle[i] <= FOLDED / 2.0;
                     let pushes_in = if at_unfolded {
-                        lambda[*i] >= 0.0
+                        lambda[i] >= 0.0
                     } else {
-                        lambda[*i] <= 0.0
+                        lambda[i] <= 0.0
                     };
                     if !pushes_in && release.is_none() {
-                        release = Some(*i);
+                        release = Some(i);
                     }
                 }
             }
             match release {
                 Some(i) => held[i] = false,
-                None => return (x.rows(0, 10).into_owned(), lambda),
+                None => return (x.fixed_rows::<10>(0).into_owned(), lambda),
             }
         }
-        (
-            m.lu().solve(&f).unwrap_or_else(|| DVector::zeros(10)),
-            [0.0; 4],
-        )
+        (m.lu().solve(&f).unwrap_or_else(Nu::zeros), [0.0; 4])
     }
 
-    fn advance(s: &SimState, nu_dot: &DVector<f64>, nu: &DVector<f64>, h: f64) -> SimState {
+    fn advance(s: &SimState, nu_dot: &Nu, nu: &Nu, h: f64) -> SimState {
         let mut n = *s;
         n.position += Vector3::new(nu[0], nu[1], nu[2]) * h;
         n.velocity += Vector3::new(nu_dot[0], nu_dot[1], nu_dot[2]) * h;
@@ -407,8 +409,8 @@ impl Simulator {
         n
     }
 
-    fn speeds(s: &SimState) -> DVector<f64> {
-        let mut nu = DVector::zeros(10);
+    fn speeds(s: &SimState) -> Nu {
+        let mut nu = Nu::zeros();
         nu.fixed_rows_mut::<3>(0).copy_from(&s.velocity);
         nu.fixed_rows_mut::<3>(3).copy_from(&s.angular_velocity);
         for i in 0..4 {
@@ -452,39 +454,36 @@ impl Simulator {
 
     /// `A(q)` (6×10) with `[P; H_O] = A ν`: linear momentum and angular momentum about `E`'s
     /// origin, frame `E`.
-    fn momentum_map(&self, s: &SimState) -> DMatrix<f64> {
+    fn momentum_map(&self, s: &SimState) -> Jac {
         let k = self.kinematics(s);
-        let mut a = DMatrix::zeros(6, 10);
+        let mut a = Jac::zeros();
         for b in 0..5 {
-            let jv = k.jac[b].rows(0, 3).into_owned();
-            let jw = k.jac[b].rows(3, 3).into_owned();
+            let jv = k.jac[b].fixed_rows::<3>(0).into_owned();
+            let jw = k.jac[b].fixed_rows::<3>(3).into_owned();
             let r = if b == 0 {
                 s.position
             } else {
                 s.position + k.arm_pos[b - 1]
             };
-            let lin = &jv * k.mass[b];
-            let rx = DMatrix::from_fn(3, 3, |i, j| skew(&r)[(i, j)]);
-            let inertia = DMatrix::from_fn(3, 3, |i, j| k.inertia[b][(i, j)]);
-            let ang = &rx * &lin + inertia * jw;
-            let mut top = a.rows_mut(0, 3);
-            top += &lin;
-            let mut bottom = a.rows_mut(3, 3);
-            bottom += ang;
+            let lin = jv * k.mass[b];
+            let mut top = a.fixed_rows_mut::<3>(0);
+            top += lin;
+            let mut bottom = a.fixed_rows_mut::<3>(3);
+            bottom += skew(&r) * lin + k.inertia[b] * jw;
         }
         a
     }
 
-    fn momenta(&self, s: &SimState) -> DVector<f64> {
+    fn momenta(&self, s: &SimState) -> SVector<f64, 6> {
         self.momentum_map(s) * Self::speeds(s)
     }
 
     /// Adjusts `(v, ω)` so that the momenta equal `target` (6 equations, 6 unknowns).
-    fn restore_momenta(&self, s: &mut SimState, target: &DVector<f64>) {
+    fn restore_momenta(&self, s: &mut SimState, target: &SVector<f64, 6>) {
         let a = self.momentum_map(s);
         let nu = Self::speeds(s);
-        let residual = target - &a * &nu;
-        let a6 = a.columns(0, 6).into_owned();
+        let residual = target - a * nu;
+        let a6 = a.fixed_columns::<6>(0).into_owned();
         if let Some(d) = a6.lu().solve(&residual) {
             s.velocity += Vector3::new(d[0], d[1], d[2]);
             s.angular_velocity += Vector3::new(d[3], d[4], d[5]);
@@ -557,8 +556,7 @@ impl Simulator {
         let mut vel = s.velocity * self.model.params.body_mass;
         for i in 0..4 {
             pos += (s.position + k.arm_pos[i]) * self.model.params.arm_mass;
-            let v = k.jac[i + 1].rows(0, 3) * &nu;
-            vel += Vector3::new(v[0], v[1], v[2]) * self.model.params.arm_mass;
+            vel += k.jac[i + 1].fixed_rows::<3>(0) * nu * self.model.params.arm_mass;
         }
         VehicleState {
             position_e: pos / m,
@@ -573,7 +571,7 @@ impl Simulator {
         let s = &self.state;
         let k = self.kinematics(s);
         let nu = Self::speeds(s);
-        let kinetic = 0.5 * (nu.transpose() * Self::mass_matrix(&k) * &nu)[0];
+        let kinetic = 0.5 * (nu.transpose() * Self::mass_matrix(&k) * nu)[0];
         let p = &self.model.params;
         let potential = if self.settings.gravity {
             p.gravity
@@ -595,8 +593,7 @@ impl Simulator {
         let c = self.vehicle_state();
         let mut h = Vector3::zeros();
         for b in 0..5 {
-            let v = &k.jac[b] * &nu;
-            let vb = Vector3::new(v[0], v[1], v[2]);
+            let vb: Vector3<f64> = k.jac[b].fixed_rows::<3>(0) * nu;
             let r = if b == 0 {
                 s.position
             } else {
