@@ -71,7 +71,7 @@ fn with_hinges_locked_it_matches_a_single_rigid_body() {
         let tau = Vector3::new(wrench[1], wrench[2], wrench[3]);
         (acc, jinv * (tau - w.cross(&(j * w))))
     };
-    for _ in 0..2000 {
+    for _ in 0..(1.0 / h).round() as usize {
         sim.step(&u);
         let (a1, b1) = deriv(&q, &w);
         let (q2, w2) = (
@@ -123,7 +123,7 @@ fn without_gravity_and_thrust_momentum_is_conserved_and_energy_between_impacts()
     let h0 = sim.angular_momentum();
     let e0 = sim.energy();
     let mut worst_step = 0.0f64;
-    for _ in 0..20_000 {
+    for _ in 0..(10.0 / settings.step).round() as usize {
         let before = sim.angular_momentum();
         sim.step(&[0.0; 4]);
         worst_step = worst_step.max((sim.angular_momentum() - before).norm() / h0.norm());
@@ -150,7 +150,7 @@ fn without_gravity_and_thrust_momentum_is_conserved_and_energy_between_impacts()
     let e0 = sim.energy();
     let h0 = sim.angular_momentum();
     let mut touched = false;
-    for _ in 0..20_000 {
+    for _ in 0..(10.0 / settings.step).round() as usize {
         sim.step(&[0.0; 4]);
         touched |= sim
             .state

@@ -25,7 +25,7 @@
 //! `Δν = −M⁻¹ e_i β̇_i / (M⁻¹)_{ii}` sets `β̇_i = 0` and, being internal, conserves the system's
 //! momentum and angular momentum.
 //!
-//! **Integration.** Fixed step ([`SimulatorSettings::step`], default 0.5 ms), classical
+//! **Integration.** Fixed step ([`SimulatorSettings::step`], default 1 ms), classical
 //! Runge–Kutta 4 on the smooth dynamics between events; stop contacts and impacts are
 //! resolved at the end of each step.
 //!
@@ -40,7 +40,6 @@ use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 type Jac = SMatrix<f64, 6, 10>;
 type Mass = SMatrix<f64, 10, 10>;
 type Nu = SVector<f64, 10>;
-type Kkt = SMatrix<f64, 14, 14>;
 
 use crate::configuration::FoldPattern;
 use crate::control::VehicleState;
@@ -53,7 +52,7 @@ pub const FOLDED: f64 = core::f64::consts::FRAC_PI_2;
 /// Settings of the simulator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimulatorSettings {
-    /// Integration step, s (default 5e-4).
+    /// Integration step, s (default 1e-3).
     pub step: f64,
     /// First-order time constant of a motor's thrust response, s (default 0.02).
     pub motor_time_constant: f64,
@@ -69,7 +68,7 @@ pub struct SimulatorSettings {
 impl Default for SimulatorSettings {
     fn default() -> Self {
         SimulatorSettings {
-            step: 5e-4,
+            step: 1e-3,
             motor_time_constant: 0.02,
             reversal_delay: 0.1,
             gravity: true,
@@ -355,26 +354,30 @@ impl Simulator {
                     && s.hinge_rate[i].abs() <= 1e-9)
         });
         for _ in 0..5 {
-            // KKT [M, −E; Eᵀ, 0], padded to 14×14 with identity rows for unused contacts.
-            let mut kkt = Kkt::identity();
-            kkt.fixed_view_mut::<10, 10>(0, 0).copy_from(&m);
-            let mut rhs = SVector::<f64, 14>::zeros();
-            rhs.fixed_rows_mut::<10>(0).copy_from(&f);
+            // Held hinges have β̈_i = 0: replace their rows and columns of M by the identity and
+            // solve the SPD system by Cholesky; the stop torques are the held rows' residuals,
+            // λ_H = (M ν̇)_H − f_H.
+            let mut mr = m;
+            let mut fr = f;
             for i in 0..4 {
                 if held[i] {
-                    kkt[(10 + i, 10 + i)] = 0.0;
-                    kkt[(10 + i, 6 + i)] = 1.0;
-                    kkt[(6 + i, 10 + i)] = -1.0;
+                    let k = 6 + i;
+                    mr.row_mut(k).fill(0.0);
+                    mr.column_mut(k).fill(0.0);
+                    mr[(k, k)] = 1.0;
+                    fr[k] = 0.0;
                 }
             }
-            let Some(x) = kkt.lu().solve(&rhs) else { break };
+            let Some(chol) = mr.cholesky() else { break };
+            let x = chol.solve(&fr);
+            let mx = m * x;
             let mut lambda = [0.0; 4];
             let mut release = None;
             for i in 0..4 {
                 if !held[i] {
                     continue;
                 }
-                lambda[i] = x[10 + i];
+                lambda[i] = mx[6 + i] - f[6 + i];
                 if !self.settings.hinges_locked {
                     let at_unfolded = s.hinge_angle[i] <= FOLDED / 2.0;
                     let pushes_in = if at_unfolded {
@@ -389,7 +392,7 @@ impl Simulator {
             }
             match release {
                 Some(i) => held[i] = false,
-                None => return (x.fixed_rows::<10>(0).into_owned(), lambda),
+                None => return (x, lambda),
             }
         }
         (m.lu().solve(&f).unwrap_or_else(Nu::zeros), [0.0; 4])
