@@ -92,8 +92,6 @@ pub struct ActiveSetAllocator<T> {
     /// Solve equality-constrained steps through the Schur complement (`H_w` well
     /// conditioned) rather than the full KKT matrix.
     use_schur: bool,
-    /// `B⁻¹`, thrusts to coordinates.
-    basis_inverse: Matrix4<T>,
     /// Coordinates of the safe point (cold start).
     safe_w: Vector4<T>,
     /// Warm start: last solution and working set.
@@ -193,7 +191,6 @@ impl<T: Real> ActiveSetAllocator<T> {
             hessian_inverse,
             scaling,
             use_schur,
-            basis_inverse,
             safe_w,
             w: safe_w,
             working: WorkingSet::default(),

@@ -250,13 +250,6 @@ impl<T: Real> AllocationProblem<T> {
         }
     }
 
-    /// The coordinates the request asks for (`w` with `u = B w`): the request itself where `M`
-    /// is invertible; with four arms folded `(collective, τ)` with the request's first
-    /// component as the collective.
-    pub fn requested_coordinates(&self, request: &Vector4<T>) -> Vector4<T> {
-        *request
-    }
-
     /// Slack `a_k · u − b_k` of every constraint (negative: violated).
     pub fn slacks(&self, u: &Vector4<T>) -> [T; 12] {
         core::array::from_fn(|k| (self.rows[k] * u)[0] - self.rhs[k])

@@ -140,6 +140,16 @@ fn vehicle(path: Option<&PathBuf>) -> Result<Vehicle, ExitCode> {
     }
 }
 
+/// The vehicle and its model, or the exit code after the error has been printed.
+fn vehicle_and_model(path: Option<&PathBuf>) -> Result<(Vehicle, VehicleModel<f64>), ExitCode> {
+    let v = vehicle(path)?;
+    let model = v.model().map_err(|e| {
+        eprintln!("error: invalid vehicle: {e}");
+        ExitCode::from(EXIT_BAD_VEHICLE)
+    })?;
+    Ok((v, model))
+}
+
 fn run(cli: Cli) -> Result<(), ExitCode> {
     match cli.command {
         Command::Analyze {
@@ -147,11 +157,7 @@ fn run(cli: Cli) -> Result<(), ExitCode> {
             json,
             plot,
         } => {
-            let v = vehicle(path.as_ref())?;
-            let model = v.model().map_err(|e| {
-                eprintln!("error: invalid vehicle: {e}");
-                ExitCode::from(EXIT_BAD_VEHICLE)
-            })?;
+            let (v, model) = vehicle_and_model(path.as_ref())?;
             let report = analyze(&v.name, &model);
             if let Some(file) = plot {
                 let Some(sets) = report
@@ -186,11 +192,7 @@ fn run(cli: Cli) -> Result<(), ExitCode> {
             json,
             rust,
         } => {
-            let v = vehicle(path.as_ref())?;
-            let model = v.model().map_err(|e| {
-                eprintln!("error: invalid vehicle: {e}");
-                ExitCode::from(EXIT_BAD_VEHICLE)
-            })?;
+            let (v, model) = vehicle_and_model(path.as_ref())?;
             let gains = hinged_quad::lqr::all_attitude_gains(&model).map_err(|(cfg, e)| {
                 eprintln!("error: configuration {cfg}: {e}");
                 ExitCode::from(EXIT_BAD_VEHICLE)
