@@ -1,6 +1,9 @@
-//! Strategies and invariant checkers for testing allocators, reusable on any vehicle
-//! (feature `testing`).
+//! The shared test helper (feature `testing`): the reference-vehicle fixture, proptest
+//! strategies, and invariant checkers for allocators, reusable on any vehicle.
 //!
+//! - [`reference_model`]: the paper's experimental vehicle, built once per process;
+//! - [`configuration`], [`thrusts`], [`command`], [`perturbed_vehicle`]: strategies over the
+//!   model's inputs;
 //! - [`RequestKind`] and [`request_for`]: requests inside the feasible set, on its faces and
 //!   vertices, and far outside it, built from a problem's own constraints;
 //! - [`requests`]: the proptest strategy over all kinds;
@@ -14,6 +17,58 @@ use proptest::prelude::*;
 
 use crate::allocation::{Allocation, AllocationProblem};
 use crate::scalar::{to_f64, Real};
+use crate::{Configuration, VehicleModel, VehicleParams};
+
+/// The paper's experimental vehicle, built once per process.
+pub fn reference_model() -> &'static VehicleModel<f64> {
+    static MODEL: std::sync::OnceLock<VehicleModel<f64>> = std::sync::OnceLock::new();
+    MODEL.get_or_init(VehicleModel::experimental)
+}
+
+/// Any configuration.
+pub fn configuration() -> impl Strategy<Value = Configuration> {
+    prop::sample::select(Configuration::ALL.to_vec())
+}
+
+/// Four thrusts anywhere in `[−5, 9]` N (beyond both propeller limits of the reference).
+pub fn thrusts() -> impl Strategy<Value = Vector4<f64>> {
+    prop::array::uniform4(-5.0f64..9.0).prop_map(Vector4::from)
+}
+
+/// A command `(f_Σ, τ_x, τ_y, τ_z)` spanning the reference's feasible set and beyond.
+pub fn command() -> impl Strategy<Value = Vector4<f64>> {
+    (-2.0f64..32.0, -1.0f64..1.0, -1.0f64..1.0, -0.3f64..0.3)
+        .prop_map(|(f, x, y, z)| Vector4::new(f, x, y, z))
+}
+
+/// The reference vehicle with its geometric and inertial parameters scaled by random factors
+/// in [0.8, 1.25] and a random arm angle in (−0.3, 0.3) rad, so properties are not tied to its
+/// symmetries.
+pub fn perturbed_vehicle() -> impl Strategy<Value = VehicleParams<f64>> {
+    (prop::array::uniform16(0.8f64..1.25), -0.3f64..0.3).prop_map(|(k, theta)| {
+        let mut p = VehicleParams::<f64>::experimental();
+        p.arm_mass *= k[0];
+        p.body_mass *= k[1];
+        p.arm_inertia *= k[2];
+        p.propeller_from_arm_com.x *= k[3];
+        p.hinge_from_arm_com.x *= k[4];
+        p.hinge_from_arm_com.z *= k[5];
+        p.body_com_from_hinge_1.x *= k[6];
+        p.body_com_from_hinge_1.y *= k[7];
+        p.body_com_from_hinge_1.z *= k[8];
+        p.propeller.kappa_forward *= k[9];
+        p.propeller.kappa_reverse *= k[10];
+        p.inertia.unfolded *= k[11];
+        p.inertia.two_arms_folded_24 *= k[12];
+        p.inertia.two_arms_folded_13 *= k[13];
+        p.inertia.four_arms_folded *= k[14];
+        if let Some(pl) = p.payload.as_mut() {
+            pl.mass *= k[15];
+        }
+        p.arm_angle = theta;
+        p
+    })
+}
 
 /// Where a test request lies relative to the feasible set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

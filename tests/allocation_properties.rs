@@ -20,8 +20,7 @@ use nalgebra::Vector4;
 use proptest::prelude::*;
 
 fn model() -> &'static VehicleModel<f64> {
-    static M: std::sync::OnceLock<VehicleModel<f64>> = std::sync::OnceLock::new();
-    M.get_or_init(VehicleModel::experimental)
+    hinged_quad::testing::reference_model()
 }
 
 fn problem(cfg: Configuration) -> AllocationProblem<f64> {

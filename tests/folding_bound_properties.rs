@@ -1,8 +1,6 @@
 //! Properties of the folding bounds, checked against an independent formulation.
 
-mod common;
-
-use common::{command, configuration, perturbed_vehicle, reference_model, thrusts};
+use hinged_quad::testing::{command, configuration, perturbed_vehicle, reference_model, thrusts};
 use hinged_quad::{
     Configuration, ConfigurationModel, FoldingBoundSettings, ForceModel, VehicleModel,
     VehicleParams,

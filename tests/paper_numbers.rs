@@ -1,7 +1,5 @@
 //! Every number of the paper that the model reproduces, from the shipped vehicle file.
 
-mod common;
-
 use std::path::Path;
 
 use hinged_quad::analysis::{analyze, arm_angle_analysis, hover_agility};
@@ -201,5 +199,4 @@ fn analysis_report_has_every_configuration() {
     assert!(r.configurations["four_arms_folded"]
         .folding_bounds
         .is_none());
-    let _ = common::reference_model();
 }
