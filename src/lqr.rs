@@ -388,8 +388,8 @@ mod tests {
 
     #[test]
     fn scalar_double_integrator_matches_its_closed_form() {
-        // ẍ = u / j, cost q x² + r u²: K = [√(q/r), √(2 j √(q/r) / ... )] — closed form
-        // k_p = √(q/r), k_d = √(2 j k_p) for the state (x, ẋ) with input torque u.
+        // ẍ = u / j, cost q x² + r u² (no rate cost): the closed form is
+        // K = [k_p, k_d] with k_p = √(q/r), k_d = √(2 j k_p).
         let (q, r, j) = (4.0, 0.25, 0.5);
         let a = Mat::from_fn(2, 2, |i, k| if i == 0 && k == 1 { 1.0 } else { 0.0 });
         let b = Mat::from_fn(2, 1, |i, _| if i == 1 { 1.0 / j } else { 0.0 });

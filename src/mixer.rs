@@ -11,7 +11,7 @@
 //! (`eq:thrustToTorque`). Unfolded this is `eq:unfoldedMmixer`, arms 2 and 4 folded
 //! `eq:twoArmsFoldedMixer`, all folded `eq:fourArmsFoldedMixer` (whose first row is zero).
 
-use nalgebra::{Matrix3, Matrix3x4, Matrix4, Matrix4x3, RowVector4};
+use nalgebra::{Matrix3, Matrix3x4, Matrix4, Matrix4x3, RowVector4, SMatrix};
 
 use crate::geometry::Geometry;
 use crate::scalar::{c, Real};
@@ -75,7 +75,7 @@ impl<T: Real> Mixer<T> {
         let gram_inv = gram.try_inverse()?;
         let scale = mt.iter().fold(T::zero(), |m, x| m.max(x.abs()));
         // cond(M_τ) ≈ cond(M_τ M_τᵀ)^{1/2}: the same threshold as for the full inverse.
-        let cond = norm1_3(&gram) * norm1_3(&gram_inv);
+        let cond = norm1(&gram) * norm1(&gram_inv);
         (scale > T::zero() && well_conditioned(cond.sqrt())).then(|| mt.transpose() * gram_inv)
     }
 }
@@ -84,15 +84,10 @@ fn well_conditioned<T: Real>(condition: T) -> bool {
     condition.is_finite() && condition * T::default_epsilon() * c(100.0) < T::one()
 }
 
-fn norm1<T: Real>(m: &Matrix4<T>) -> T {
-    (0..4).fold(T::zero(), |acc, j| {
-        acc.max(m.column(j).iter().fold(T::zero(), |s, x| s + x.abs()))
-    })
-}
-
-fn norm1_3<T: Real>(m: &Matrix3<T>) -> T {
-    (0..3).fold(T::zero(), |acc, j| {
-        acc.max(m.column(j).iter().fold(T::zero(), |s, x| s + x.abs()))
+/// Induced 1-norm (largest column sum of magnitudes).
+fn norm1<T: Real, const N: usize>(m: &SMatrix<T, N, N>) -> T {
+    m.column_iter().fold(T::zero(), |acc, col| {
+        acc.max(col.iter().fold(T::zero(), |s, x| s + x.abs()))
     })
 }
 

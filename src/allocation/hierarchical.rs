@@ -41,11 +41,15 @@ pub struct HierarchicalAllocator<T> {
     span: T,
     /// `R_k`: the largest `|w_k|` any thrusts in the box produce, per coordinate.
     reach: Vector4<T>,
+    /// First coordinate of the problem's safe thrusts (the zero-torque fallback).
+    safe_first: T,
 }
 
 /// Which step decided the output (for tests and diagnostics).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ClampStep {
+    /// The request was not finite: the safe thrusts were returned.
+    NonFiniteRequest,
     /// The request was feasible.
     Exact,
     /// Yaw and/or thrust gave way.
@@ -67,10 +71,12 @@ impl<T: Real> HierarchicalAllocator<T> {
             (0..4).fold(T::zero(), |s, j| s + inv[(k, j)].abs() * thrust_reach[j])
         });
         let span = reach[0] + T::one();
+        let safe_first = (inv * problem.safe_thrusts)[0];
         HierarchicalAllocator {
             problem,
             span,
             reach,
+            safe_first,
         }
     }
 
@@ -78,7 +84,7 @@ impl<T: Real> HierarchicalAllocator<T> {
     pub fn allocate_with_step(&self, request: &Vector4<T>) -> (Allocation<T>, ClampStep) {
         let p = &self.problem;
         if !is_finite_request(request) {
-            return (p.non_finite(), ClampStep::Exact);
+            return (p.non_finite(), ClampStep::NonFiniteRequest);
         }
         let r = self.within_reach(request);
         let direct = p.basis * r;
@@ -105,13 +111,7 @@ impl<T: Real> HierarchicalAllocator<T> {
         let q = self.polygon(&Vector4::zeros(), &Vector4::x(), &roll_pitch, tol);
         let (rho, f) = if q.is_empty() {
             // Unreachable: the zero-torque safe point lies in this polygon. Stay safe anyway.
-            (
-                T::zero(),
-                (p.basis
-                    .try_inverse()
-                    .unwrap_or_else(nalgebra::Matrix4::zeros)
-                    * p.safe_thrusts)[0],
-            )
+            (T::zero(), self.safe_first)
         } else {
             let (rho, lo, hi) = q.top(tol);
             (rho.max(T::zero()).min(T::one()), r[0].max(lo).min(hi))

@@ -31,9 +31,7 @@ pub use active_set::ActiveSetAllocator;
 pub use clarabel::ClarabelAllocator;
 pub use hierarchical::HierarchicalAllocator;
 pub use outcome::{Allocation, AxisSet, ConstraintSet, Status};
-pub use problem::{
-    is_finite_request, torque_request, AllocationError, AllocationProblem, AllocationSettings,
-};
+pub use problem::{is_finite_request, AllocationError, AllocationProblem, AllocationSettings};
 pub use pseudoinverse::PseudoinverseAllocator;
 pub use qp::{KktResiduals, QpObjective, QpSettings};
 

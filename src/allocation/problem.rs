@@ -15,7 +15,7 @@
 //! desired collective `Σ u` by the pseudoinverse and the hierarchical clamp (0: minimum norm);
 //! the QP ignores it and uses its `u_ref`.
 
-use nalgebra::{Matrix4, RowVector4, Vector3, Vector4};
+use nalgebra::{Matrix4, RowVector4, Vector4};
 
 use crate::configuration::Configuration;
 use crate::model::VehicleModel;
@@ -358,11 +358,6 @@ fn snap_structural_zeros<T: Real>(m: Matrix4<T>) -> Matrix4<T> {
     let scale = m.amax();
     let tiny = scale * T::default_epsilon() * c(1e3);
     m.map(|x| if x.abs() <= tiny { T::zero() } else { x })
-}
-
-/// A torque-only request `(0, τ)` as a vector (helper for callers).
-pub fn torque_request<T: Real>(tau: &Vector3<T>) -> Vector4<T> {
-    Vector4::new(T::zero(), tau.x, tau.y, tau.z)
 }
 
 #[cfg(test)]
