@@ -275,3 +275,75 @@ fn arms_fold_and_unfold_in_times_of_the_order_of_the_papers() {
         );
     }
 }
+
+/// The composite-rigid-body reduction and the general ten-speed equations are the same
+/// mechanics: a flight that holds, releases (two arms fold under reversed thrust), impacts
+/// and holds again ends in the same state on both paths.
+#[test]
+fn the_composite_rigid_body_path_and_the_general_path_fly_the_same_fold() {
+    let w = 0.624 * 9.81 / 4.0;
+    let fly = |composite_rigid_body: bool| {
+        let settings = SimulatorSettings {
+            composite_rigid_body,
+            ..SimulatorSettings::default()
+        };
+        let mut sim = Simulator::new(
+            model(),
+            settings,
+            SimState::at_rest(Vector3::new(0.0, 0.0, 2.0), FoldPattern::UNFOLDED, [w; 4]),
+        );
+        for k in 0..1500 {
+            let cmd = if k < 300 {
+                [w * 1.02, w, w * 0.98, w]
+            } else {
+                [2.0 * w, -1.0, 2.0 * w, -1.0]
+            };
+            sim.step(&cmd);
+        }
+        sim.state
+    };
+    let fast = fly(true);
+    let slow = fly(false);
+    assert!(fast.hinge_angle[1] == FOLDED && fast.hinge_angle[3] == FOLDED);
+    assert!(fast.hinge_angle[0] == 0.0 && fast.hinge_angle[2] == 0.0);
+    assert!(
+        (fast.position - slow.position).norm() < 1e-7,
+        "{} vs {}",
+        fast.position,
+        slow.position
+    );
+    assert!((fast.velocity - slow.velocity).norm() < 1e-7);
+    assert!(fast.attitude.angle_to(&slow.attitude) < 1e-7);
+    assert!((fast.angular_velocity - slow.angular_velocity).norm() < 1e-6);
+}
+
+/// The vehicle file's `J_{Σ,2f+D}` is the authors' approximation `J_{Σ,2f} + diag(1e-3, 1e-3, 0)`
+/// (`experimental-vehicle.md`); a 0.083 kg box 0.157 m below the body adds more than that
+/// (its parallel-axis term alone is ≈ 1.3e-3 about x and y), and the box's own inertia is
+/// unknown, so the simulator holds the box as a point mass. Check: the two-body (reduced-mass) parallel-axis theorem on the geometry-derived
+/// two-arms vehicle gives the simulator's inertia, and the file's approximation is within 25 %.
+#[test]
+fn the_payload_is_held_as_a_point_mass_below_the_body() {
+    let p = VehicleParams::experimental();
+    let bare = model();
+    let m = MultibodyModel::with_payload(&p).expect("the experimental vehicle has a payload");
+    let pl = p.payload.unwrap();
+    let beta = [0.0, FOLDED, 0.0, FOLDED];
+    let m0 = p.total_mass(false);
+    let mu = m0 * pl.mass / (m0 + pl.mass);
+    let d = pl.com_from_body_com - bare.vehicle_com(&beta);
+    let expected = bare.vehicle_inertia(&beta)
+        + (nalgebra::Matrix3::identity() * d.norm_squared() - d * d.transpose()) * mu;
+    let j = m.vehicle_inertia(&beta);
+    assert!((j - expected).amax() < 1e-12, "{j} vs {expected}");
+    for k in 0..3 {
+        let file = pl.vehicle_inertia[(k, k)];
+        assert!(
+            (j[(k, k)] - file).abs() < 0.25 * file,
+            "J[{k}][{k}] = {} vs file {file}",
+            j[(k, k)]
+        );
+    }
+    assert!((m.total_mass() - p.total_mass(true)).abs() < 1e-12);
+    assert!(MultibodyModel::with_payload(&VehicleParams { payload: None, ..p }).is_none());
+}

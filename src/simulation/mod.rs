@@ -29,6 +29,26 @@
 //! Runge–Kutta 4 on the smooth dynamics between events; stop contacts and impacts are
 //! resolved at the end of each step.
 //!
+//! **Composite rigid body.** While every arm rests on a stop and is pushed into it (most of
+//! a flight), the ten-speed system reduces exactly to one rigid body: with the composite mass
+//! `m`, first moment `s = Σ m_k r_k` and inertia `I_B` about `B` (frame `B`, constant while the
+//! arms are held, cached per hinge pattern),
+//!
+//! ```text
+//! m a − s × ω̇ = F − ω × (ω × s),      I_B ω̇ + s × a = τ_B − ω × I_B ω
+//! ```
+//!
+//! with `a = R^{BE} v̇` the body-frame acceleration of `B`. The stop torques follow from each
+//! arm's Euler equation about its hinge point `h_i`:
+//! `λ_i = y_i · (I_i ω̇ + ω × I_i ω + (r_i − h_i) × m_A a_i − τ_{ext,h_i})`, with
+//! `a_i = a + ω̇ × r_i + ω × (ω × r_i)`. If any `λ_i` pulls an arm off its stop the evaluation
+//! falls back on the general ten-speed equations (which release it). The two paths are the
+//! same mechanics written twice; `tests/simulation.rs` checks them against each other
+//! ([`SimulatorSettings::composite_rigid_body`] switches the reduction off).
+//!
+//! **Payload.** [`MultibodyModel::with_payload`] welds the payload of the vehicle file to the
+//! central body (a sixth body, no joint).
+//!
 //! **Inertia of the central body.** The vehicle file gives whole-vehicle inertias (measured);
 //! the simulator needs the body's own, `J_B = J_{Σ,u} − Σ_i (arm i at C) − m_B S(d_{BC})ᵀ S(d_{BC})`,
 //! derived from the unfolded measurement. The folded configurations' inertias then follow from
@@ -38,6 +58,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 type Jac = SMatrix<f64, 6, 10>;
+type Spatial = SMatrix<f64, 6, 6>;
 type Mass = SMatrix<f64, 10, 10>;
 type Nu = SVector<f64, 10>;
 
@@ -63,6 +84,10 @@ pub struct SimulatorSettings {
     pub gravity: bool,
     /// All hinges welded (a rigid vehicle, the paper's conventional-quadcopter baseline).
     pub hinges_locked: bool,
+    /// Use the exact composite-rigid-body reduction while every arm is held on a stop
+    /// (default true; false integrates the general ten-speed equations at every evaluation,
+    /// for cross-checks).
+    pub composite_rigid_body: bool,
 }
 
 impl Default for SimulatorSettings {
@@ -73,6 +98,7 @@ impl Default for SimulatorSettings {
             reversal_delay: 0.1,
             gravity: true,
             hinges_locked: false,
+            composite_rigid_body: true,
         }
     }
 }
@@ -84,8 +110,21 @@ pub struct MultibodyModel {
     pub params: VehicleParams<f64>,
     /// `J_B`: the central body's inertia at its centre of mass, frame `B`, kg m².
     pub body_inertia: Matrix3<f64>,
+    /// A payload welded to the central body, if held.
+    pub payload: Option<PayloadBody>,
     hinge_b: [Vector3<f64>; 4],
     body_from_hinge: [Matrix3<f64>; 4],
+}
+
+/// A payload rigidly attached to the central body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PayloadBody {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass relative to the body's, frame `B`, m.
+    pub com_from_body_com: Vector3<f64>,
+    /// Own inertia at its centre of mass, frame `B`, kg m².
+    pub inertia: Matrix3<f64>,
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -121,9 +160,32 @@ impl MultibodyModel {
         Some(MultibodyModel {
             params: *params,
             body_inertia,
+            payload: None,
             hinge_b: core::array::from_fn(|i| -params.body_com_from_hinge(i)),
             body_from_hinge,
         })
+    }
+
+    /// The model holding the vehicle file's payload (arms 2 and 4 folded around it) as a
+    /// point mass at its centre of mass. The file's `J_{Σ,2f+D}` is not used here: for the
+    /// experimental vehicle it is the authors' approximation `J_{Σ,2f} + diag(1e-3, 1e-3, 0)`,
+    /// smaller than the box's own parallel-axis term, and the box's own inertia is unknown.
+    /// (The controller keeps using the file's value: a realistic model mismatch.) `None` if
+    /// the vehicle has no payload or the body inertia is not positive definite.
+    pub fn with_payload(params: &VehicleParams<f64>) -> Option<Self> {
+        let mut m = Self::new(params)?;
+        let pl = params.payload.as_ref()?;
+        m.payload = Some(PayloadBody {
+            mass: pl.mass,
+            com_from_body_com: pl.com_from_body_com,
+            inertia: Matrix3::zeros(),
+        });
+        Some(m)
+    }
+
+    /// Total mass, with the payload if held, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.params.total_mass(false) + self.payload.map_or(0.0, |p| p.mass)
     }
 
     /// `R^{BA_i}` at hinge angle `beta`.
@@ -138,10 +200,14 @@ impl MultibodyModel {
 
     /// `d_{CB}^B`: the whole vehicle's centre of mass at hinge angles `beta`.
     pub fn vehicle_com(&self, beta: &[f64; 4]) -> Vector3<f64> {
-        let m = self.params.total_mass(false);
-        (0..4).fold(Vector3::zeros(), |s, i| {
+        let first = (0..4).fold(Vector3::zeros(), |s, i| {
             s + self.arm_com(i, beta[i]) * self.params.arm_mass
-        }) / m
+        });
+        let first = first
+            + self
+                .payload
+                .map_or(Vector3::zeros(), |p| p.com_from_body_com * p.mass);
+        first / self.total_mass()
     }
 
     /// The whole vehicle's inertia at its centre of mass, frame `B`, at hinge angles `beta`.
@@ -153,8 +219,82 @@ impl MultibodyModel {
             j += r * self.params.arm_inertia * r.transpose()
                 + parallel_axis(self.params.arm_mass, &(self.arm_com(i, beta[i]) - cm));
         }
+        if let Some(p) = &self.payload {
+            j += p.inertia + parallel_axis(p.mass, &(p.com_from_body_com - cm));
+        }
         j
     }
+
+    /// The composite rigid body with the hinges fixed at `beta`.
+    fn composite(&self, beta: &[f64; 4]) -> Option<Composite> {
+        let p = &self.params;
+        let mut mass = p.body_mass;
+        let mut first = Vector3::zeros();
+        let mut inertia = self.body_inertia;
+        if let Some(pl) = &self.payload {
+            mass += pl.mass;
+            first += pl.com_from_body_com * pl.mass;
+            inertia += pl.inertia + parallel_axis(pl.mass, &pl.com_from_body_com);
+        }
+        let mut arms = [CompositeArm::default(); 4];
+        for i in 0..4 {
+            let r = self.body_from_arm(i, beta[i]);
+            let com = self.arm_com(i, beta[i]);
+            let own = r * p.arm_inertia * r.transpose();
+            mass += p.arm_mass;
+            first += com * p.arm_mass;
+            inertia += own + parallel_axis(p.arm_mass, &com);
+            arms[i] = CompositeArm {
+                com,
+                hinge: self.hinge_b[i],
+                axis: self.body_from_hinge[i].column(1).into_owned(),
+                thrust_axis: r.column(2).into_owned(),
+                propeller: com + r * p.propeller_from_arm_com,
+                inertia: own,
+            };
+        }
+        let mut spatial = Spatial::zeros();
+        spatial
+            .fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * mass));
+        spatial
+            .fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-skew(&first)));
+        spatial
+            .fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&skew(&first));
+        spatial.fixed_view_mut::<3, 3>(3, 3).copy_from(&inertia);
+        Some(Composite {
+            beta: *beta,
+            mass,
+            first,
+            inertia,
+            spatial_inverse: spatial.try_inverse()?,
+            arms,
+        })
+    }
+}
+
+/// One arm of the composite rigid body, frame `B`, relative to `B`.
+#[derive(Clone, Copy, Debug, Default)]
+struct CompositeArm {
+    com: Vector3<f64>,
+    hinge: Vector3<f64>,
+    axis: Vector3<f64>,
+    thrust_axis: Vector3<f64>,
+    propeller: Vector3<f64>,
+    inertia: Matrix3<f64>,
+}
+
+/// The vehicle as one rigid body at fixed hinge angles (frame `B`, about `B`).
+#[derive(Clone, Copy, Debug)]
+struct Composite {
+    beta: [f64; 4],
+    mass: f64,
+    first: Vector3<f64>,
+    inertia: Matrix3<f64>,
+    spatial_inverse: Spatial,
+    arms: [CompositeArm; 4],
 }
 
 /// The simulated state.
@@ -197,22 +337,23 @@ impl SimState {
     }
 }
 
-/// Per-body kinematics for one state.
+/// Per-body kinematics for one state: index 0 the central body, 1..=4 the arms, 5 the
+/// payload (zero mass when none is held).
 struct Kinematics {
-    /// Jacobians (6×10) of the bodies: body, arms 1..4.
-    jac: [Jac; 5],
+    /// Jacobians (6×10) of the bodies.
+    jac: [Jac; 6],
     /// Velocity-product accelerations (a⁰, α⁰), frame E.
-    bias: [(Vector3<f64>, Vector3<f64>); 5],
+    bias: [(Vector3<f64>, Vector3<f64>); 6],
     /// Angular velocities, frame E.
-    omega: [Vector3<f64>; 5],
+    omega: [Vector3<f64>; 6],
     /// Inertias, frame E.
-    inertia: [Matrix3<f64>; 5],
+    inertia: [Matrix3<f64>; 6],
     /// Masses.
-    mass: [f64; 5],
+    mass: [f64; 6],
     /// Arm frames in E.
     arm_rot: [Matrix3<f64>; 4],
-    /// Arm centres of mass relative to B, frame E.
-    arm_pos: [Vector3<f64>; 4],
+    /// Centres of mass relative to B, frame E (0 for the body itself).
+    rel_pos: [Vector3<f64>; 6],
 }
 
 /// The simulator.
@@ -227,6 +368,8 @@ pub struct Simulator {
     /// Stop torque `λ_i` on each arm in the last evaluation (N m, along `y_{A_i}`; > 0 pushes
     /// toward folded), 0 when the arm is free.
     pub stop_torque: [f64; 4],
+    /// The composite rigid body of the current hinge pattern, when every arm is held.
+    composite: Option<Composite>,
 }
 
 impl Simulator {
@@ -237,25 +380,141 @@ impl Simulator {
             settings,
             state,
             stop_torque: [0.0; 4],
+            composite: None,
         }
+    }
+
+    /// Whether every arm is a stop-contact candidate (resting on a stop, or welded).
+    fn all_held(&self, s: &SimState) -> bool {
+        self.settings.hinges_locked || (0..4).all(|i| Self::on_stop(s, i))
+    }
+
+    fn on_stop(s: &SimState, i: usize) -> bool {
+        let eps = 1e-9;
+        (s.hinge_angle[i] <= eps || s.hinge_angle[i] >= FOLDED - eps)
+            && s.hinge_rate[i].abs() <= 1e-9
+    }
+
+    /// Whether a held arm's stop torque `lambda` pushes it into its stop.
+    fn pushes_in(s: &SimState, i: usize, lambda: f64) -> bool {
+        if s.hinge_angle[i] <= FOLDED / 2.0 {
+            lambda >= 0.0
+        } else {
+            lambda <= 0.0
+        }
+    }
+
+    /// Thrust force (N) and reaction torque (N m, with its sign per `eq:thrustToTorque`) of
+    /// propeller `i`, as a multiple of its axis.
+    fn reaction_per_thrust(&self, i: usize, thrust: f64) -> f64 {
+        let p = &self.model.params.propeller;
+        let kappa = if thrust >= 0.0 {
+            p.kappa_forward
+        } else {
+            p.kappa_reverse
+        };
+        let sign = if i % 2 == 0 { -1.0 } else { 1.0 };
+        sign * kappa
+    }
+
+    /// The composite-rigid-body evaluation (see the module docs); `None` if an arm would
+    /// leave its stop (the general path then releases it).
+    fn rigid_accelerations(&self, s: &SimState, c: &Composite) -> Option<(Nu, [f64; 4])> {
+        let p = &self.model.params;
+        let r = s.attitude.to_rotation_matrix().into_inner();
+        let w = s.angular_velocity;
+        let g_b = if self.settings.gravity {
+            r.transpose() * Vector3::new(0.0, 0.0, -p.gravity)
+        } else {
+            Vector3::zeros()
+        };
+        let mut force = g_b * c.mass;
+        let mut torque = c.first.cross(&g_b);
+        let mut prop_torque = [Vector3::zeros(); 4];
+        for (i, arm) in c.arms.iter().enumerate() {
+            let f = arm.thrust_axis * s.thrust[i];
+            let t = arm.propeller.cross(&f)
+                + arm.thrust_axis * (self.reaction_per_thrust(i, s.thrust[i]) * s.thrust[i]);
+            force += f;
+            torque += t;
+            prop_torque[i] = t;
+        }
+        let rhs_f = force - w.cross(&w.cross(&c.first));
+        let rhs_t = torque - w.cross(&(c.inertia * w));
+        let x = c.spatial_inverse
+            * SVector::<f64, 6>::new(rhs_f.x, rhs_f.y, rhs_f.z, rhs_t.x, rhs_t.y, rhs_t.z);
+        let a = Vector3::new(x[0], x[1], x[2]);
+        let wd = Vector3::new(x[3], x[4], x[5]);
+        let mut lambda = [0.0; 4];
+        let ma = p.arm_mass;
+        for (i, arm) in c.arms.iter().enumerate() {
+            let acc = a + wd.cross(&arm.com) + w.cross(&w.cross(&arm.com));
+            let lever = arm.com - arm.hinge;
+            // External moment about the hinge: gravity at the arm's centre of mass, thrust and
+            // reaction torque (prop_torque is about B: shift it to the hinge).
+            let f_prop = arm.thrust_axis * s.thrust[i];
+            let ext = lever.cross(&(g_b * ma)) + prop_torque[i] - arm.hinge.cross(&f_prop);
+            let needed = arm.inertia * wd + w.cross(&(arm.inertia * w)) + lever.cross(&(acc * ma));
+            lambda[i] = arm.axis.dot(&(needed - ext));
+            if !self.settings.hinges_locked && !Self::pushes_in(s, i, lambda[i]) {
+                return None;
+            }
+        }
+        let mut nu_dot = Nu::zeros();
+        nu_dot.fixed_rows_mut::<3>(0).copy_from(&(r * a));
+        nu_dot.fixed_rows_mut::<3>(3).copy_from(&wd);
+        Some((nu_dot, lambda))
+    }
+
+    /// `ν̇` and the stop torques: the composite rigid body when it applies, else the general
+    /// equations.
+    fn evaluate(&self, s: &SimState) -> (Nu, [f64; 4]) {
+        if let (true, Some(c)) = (self.settings.composite_rigid_body, &self.composite) {
+            if c.beta == s.hinge_angle && self.all_held(s) {
+                if let Some(out) = self.rigid_accelerations(s, c) {
+                    return out;
+                }
+            }
+        }
+        self.accelerations(s)
     }
 
     fn kinematics(&self, s: &SimState) -> Kinematics {
         let p = &self.model.params;
         let r = s.attitude.to_rotation_matrix().into_inner();
         let w_e = r * s.angular_velocity;
-        let mut jac = [Jac::zeros(); 5];
-        let mut bias = [(Vector3::zeros(), Vector3::zeros()); 5];
-        let mut omega = [w_e; 5];
-        let mut inertia = [r * self.model.body_inertia * r.transpose(); 5];
-        let mut mass = [p.arm_mass; 5];
+        let mut jac = [Jac::zeros(); 6];
+        let mut bias = [(Vector3::zeros(), Vector3::zeros()); 6];
+        let mut omega = [w_e; 6];
+        let mut inertia = [r * self.model.body_inertia * r.transpose(); 6];
+        let mut mass = [p.arm_mass; 6];
         mass[0] = p.body_mass;
         let mut arm_rot = [Matrix3::identity(); 4];
-        let mut arm_pos = [Vector3::zeros(); 4];
+        let mut rel_pos = [Vector3::zeros(); 6];
         for k in 0..3 {
             jac[0][(k, k)] = 1.0;
         }
         jac[0].fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
+        match &self.model.payload {
+            Some(pl) => {
+                let rho = r * pl.com_from_body_com;
+                for k in 0..3 {
+                    jac[5][(k, k)] = 1.0;
+                }
+                jac[5]
+                    .view_mut((0, 3), (3, 3))
+                    .copy_from(&(-skew(&rho) * r));
+                jac[5].view_mut((3, 3), (3, 3)).copy_from(&r);
+                bias[5] = (w_e.cross(&w_e.cross(&rho)), Vector3::zeros());
+                inertia[5] = r * pl.inertia * r.transpose();
+                mass[5] = pl.mass;
+                rel_pos[5] = rho;
+            }
+            None => {
+                mass[5] = 0.0;
+                inertia[5] = Matrix3::zeros();
+            }
+        }
         for i in 0..4 {
             let b = i + 1;
             let beta = s.hinge_angle[i];
@@ -284,7 +543,7 @@ impl Simulator {
             omega[b] = big_omega;
             inertia[b] = ra * p.arm_inertia * ra.transpose();
             arm_rot[i] = ra;
-            arm_pos[i] = rho_a;
+            rel_pos[b] = rho_a;
         }
         Kinematics {
             jac,
@@ -293,13 +552,13 @@ impl Simulator {
             inertia,
             mass,
             arm_rot,
-            arm_pos,
+            rel_pos,
         }
     }
 
     fn mass_matrix(k: &Kinematics) -> Mass {
         let mut m = Mass::zeros();
-        for b in 0..5 {
+        for b in 0..6 {
             let jv = k.jac[b].fixed_rows::<3>(0);
             let jw = k.jac[b].fixed_rows::<3>(3);
             m += jv.transpose() * jv * k.mass[b] + jw.transpose() * (k.inertia[b] * jw);
@@ -316,24 +575,19 @@ impl Simulator {
             Vector3::zeros()
         };
         let mut f = Nu::zeros();
-        for b in 0..5 {
+        for b in 0..6 {
             let mut force = g * k.mass[b] - k.bias[b].0 * k.mass[b];
             let mut torque =
                 -(k.inertia[b] * k.bias[b].1) - k.omega[b].cross(&(k.inertia[b] * k.omega[b]));
-            if b > 0 {
+            if (1..=4).contains(&b) {
                 let i = b - 1;
                 let z = k.arm_rot[i].column(2).into_owned();
                 let thrust = s.thrust[i];
-                let kappa = if thrust >= 0.0 {
-                    p.propeller.kappa_forward
-                } else {
-                    p.propeller.kappa_reverse
-                };
-                let sign = if i % 2 == 0 { -1.0 } else { 1.0 };
                 force += z * thrust;
                 // Thrust acts on the propeller axis: its moment about the arm's centre of mass.
                 let lever = k.arm_rot[i] * p.propeller_from_arm_com;
-                torque += lever.cross(&(z * thrust)) + z * (sign * kappa * thrust);
+                torque +=
+                    lever.cross(&(z * thrust)) + z * (self.reaction_per_thrust(i, thrust) * thrust);
             }
             f += k.jac[b].fixed_rows::<3>(0).transpose() * force
                 + k.jac[b].fixed_rows::<3>(3).transpose() * torque;
@@ -347,12 +601,8 @@ impl Simulator {
         let m = Self::mass_matrix(&k);
         let f = self.forces(s, &k);
         // Candidate contacts: arms resting at a stop (or all, when welded).
-        let eps = 1e-9;
-        let mut held: [bool; 4] = core::array::from_fn(|i| {
-            self.settings.hinges_locked
-                || ((s.hinge_angle[i] <= eps || s.hinge_angle[i] >= FOLDED - eps)
-                    && s.hinge_rate[i].abs() <= 1e-9)
-        });
+        let mut held: [bool; 4] =
+            core::array::from_fn(|i| self.settings.hinges_locked || Self::on_stop(s, i));
         for _ in 0..5 {
             // Held hinges have β̈_i = 0: replace their rows and columns of M by the identity and
             // solve the SPD system by Cholesky; the stop torques are the held rows' residuals,
@@ -378,16 +628,11 @@ impl Simulator {
                     continue;
                 }
                 lambda[i] = mx[6 + i] - f[6 + i];
-                if !self.settings.hinges_locked {
-                    let at_unfolded = s.hinge_angle[i] <= FOLDED / 2.0;
-                    let pushes_in = if at_unfolded {
-                        lambda[i] >= 0.0
-                    } else {
-                        lambda[i] <= 0.0
-                    };
-                    if !pushes_in && release.is_none() {
-                        release = Some(i);
-                    }
+                if !self.settings.hinges_locked
+                    && !Self::pushes_in(s, i, lambda[i])
+                    && release.is_none()
+                {
+                    release = Some(i);
                 }
             }
             match release {
@@ -427,17 +672,23 @@ impl Simulator {
         let h = self.settings.step;
         self.update_motors(command, h);
         let s0 = self.state;
+        if self.settings.composite_rigid_body && self.all_held(&s0) {
+            let stale = self.composite.is_none_or(|c| c.beta != s0.hinge_angle);
+            if stale {
+                self.composite = self.model.composite(&s0.hinge_angle);
+            }
+        }
         // RK4 on (p, v, R, ω, β, β̇) with the stop logic inside each evaluation.
-        let (a1, l1) = self.accelerations(&s0);
+        let (a1, l1) = self.evaluate(&s0);
         let v1 = Self::speeds(&s0);
         let s1 = Self::advance(&s0, &a1, &v1, h / 2.0);
-        let (a2, _) = self.accelerations(&s1);
+        let (a2, _) = self.evaluate(&s1);
         let v2 = Self::speeds(&s1);
         let s2 = Self::advance(&s0, &a2, &v2, h / 2.0);
-        let (a3, _) = self.accelerations(&s2);
+        let (a3, _) = self.evaluate(&s2);
         let v3 = Self::speeds(&s2);
         let s3 = Self::advance(&s0, &a3, &v3, h);
-        let (a4, _) = self.accelerations(&s3);
+        let (a4, _) = self.evaluate(&s3);
         let v4 = Self::speeds(&s3);
         let acc = (a1 + a2 * 2.0 + a3 * 2.0 + a4) / 6.0;
         let vel = (v1 + v2 * 2.0 + v3 * 2.0 + v4) / 6.0;
@@ -460,14 +711,10 @@ impl Simulator {
     fn momentum_map(&self, s: &SimState) -> Jac {
         let k = self.kinematics(s);
         let mut a = Jac::zeros();
-        for b in 0..5 {
+        for b in 0..6 {
             let jv = k.jac[b].fixed_rows::<3>(0).into_owned();
             let jw = k.jac[b].fixed_rows::<3>(3).into_owned();
-            let r = if b == 0 {
-                s.position
-            } else {
-                s.position + k.arm_pos[b - 1]
-            };
+            let r = s.position + k.rel_pos[b];
             let lin = jv * k.mass[b];
             let mut top = a.fixed_rows_mut::<3>(0);
             top += lin;
@@ -552,20 +799,29 @@ impl Simulator {
     /// attitude and rate.
     pub fn vehicle_state(&self) -> VehicleState<f64> {
         let s = &self.state;
-        let k = self.kinematics(s);
-        let m = self.model.params.total_mass(false);
-        let nu = Self::speeds(s);
-        let mut pos = s.position * self.model.params.body_mass;
-        let mut vel = s.velocity * self.model.params.body_mass;
+        let p = &self.model.params;
+        let r = s.attitude.to_rotation_matrix().into_inner();
+        let w = s.angular_velocity;
+        // Centre-of-mass offset and velocity relative to B, frame B, summed over the bodies.
+        let mut first = Vector3::zeros();
+        let mut rate = Vector3::zeros();
         for i in 0..4 {
-            pos += (s.position + k.arm_pos[i]) * self.model.params.arm_mass;
-            vel += k.jac[i + 1].fixed_rows::<3>(0) * nu * self.model.params.arm_mass;
+            let com = self.model.arm_com(i, s.hinge_angle[i]);
+            let y = self.model.body_from_hinge[i].column(1).into_owned();
+            let arm_vel = w.cross(&com) + y.cross(&(com - self.model.hinge_b[i])) * s.hinge_rate[i];
+            first += com * p.arm_mass;
+            rate += arm_vel * p.arm_mass;
         }
+        if let Some(pl) = &self.model.payload {
+            first += pl.com_from_body_com * pl.mass;
+            rate += w.cross(&pl.com_from_body_com) * pl.mass;
+        }
+        let m = self.model.total_mass();
         VehicleState {
-            position_e: pos / m,
-            velocity_e: vel / m,
+            position_e: s.position + r * first / m,
+            velocity_e: s.velocity + r * rate / m,
             attitude: s.attitude,
-            angular_velocity_b: s.angular_velocity,
+            angular_velocity_b: w,
         }
     }
 
@@ -578,10 +834,9 @@ impl Simulator {
         let p = &self.model.params;
         let potential = if self.settings.gravity {
             p.gravity
-                * (p.body_mass * s.position.z
-                    + (0..4)
-                        .map(|i| p.arm_mass * (s.position.z + k.arm_pos[i].z))
-                        .sum::<f64>())
+                * (0..6)
+                    .map(|b| k.mass[b] * (s.position.z + k.rel_pos[b].z))
+                    .sum::<f64>()
         } else {
             0.0
         };
@@ -595,15 +850,65 @@ impl Simulator {
         let nu = Self::speeds(s);
         let c = self.vehicle_state();
         let mut h = Vector3::zeros();
-        for b in 0..5 {
+        for b in 0..6 {
             let vb: Vector3<f64> = k.jac[b].fixed_rows::<3>(0) * nu;
-            let r = if b == 0 {
-                s.position
-            } else {
-                s.position + k.arm_pos[b - 1]
-            };
+            let r = s.position + k.rel_pos[b];
             h += (r - c.position_e).cross(&(vb * k.mass[b])) + k.inertia[b] * k.omega[b];
         }
         h
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_composite_rigid_body_matches_the_general_equations_on_the_stops() {
+        let params = VehicleParams::experimental();
+        let models = [
+            MultibodyModel::new(&params).unwrap(),
+            MultibodyModel::with_payload(&params).unwrap(),
+        ];
+        for (n, model) in models.into_iter().enumerate() {
+            for pattern in 0..16u8 {
+                let beta: [f64; 4] =
+                    core::array::from_fn(|i| if pattern & (1 << i) != 0 { FOLDED } else { 0.0 });
+                let mut s = SimState::at_rest(
+                    Vector3::new(0.3, -0.2, 1.0),
+                    FoldPattern::UNFOLDED,
+                    [0.0; 4],
+                );
+                s.hinge_angle = beta;
+                s.attitude = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1 + pattern as f64);
+                s.angular_velocity = Vector3::new(0.7, -0.4, 1.3) * (n as f64 + 0.5);
+                s.velocity = Vector3::new(1.0, 2.0, -0.5);
+                s.thrust = core::array::from_fn(|i| {
+                    if beta[i] > 0.0 {
+                        -1.2 - 0.1 * i as f64
+                    } else {
+                        1.4 + 0.2 * i as f64
+                    }
+                });
+                let settings = SimulatorSettings {
+                    hinges_locked: true,
+                    ..SimulatorSettings::default()
+                };
+                let sim = Simulator::new(model.clone(), settings, s);
+                let c = model.composite(&beta).unwrap();
+                let (fast, lf) = sim.rigid_accelerations(&s, &c).unwrap();
+                let (slow, ls) = sim.accelerations(&s);
+                assert!(
+                    (fast - slow).amax() < 1e-9,
+                    "pattern {pattern}: {fast} vs {slow}"
+                );
+                for i in 0..4 {
+                    assert!(
+                        (lf[i] - ls[i]).abs() < 1e-9,
+                        "pattern {pattern} arm {i}: {lf:?} vs {ls:?}"
+                    );
+                }
+            }
+        }
     }
 }
