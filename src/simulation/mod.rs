@@ -413,7 +413,7 @@ impl Simulator {
         } else {
             p.kappa_reverse
         };
-        let sign = if i % 2 == 0 { -1.0 } else { 1.0 };
+        let sign = if i.is_multiple_of(2) { -1.0 } else { 1.0 };
         sign * kappa
     }
 
