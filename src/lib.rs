@@ -10,6 +10,8 @@ pub mod allocation;
 #[cfg(feature = "std")]
 pub mod analysis;
 pub mod attitude_gains;
+#[cfg(all(feature = "clarabel", feature = "lqr"))]
+pub mod comparison;
 pub mod configuration;
 pub mod control;
 pub mod folding_bounds;
@@ -19,6 +21,8 @@ pub mod lqr;
 pub mod mixer;
 pub mod model;
 pub mod scalar;
+#[cfg(feature = "std")]
+pub mod scenario;
 #[cfg(feature = "std")]
 pub mod simulation;
 pub mod states;

@@ -227,4 +227,37 @@ mod tests {
         assert!((out.achieved[3] - 0.0675).abs() < 1e-3, "{}", out.achieved);
         assert!(out.folding_violated == 0);
     }
+
+    #[test]
+    fn without_folding_bounds_the_yaw_authority_is_the_conventional_one() {
+        // The 36 % reduction of sec:vehicleAgility: 0.0675 N m hinged is 64 % of the
+        // thrust-only authority, ≈ 0.105 N m; a conventional quadcopter meets 0.1 N m exactly
+        // (and the same request on the hinged vehicle folds an arm if forced through).
+        let model = VehicleModel::experimental();
+        let problem = AllocationProblem::new(
+            &model,
+            Configuration::Unfolded,
+            &AllocationSettings::default(),
+        )
+        .unwrap()
+        .without_folding_bounds();
+        let mut a = HierarchicalAllocator::new(problem);
+        let request = Vector4::new(0.624 * 9.81, 0.0, 0.0, 0.1);
+        let out = a.allocate(&request);
+        assert_eq!(out.status, Status::Exact);
+        assert!((out.achieved - request).amax() < 1e-9);
+        assert!(out.active.is_empty(), "{:?}", out.active);
+        let hinged = clamp(Configuration::Unfolded).problem().folding * out.thrusts;
+        assert!(
+            hinged.min() < 0.0,
+            "the conventional answer would fold an arm: {hinged}"
+        );
+        let limit = a
+            .allocate(&Vector4::new(0.624 * 9.81, 0.0, 0.0, 1.0))
+            .achieved[3];
+        assert!(
+            (limit * 0.641 - 0.0675).abs() < 2e-3,
+            "conventional authority {limit}"
+        );
+    }
 }

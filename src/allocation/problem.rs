@@ -235,6 +235,19 @@ impl<T: Real> AllocationProblem<T> {
         Ok(problem)
     }
 
+    /// The conventional quadcopter's problem (the paper's baseline in `sec:figEight`): the same
+    /// mixer and thrust box, no folding bounds. `G` becomes zero and the folding rows the
+    /// vacuous `0 · u ≥ −1`, so no allocator enforces them or reports them active.
+    pub fn without_folding_bounds(mut self) -> Self {
+        self.folding = Matrix4::zeros();
+        self.folding_margin = T::zero();
+        self.build_rows();
+        for k in 8..12 {
+            self.rhs[k] = -T::one();
+        }
+        self
+    }
+
     fn build_rows(&mut self) {
         for i in 0..4 {
             let e = RowVector4::from_fn(|_, j| if i == j { T::one() } else { T::zero() });

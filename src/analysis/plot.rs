@@ -13,7 +13,7 @@ const TOP: f64 = 50.0;
 const BOTTOM: f64 = 70.0;
 
 /// Round-number tick step for a span.
-fn tick_step(span: f64) -> f64 {
+pub(crate) fn tick_step(span: f64) -> f64 {
     let raw = span / 6.0;
     let mag = 10f64.powf(raw.log10().floor());
     let norm = raw / mag;

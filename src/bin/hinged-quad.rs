@@ -29,6 +29,38 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The main job: fly the paper's experiments in the multibody simulator with every
+    /// allocator and write the comparison report (summary table, CSV per run, plots).
+    Compare {
+        /// Vehicle file (TOML); default: the embedded experimental vehicle.
+        #[arg(long)]
+        vehicle: Option<PathBuf>,
+        /// Report directory (created; existing files are overwritten).
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+        /// Scenarios (repeatable or comma-separated): figure-eight, figure-eight:Ω, sweep,
+        /// tunnel, gap, payload, all (default: all).
+        #[arg(long, value_delimiter = ',')]
+        scenario: Vec<String>,
+        /// Allocators (repeatable or comma-separated): qp-active-set, qp-clarabel,
+        /// hierarchical, pinv, conventional (default: all).
+        #[arg(long, value_delimiter = ',')]
+        allocator: Vec<String>,
+        /// Parallel runs (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Skip the SVG figures.
+        #[arg(long)]
+        no_plots: bool,
+        /// Folding margins δ ≥ 0 (N m, comma-separated): every allocator flies at δ = 0 (the
+        /// paper's bounds); QP (active set) and the hierarchical clamp fly again at each
+        /// positive δ (default 0.005).
+        #[arg(long, value_delimiter = ',', default_value = "0.005")]
+        margin: Vec<f64>,
+        /// Motor time constant of the simulator, s (default 0.02).
+        #[arg(long, default_value_t = 0.02)]
+        motor_time_constant: f64,
+    },
     /// Mixers, folding bounds, hover agility and arm-angle conditions of a vehicle.
     Analyze {
         /// Vehicle file (TOML); default: the embedded experimental vehicle.
@@ -152,6 +184,37 @@ fn vehicle_and_model(path: Option<&PathBuf>) -> Result<(Vehicle, VehicleModel<f6
 
 fn run(cli: Cli) -> Result<(), ExitCode> {
     match cli.command {
+        Command::Compare {
+            vehicle,
+            out,
+            scenario,
+            allocator,
+            jobs,
+            no_plots,
+            margin,
+            motor_time_constant,
+        } => {
+            let mut settings = hinged_quad::comparison::RunSettings::default();
+            if let Some(bad) = margin.iter().find(|m| !(**m >= 0.0 && m.is_finite())) {
+                eprintln!("error: --margin = {bad}: must be a finite δ ≥ 0 (N m)");
+                return Err(ExitCode::from(EXIT_USAGE));
+            }
+            if !(motor_time_constant > 0.0 && motor_time_constant.is_finite()) {
+                eprintln!(
+                    "error: --motor-time-constant = {motor_time_constant}: must be a finite time > 0 (s)"
+                );
+                return Err(ExitCode::from(EXIT_USAGE));
+            }
+            settings.simulator.motor_time_constant = motor_time_constant;
+            compare(
+                vehicle.as_ref(),
+                &out,
+                (&scenario, &allocator, &margin),
+                jobs,
+                !no_plots,
+                &settings,
+            )
+        }
         Command::Analyze {
             vehicle: path,
             json,
@@ -409,6 +472,142 @@ fn allocate_command(v: &Vehicle, o: &AllocateOptions, single: bool) -> Result<()
     } else {
         Err(ExitCode::from(EXIT_MALFORMED_LINE))
     }
+}
+
+/// Exit code of `compare` when a run could not be set up or the report not written.
+const EXIT_COMPARE_FAILED: u8 = 4;
+
+/// Exit code of a usage error (as clap uses for its own).
+const EXIT_USAGE: u8 = 2;
+
+fn compare(
+    vehicle_path: Option<&PathBuf>,
+    out: &std::path::Path,
+    (scenario_args, allocator_args, margins): (&[String], &[String], &[f64]),
+    jobs: Option<usize>,
+    plots: bool,
+    settings: &hinged_quad::comparison::RunSettings,
+) -> Result<(), ExitCode> {
+    use hinged_quad::comparison::{self, report, AllocatorKind, ComparisonVehicle};
+    use hinged_quad::scenario::Scenario;
+    use std::io::IsTerminal;
+
+    let misuse = |msg: String| {
+        eprintln!("error: {msg}");
+        ExitCode::from(EXIT_USAGE)
+    };
+    let mut scenarios: Vec<Scenario> = Vec::new();
+    for a in scenario_args {
+        for s in Scenario::parse(a).map_err(|e| misuse(format!("--scenario: {e}")))? {
+            if !scenarios.contains(&s) {
+                scenarios.push(s);
+            }
+        }
+    }
+    if scenarios.is_empty() {
+        scenarios = Scenario::default_set();
+    }
+    let mut allocators = Vec::new();
+    for a in allocator_args {
+        let k = AllocatorKind::parse(a).map_err(|e| misuse(format!("--allocator: {e}")))?;
+        if !allocators.contains(&k) {
+            allocators.push(k);
+        }
+    }
+    if allocators.is_empty() {
+        allocators = AllocatorKind::ALL.to_vec();
+    }
+    if jobs == Some(0) {
+        return Err(misuse("--jobs = 0: need at least one".into()));
+    }
+    let v = vehicle(vehicle_path)?;
+    let cv = match vehicle_path {
+        None => ComparisonVehicle::experimental(),
+        Some(_) => ComparisonVehicle::new(&v).map_err(|e| {
+            eprintln!("error: invalid vehicle for the comparison: {e}");
+            ExitCode::from(EXIT_BAD_VEHICLE)
+        })?,
+    };
+    let plan = comparison::plan(&scenarios, &allocators, margins);
+    if plan.is_empty() {
+        return Err(misuse(
+            "no run: the conventional quadcopter flies the figure eights only".into(),
+        ));
+    }
+    let jobs = jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    let simulated: f64 = plan.iter().map(|r| r.scenario.duration()).sum();
+    eprintln!(
+        "hinged-quad compare: {} runs ({} scenarios × allocators), {simulated:.0} s of flight, {jobs} parallel",
+        plan.len(),
+        scenarios.len()
+    );
+    let tty = std::io::stderr().is_terminal();
+    let started = std::time::Instant::now();
+    let progress =
+        |done: usize,
+         total: usize,
+         r: &Result<comparison::RunResult, comparison::ComparisonError>| {
+            let what = match r {
+                Ok(r) => format!("{} / {}", r.summary.scenario, r.summary.label()),
+                Err(e) => format!("error: {e}"),
+            };
+            if tty {
+                let width = 30;
+                let filled = width * done / total.max(1);
+                eprint!(
+                    "\r[{}{}] {done}/{total} {:5.1} s  {what:<48}",
+                    "#".repeat(filled),
+                    ".".repeat(width - filled),
+                    started.elapsed().as_secs_f64()
+                );
+                if done == total {
+                    eprintln!();
+                }
+            } else {
+                eprintln!("[{done}/{total}] {what}");
+            }
+        };
+    let results = comparison::run_all(&cv, &plan, settings, jobs, &progress);
+    let wall = started.elapsed().as_secs_f64();
+    let mut ok = Vec::new();
+    let mut failed_setup = false;
+    for (spec, r) in plan.iter().zip(results) {
+        match r {
+            Ok(r) => ok.push(r),
+            Err(e) => {
+                eprintln!("error: {} with {}: {e}", spec.scenario.name(), spec.label());
+                failed_setup = true;
+            }
+        }
+    }
+    let files = report::write_report(out, &cv.name, &cv.model, &ok, wall, plots).map_err(|e| {
+        eprintln!("error: cannot write the report: {e}");
+        ExitCode::from(EXIT_IO)
+    })?;
+    let summaries: Vec<_> = ok.iter().map(|r| &r.summary).collect();
+    println!("{}", report::summary_markdown_table(&summaries));
+    for (a, last, fail) in report::sweep_limits(&summaries) {
+        if let Some(f) = fail {
+            println!(
+                "sweep: {a} tracks the figure eight up to ω = {} rad/s, fails at {f:.2}",
+                last.map_or("–".into(), |w| format!("{w:.2}"))
+            );
+        } else if let Some(w) = last {
+            println!("sweep: {a} tracks every swept ω (up to {w:.2} rad/s)");
+        }
+    }
+    println!(
+        "\n{} runs in {wall:.1} s; report: {} ({} files; summary.md, summary.json, runs/, plots/)",
+        ok.len(),
+        out.display(),
+        files.files.len()
+    );
+    if failed_setup {
+        return Err(ExitCode::from(EXIT_COMPARE_FAILED));
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {

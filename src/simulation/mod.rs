@@ -695,7 +695,12 @@ impl Simulator {
         let mut next = Self::advance(&s0, &acc, &vel, h);
         next.time = s0.time + h;
         self.stop_torque = l1;
-        if !self.settings.hinges_locked && next.hinge_angle.iter().any(|b| *b < 0.0 || *b > FOLDED)
+        if !self.settings.hinges_locked
+            && (0..4).any(|i| {
+                next.hinge_angle[i] < 0.0
+                    || next.hinge_angle[i] > FOLDED
+                    || Self::moving_into_stop(&next, i)
+            })
         {
             // Putting an arm back on its stop changes the geometry at fixed speeds; restore the
             // system's linear and angular momentum exactly (the stop's impulse is internal).
@@ -740,36 +745,87 @@ impl Simulator {
         }
     }
 
-    /// Arms past a stop are put on it; an arm arriving with speed stops inelastically.
+    /// Whether arm `i` is on a stop and moving into it.
+    fn moving_into_stop(s: &SimState, i: usize) -> bool {
+        (s.hinge_angle[i] <= 0.0 && s.hinge_rate[i] < 0.0)
+            || (s.hinge_angle[i] >= FOLDED && s.hinge_rate[i] > 0.0)
+    }
+
+    /// Arms past a stop are put on it; arms arriving with speed stop inelastically, all at
+    /// once: the impulses `p_S` on the contact set `S` solve `E_Sᵀ (ν + M⁻¹ E_S p_S) = 0`
+    /// (every arm in `S` ends at rest on its stop; other speeds change through `M⁻¹`). An
+    /// impulse that would pull an arm onto its stop (adhesion) drops the arm from `S`; an
+    /// arm that another's impulse drives into its stop joins `S`. At most four rounds.
     fn resolve_stops(&self, s: &mut SimState) {
         if self.settings.hinges_locked {
             return;
         }
         for i in 0..4 {
-            let (stop, past) = if s.hinge_angle[i] < 0.0 {
-                (0.0, s.hinge_rate[i] < 0.0)
-            } else if s.hinge_angle[i] > FOLDED {
-                (FOLDED, s.hinge_rate[i] > 0.0)
-            } else {
-                continue;
-            };
-            s.hinge_angle[i] = stop;
-            if past {
-                let k = self.kinematics(s);
-                let m = Self::mass_matrix(&k);
-                let Some(minv) = m.try_inverse() else {
-                    continue;
-                };
-                let mut nu = Self::speeds(s);
-                let col = minv.column(6 + i).into_owned();
-                nu -= col * (s.hinge_rate[i] / minv[(6 + i, 6 + i)]);
-                s.velocity = Vector3::new(nu[0], nu[1], nu[2]);
-                s.angular_velocity = Vector3::new(nu[3], nu[4], nu[5]);
-                for j in 0..4 {
-                    s.hinge_rate[j] = nu[6 + j];
-                }
-                s.hinge_rate[i] = 0.0;
+            s.hinge_angle[i] = s.hinge_angle[i].clamp(0.0, FOLDED);
+        }
+        let k = self.kinematics(s);
+        let Some(minv) = Self::mass_matrix(&k).try_inverse() else {
+            return;
+        };
+        let nu0 = Self::speeds(s);
+        let mut set: [bool; 4] = core::array::from_fn(|i| Self::moving_into_stop(s, i));
+        let mut nu = nu0;
+        for _ in 0..4 {
+            if !set.iter().any(|x| *x) {
+                nu = nu0;
+                break;
             }
+            // Solve the |S|×|S| system on the full 4×4 with identity rows outside S.
+            let mut a = nalgebra::Matrix4::<f64>::identity();
+            let mut rhs = nalgebra::Vector4::<f64>::zeros();
+            for i in 0..4 {
+                if !set[i] {
+                    continue;
+                }
+                rhs[i] = -nu0[6 + i];
+                for j in 0..4 {
+                    a[(i, j)] = if set[j] { minv[(6 + i, 6 + j)] } else { 0.0 };
+                }
+            }
+            let Some(p) = a.lu().solve(&rhs) else { break };
+            let mut dnu = Nu::zeros();
+            for j in 0..4 {
+                if set[j] {
+                    dnu += minv.column(6 + j) * p[j];
+                }
+            }
+            nu = nu0 + dnu;
+            let mut changed = false;
+            for i in 0..4 {
+                let at_unfolded = s.hinge_angle[i] <= 0.0;
+                if set[i] {
+                    nu[6 + i] = 0.0;
+                    let pulls = if at_unfolded { p[i] < 0.0 } else { p[i] > 0.0 };
+                    if pulls {
+                        set[i] = false;
+                        changed = true;
+                    }
+                } else {
+                    let on_stop = at_unfolded || s.hinge_angle[i] >= FOLDED;
+                    let into = if at_unfolded {
+                        nu[6 + i] < 0.0
+                    } else {
+                        nu[6 + i] > 0.0
+                    };
+                    if on_stop && into {
+                        set[i] = true;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        s.velocity = Vector3::new(nu[0], nu[1], nu[2]);
+        s.angular_velocity = Vector3::new(nu[3], nu[4], nu[5]);
+        for j in 0..4 {
+            s.hinge_rate[j] = nu[6 + j];
         }
     }
 

@@ -1,0 +1,388 @@
+//! The experiments of `sec:experiments` as scenarios: a reference for the vehicle's centre of
+//! mass and yaw, the configuration it starts in, and the configuration changes it commands.
+//! Host only (`std`); [`crate::comparison`] flies them in the [`crate::simulation`].
+//!
+//! | scenario | paper | what happens |
+//! |---|---|---|
+//! | [`Scenario::FigureEight`] | `sec:figEight`, `eq:figEight` | ten cycles of the eight, yaw along the path |
+//! | [`Scenario::Tunnel`] | `sec:tunnel` | hover, fold arms 2 and 4, fly 2 m, unfold |
+//! | [`Scenario::VerticalGap`] | `sec:vertGap` | climb, fold all four arms (−1 N each), fall, unfold (+1 N), stop |
+//! | [`Scenario::Payload`] | `sec:experiments` (grasping) | carry the box between folded arms 2 and 4 |
+//!
+//! Frames: positions and velocities in `E` (`z_E` up), m and m/s; yaw is the heading of
+//! `x_B` about `z_E`, rad.
+
+use nalgebra::Vector3;
+
+use crate::configuration::Configuration;
+use crate::control::PositionSetpoint;
+
+/// One experiment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Scenario {
+    /// `eq:figEight`: `x = 0.75 sin ωt`, `y = 1.5 sin(ωt/2)`, `z = 1.5`, `ψ = atan2(ẏ, ẋ)`,
+    /// flown for `cycles` periods `4π/ω` in the unfolded configuration.
+    FigureEight {
+        /// `ω`, rad/s.
+        omega: f64,
+        /// Number of cycles of the eight.
+        cycles: u32,
+    },
+    /// `sec:tunnel`: hover at 1 m, fold arms 2 and 4 at [`TUNNEL_FOLD_AT`], fly 2 m along
+    /// `x_E` (minimum-jerk, 3 s), hover, unfold at [`TUNNEL_UNFOLD_AT`], hover.
+    Tunnel,
+    /// `sec:vertGap`: hover at 2 m, accelerate upward at [`GAP_CLIMB_ACCELERATION`] from
+    /// [`GAP_CLIMB_AT`], fold all four arms at [`GAP_FOLD_AT`] (constant reverse thrust),
+    /// hold the four-arms attitude controller for [`GAP_FOLDED_HOLD`] after the arms have
+    /// folded, unfold (constant forward thrust), then stop at the point where the arms are
+    /// unfolded again.
+    VerticalGap,
+    /// Grasping (`sec:experiments`): holding the payload between the folded arms 2 and 4,
+    /// hover, carry it 1.1 m diagonally and 0.5 m up (minimum-jerk, 3 s), hover, bring it
+    /// back.
+    Payload,
+}
+
+/// Tunnel: time of the fold to two arms, s.
+pub const TUNNEL_FOLD_AT: f64 = 2.0;
+/// Tunnel: time of the unfold, s.
+pub const TUNNEL_UNFOLD_AT: f64 = 9.0;
+/// Gap: start of the climb, s.
+pub const GAP_CLIMB_AT: f64 = 2.0;
+/// Gap: commanded upward acceleration of the climb, m/s².
+pub const GAP_CLIMB_ACCELERATION: f64 = 4.0;
+/// Gap: start of the fold to four arms, s.
+pub const GAP_FOLD_AT: f64 = 2.6;
+/// Gap: how long the folded vehicle flies ballistically before unfolding, s.
+pub const GAP_FOLDED_HOLD: f64 = 0.3;
+/// Gap: how long the run continues after the arms have unfolded, s.
+pub const GAP_RECOVERY: f64 = 3.0;
+
+/// A configuration change a scenario commands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Action {
+    /// Switch from unfolded to two arms folded (the given pair) at once.
+    FoldTwoArms(Configuration),
+    /// Switch from two arms folded back to unfolded at once.
+    UnfoldTwoArms,
+    /// Fold all four arms under constant reverse thrust; once they are folded hold the
+    /// four-arms attitude controller for `hold` s, then unfold under constant forward thrust
+    /// and stop (hold position) where the arms are unfolded again.
+    FoldFourArmsAndBack {
+        /// Time with four arms folded, s.
+        hold: f64,
+    },
+}
+
+/// Minimum-jerk blend `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵` of `τ = (t − t0)/T` and its first two
+/// derivatives with respect to `t`.
+fn min_jerk(t: f64, t0: f64, duration: f64) -> (f64, f64, f64) {
+    let tau = ((t - t0) / duration).clamp(0.0, 1.0);
+    if !(t > t0 && t < t0 + duration) {
+        return (if t >= t0 + duration { 1.0 } else { 0.0 }, 0.0, 0.0);
+    }
+    let s = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+    let ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / duration;
+    let dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (duration * duration);
+    (s, ds, dds)
+}
+
+/// A straight minimum-jerk move from `a` to `b` over `[t0, t0 + duration]`.
+fn move_between(
+    t: f64,
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    t0: f64,
+    duration: f64,
+) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let (s, ds, dds) = min_jerk(t, t0, duration);
+    let d = b - a;
+    (a + d * s, d * ds, d * dds)
+}
+
+fn setpoint(p: (Vector3<f64>, Vector3<f64>, Vector3<f64>), yaw: f64) -> PositionSetpoint<f64> {
+    PositionSetpoint {
+        position_e: p.0,
+        velocity_e: p.1,
+        acceleration_e: p.2,
+        yaw,
+    }
+}
+
+impl Scenario {
+    /// The paper's two figure eights (`ω` = 2.25 and 2.75 rad/s), ten cycles each.
+    pub const PAPER_FIGURE_EIGHTS: [Scenario; 2] = [
+        Scenario::FigureEight {
+            omega: 2.25,
+            cycles: 10,
+        },
+        Scenario::FigureEight {
+            omega: 2.75,
+            cycles: 10,
+        },
+    ];
+
+    /// The figure-eight sweep: `ω` from 2.0 to 4.5 rad/s in steps of 0.25, ten cycles each
+    /// (the harness reports where tracking fails).
+    pub fn sweep() -> Vec<Scenario> {
+        (0..=10)
+            .map(|k| Scenario::FigureEight {
+                omega: 2.0 + 0.25 * k as f64,
+                cycles: 10,
+            })
+            .collect()
+    }
+
+    /// Every scenario of the default comparison: the sweep (which contains the paper's two
+    /// eights), the tunnel, the gap and the payload.
+    pub fn default_set() -> Vec<Scenario> {
+        let mut all = Self::sweep();
+        for s in Self::PAPER_FIGURE_EIGHTS {
+            if !all.contains(&s) {
+                all.push(s);
+            }
+        }
+        all.extend([Scenario::Tunnel, Scenario::VerticalGap, Scenario::Payload]);
+        all
+    }
+
+    /// Parses one `--scenario` value: `figure-eight` (the paper's two), `figure-eight:Ω`
+    /// (one `ω`, rad/s), `sweep`, `tunnel`, `gap`, `payload`, `all`.
+    pub fn parse(text: &str) -> Result<Vec<Scenario>, String> {
+        let text = text.trim();
+        if let Some(w) = text.strip_prefix("figure-eight:") {
+            let omega: f64 = w
+                .parse()
+                .map_err(|_| format!("figure-eight:{w}: ω must be a number (rad/s)"))?;
+            if !(omega > 0.0 && omega <= 20.0) {
+                return Err(format!("figure-eight:{w}: ω must be in (0, 20] rad/s"));
+            }
+            return Ok(vec![Scenario::FigureEight { omega, cycles: 10 }]);
+        }
+        match text {
+            "figure-eight" => Ok(Self::PAPER_FIGURE_EIGHTS.to_vec()),
+            "sweep" => Ok(Self::sweep()),
+            "tunnel" => Ok(vec![Scenario::Tunnel]),
+            "gap" => Ok(vec![Scenario::VerticalGap]),
+            "payload" => Ok(vec![Scenario::Payload]),
+            "all" => Ok(Self::default_set()),
+            other => Err(format!(
+                "unknown scenario `{other}` (expected figure-eight, figure-eight:Ω, sweep, tunnel, gap, payload or all)"
+            )),
+        }
+    }
+
+    /// File-name-safe name, e.g. `figure_eight_w2.75`, `tunnel`.
+    pub fn name(&self) -> String {
+        match self {
+            Scenario::FigureEight { omega, .. } => format!("figure_eight_w{omega:.2}"),
+            Scenario::Tunnel => "tunnel".into(),
+            Scenario::VerticalGap => "vertical_gap".into(),
+            Scenario::Payload => "payload".into(),
+        }
+    }
+
+    /// `ω` of a figure eight.
+    pub fn omega(&self) -> Option<f64> {
+        match self {
+            Scenario::FigureEight { omega, .. } => Some(*omega),
+            _ => None,
+        }
+    }
+
+    /// The configuration the vehicle starts (and, for the figure eight, stays) in.
+    pub fn start_configuration(&self) -> Configuration {
+        match self {
+            Scenario::Payload => Configuration::TwoArmsFolded24Payload,
+            _ => Configuration::Unfolded,
+        }
+    }
+
+    /// Whether the scenario needs folding arms (a conventional quadcopter cannot fly it).
+    pub fn changes_shape(&self) -> bool {
+        !matches!(self, Scenario::FigureEight { .. })
+    }
+
+    /// Length of the run, s (the gap's is the longest it may take; the harness ends it
+    /// [`GAP_RECOVERY`] after the arms unfold).
+    pub fn duration(&self) -> f64 {
+        match self {
+            Scenario::FigureEight { omega, cycles } => {
+                *cycles as f64 * 4.0 * core::f64::consts::PI / omega
+            }
+            Scenario::Tunnel => 12.0,
+            Scenario::VerticalGap => GAP_FOLD_AT + 3.0 + GAP_RECOVERY,
+            Scenario::Payload => 12.0,
+        }
+    }
+
+    /// One period of the trajectory, s (the figure eight's `4π/ω`; the whole run otherwise).
+    pub fn period(&self) -> f64 {
+        match self {
+            Scenario::FigureEight { omega, .. } => 4.0 * core::f64::consts::PI / omega,
+            _ => self.duration(),
+        }
+    }
+
+    /// The configuration changes, with the times they are commanded at, s.
+    pub fn actions(&self) -> Vec<(f64, Action)> {
+        match self {
+            Scenario::Tunnel => vec![
+                (
+                    TUNNEL_FOLD_AT,
+                    Action::FoldTwoArms(Configuration::TwoArmsFolded24),
+                ),
+                (TUNNEL_UNFOLD_AT, Action::UnfoldTwoArms),
+            ],
+            Scenario::VerticalGap => vec![(
+                GAP_FOLD_AT,
+                Action::FoldFourArmsAndBack {
+                    hold: GAP_FOLDED_HOLD,
+                },
+            )],
+            _ => Vec::new(),
+        }
+    }
+
+    /// Rate of the reference yaw `ψ̇` and its acceleration `ψ̈` at `t` (rad/s, rad/s²), by
+    /// central differences of the (wrapped) yaw with a 0.1 ms step.
+    pub fn yaw_rate_and_acceleration(&self, t: f64) -> (f64, f64) {
+        let h = 1e-4;
+        let wrap = |a: f64| a.sin().atan2(a.cos());
+        let (y0, y1, y2) = (
+            self.reference(t - h).yaw,
+            self.reference(t).yaw,
+            self.reference(t + h).yaw,
+        );
+        let rate = wrap(y2 - y0) / (2.0 * h);
+        let acc = (wrap(y2 - y1) - wrap(y1 - y0)) / (h * h);
+        (rate, acc)
+    }
+
+    /// The reference at time `t` (s): position, velocity and feed-forward acceleration of the
+    /// vehicle's centre of mass, frame `E`, and the yaw.
+    pub fn reference(&self, t: f64) -> PositionSetpoint<f64> {
+        match self {
+            Scenario::FigureEight { omega, .. } => {
+                let w = *omega;
+                let (sx, cx) = (w * t).sin_cos();
+                let (sy, cy) = (0.5 * w * t).sin_cos();
+                let p = Vector3::new(0.75 * sx, 1.5 * sy, 1.5);
+                let v = Vector3::new(0.75 * w * cx, 0.75 * w * cy, 0.0);
+                let a = Vector3::new(-0.75 * w * w * sx, -0.375 * w * w * sy, 0.0);
+                setpoint((p, v, a), v.y.atan2(v.x))
+            }
+            Scenario::Tunnel => {
+                let a = Vector3::new(0.0, 0.0, 1.0);
+                let b = Vector3::new(2.0, 0.0, 1.0);
+                setpoint(move_between(t, a, b, 4.0, 3.0), 0.0)
+            }
+            Scenario::VerticalGap => {
+                let z0 = 2.0;
+                if t <= GAP_CLIMB_AT {
+                    setpoint(
+                        (
+                            Vector3::new(0.0, 0.0, z0),
+                            Vector3::zeros(),
+                            Vector3::zeros(),
+                        ),
+                        0.0,
+                    )
+                } else {
+                    let dt = t - GAP_CLIMB_AT;
+                    let acc = GAP_CLIMB_ACCELERATION;
+                    setpoint(
+                        (
+                            Vector3::new(0.0, 0.0, z0 + 0.5 * acc * dt * dt),
+                            Vector3::new(0.0, 0.0, acc * dt),
+                            Vector3::new(0.0, 0.0, acc),
+                        ),
+                        0.0,
+                    )
+                }
+            }
+            Scenario::Payload => {
+                let a = Vector3::new(0.0, 0.0, 1.0);
+                let b = Vector3::new(0.8, 0.75, 1.5);
+                let p = if t < 7.0 {
+                    move_between(t, a, b, 2.0, 3.0)
+                } else {
+                    move_between(t, b, a, 7.0, 3.0)
+                };
+                setpoint(p, 0.0)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_figure_eight_is_eq_fig_eight_and_its_derivatives_are_consistent() {
+        let s = Scenario::FigureEight {
+            omega: 2.75,
+            cycles: 10,
+        };
+        let t = 0.37;
+        let r = s.reference(t);
+        assert!((r.position_e.x - 0.75 * (2.75f64 * t).sin()).abs() < 1e-15);
+        assert!((r.position_e.y - 1.5 * (1.375f64 * t).sin()).abs() < 1e-15);
+        assert_eq!(r.position_e.z, 1.5);
+        let h = 1e-6;
+        let d = (s.reference(t + h).position_e - s.reference(t - h).position_e) / (2.0 * h);
+        assert!((d - r.velocity_e).norm() < 1e-8);
+        let dd = (s.reference(t + h).velocity_e - s.reference(t - h).velocity_e) / (2.0 * h);
+        assert!((dd - r.acceleration_e).norm() < 1e-6);
+        assert!((r.yaw - r.velocity_e.y.atan2(r.velocity_e.x)).abs() < 1e-15);
+        assert!((s.duration() - 10.0 * 4.0 * core::f64::consts::PI / 2.75).abs() < 1e-12);
+        // ψ̇ = (ẋ ÿ − ẏ ẍ) / (ẋ² + ẏ²).
+        let (v, a) = (r.velocity_e, r.acceleration_e);
+        let rate = (v.x * a.y - v.y * a.x) / (v.x * v.x + v.y * v.y);
+        let (num_rate, _) = s.yaw_rate_and_acceleration(t);
+        assert!((num_rate - rate).abs() < 1e-6, "{num_rate} vs {rate}");
+    }
+
+    #[test]
+    fn minimum_jerk_moves_start_and_end_at_rest() {
+        for t0 in [0.0, 4.0] {
+            let (s0, v0, a0) = min_jerk(t0, t0, 3.0);
+            let (s1, v1, a1) = min_jerk(t0 + 3.0, t0, 3.0);
+            assert_eq!((s0, v0, a0), (0.0, 0.0, 0.0));
+            assert_eq!((s1, v1, a1), (1.0, 0.0, 0.0));
+            let (sm, vm, _) = min_jerk(t0 + 1.5, t0, 3.0);
+            assert!((sm - 0.5).abs() < 1e-15 && (vm - 1.875 / 3.0).abs() < 1e-12);
+        }
+        let r = Scenario::Tunnel.reference(7.5);
+        assert!((r.position_e - Vector3::new(2.0, 0.0, 1.0)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn scenario_names_parse_and_bad_ones_say_what_was_wrong() {
+        assert_eq!(Scenario::parse("figure-eight").unwrap().len(), 2);
+        assert_eq!(
+            Scenario::parse("figure-eight:3.5").unwrap(),
+            vec![Scenario::FigureEight {
+                omega: 3.5,
+                cycles: 10
+            }]
+        );
+        assert_eq!(Scenario::parse("gap").unwrap(), vec![Scenario::VerticalGap]);
+        assert!(Scenario::parse("figure-eight:fast")
+            .unwrap_err()
+            .contains("number"));
+        assert!(Scenario::parse("figure-eight:-1")
+            .unwrap_err()
+            .contains("(0, 20]"));
+        assert!(Scenario::parse("loop")
+            .unwrap_err()
+            .contains("unknown scenario `loop`"));
+        let all = Scenario::default_set();
+        assert_eq!(
+            all.len(),
+            11 + 3,
+            "the sweep contains the paper's 2.25 and 2.75"
+        );
+    }
+}
