@@ -43,7 +43,7 @@ use crate::configuration::Configuration;
 use crate::control::{attitude_control, position_control, yaw_of, PositionGains, PositionSetpoint};
 use crate::model::VehicleModel;
 use crate::scenario::{Action, Scenario, GAP_FOLD_AT, GAP_RECOVERY};
-use crate::simulation::{MultibodyModel, SimState, Simulator, SimulatorSettings, FOLDED};
+use crate::simulation::{MultibodyModel, SimState, Simulator, FOLDED};
 use crate::states::TransitionSettings;
 use crate::vehicle_file::Vehicle;
 
@@ -237,7 +237,7 @@ impl ComparisonVehicle {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunSettings {
     /// The simulator's settings (step, motors); `hinges_locked` is set per allocator.
-    pub simulator: SimulatorSettings,
+    pub simulator: crate::simulation::SimulatorSettings,
     /// Interval of the recorded time series, s (default 0.01).
     pub record_interval: f64,
     /// An arm further than this from its stop has left it, deg (default 0.01).
@@ -262,7 +262,7 @@ pub struct RunSettings {
 impl Default for RunSettings {
     fn default() -> Self {
         RunSettings {
-            simulator: SimulatorSettings::default(),
+            simulator: crate::simulation::SimulatorSettings::default(),
             record_interval: 0.01,
             hinge_tolerance_deg: 0.01,
             hinge_settle_s: 0.05,
@@ -431,8 +431,9 @@ struct Window {
     deadline: f64,
 }
 
-fn on_target(s: &SimState, target: &[f64; 4]) -> bool {
-    (0..4).all(|i| s.hinge_angle[i] == target[i] && s.hinge_rate[i] == 0.0)
+/// Whether every arm rests on the stop `target` gives it.
+fn on_target(sim: &Simulator, target: &[f64; 4]) -> bool {
+    (0..4).all(|i| sim.resting_on_stop(i) && (sim.state.hinge_angle[i] - target[i]).abs() < 1e-6)
 }
 
 fn wrap(a: f64) -> f64 {
@@ -617,7 +618,7 @@ pub fn run(
         // Four-arms transitions complete on the simulator's event or on the timeout.
         match mode {
             Mode::FoldingFour { since, hold } => {
-                let done = on_target(&sim.state, &[FOLDED; 4]);
+                let done = on_target(&sim, &[FOLDED; 4]);
                 if done || t - since >= transition.fold_four_timeout {
                     if done {
                         if let Some(r) = transitions.last_mut() {
@@ -636,7 +637,7 @@ pub fn run(
                 });
             }
             Mode::UnfoldingFour { since } => {
-                let done = on_target(&sim.state, &[0.0; 4]);
+                let done = on_target(&sim, &[0.0; 4]);
                 if done || t - since >= transition.unfold_four_timeout {
                     if done {
                         if let Some(r) = transitions.last_mut() {
@@ -651,7 +652,7 @@ pub fn run(
             _ => {}
         }
         if let Some(w) = &window {
-            let settled = on_target(&sim.state, &w.target);
+            let settled = on_target(&sim, &w.target);
             if settled || t >= w.deadline {
                 if settled {
                     let r = &mut transitions[w.record];

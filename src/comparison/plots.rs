@@ -438,11 +438,12 @@ pub fn commands_svg(run: &RunResult, problem: &AllocationProblem<f64>) -> String
         upper: Vector4::repeat(1e6),
     };
     const NAMES: [&str; 4] = [
-        "total thrust f_Σ (N)",
-        "roll torque τ_x (N m)",
-        "pitch torque τ_y (N m)",
-        "yaw torque τ_z (N m)",
+        "total thrust f_Σ",
+        "roll torque τ_x",
+        "pitch torque τ_y",
+        "yaw torque τ_z",
     ];
+    const UNITS: [&str; 4] = ["N", "N m", "N m", "N m"];
     let mut panels = Vec::new();
     for k in 0..4 {
         let mut thrust_lo = Vec::new();
@@ -479,7 +480,7 @@ pub fn commands_svg(run: &RunResult, problem: &AllocationProblem<f64>) -> String
         panels.push(Panel {
             title: NAMES[k].into(),
             x_label: "t in the last cycle (s)".into(),
-            y_label: NAMES[k].split(' ').next_back().unwrap_or("").into(),
+            y_label: UNITS[k].into(),
             series: vec![
                 line(
                     thrust_lo,

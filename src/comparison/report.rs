@@ -68,7 +68,9 @@ beta1_deg,beta2_deg,beta3_deg,beta4_deg,mode,status,tracked\n",
         for b in p.hinge_deg {
             let _ = write!(s, ",{b:.4}");
         }
-        let _ = writeln!(s, ",{},{},{}", p.mode, p.status.label(), p.tracked as u8);
+        // The status label lists axes with commas: joined with `+` to keep one CSV field.
+        let status = p.status.label().replace(',', "+");
+        let _ = writeln!(s, ",{},{status},{}", p.mode, p.tracked as u8);
     }
     s
 }

@@ -389,6 +389,12 @@ impl Simulator {
         self.settings.hinges_locked || (0..4).all(|i| Self::on_stop(s, i))
     }
 
+    /// Whether arm `i` rests on a stop (within 1e-9 rad and 1e-9 rad/s: what the simulator
+    /// treats as a contact).
+    pub fn resting_on_stop(&self, i: usize) -> bool {
+        i < 4 && Self::on_stop(&self.state, i)
+    }
+
     fn on_stop(s: &SimState, i: usize) -> bool {
         let eps = 1e-9;
         (s.hinge_angle[i] <= eps || s.hinge_angle[i] >= FOLDED - eps)
@@ -705,7 +711,7 @@ impl Simulator {
             // Putting an arm back on its stop changes the geometry at fixed speeds; restore the
             // system's linear and angular momentum exactly (the stop's impulse is internal).
             let before = self.momenta(&next);
-            self.resolve_stops(&mut next);
+            self.resolve_stops(&mut next, &l1);
             self.restore_momenta(&mut next, &before);
         }
         self.state = next;
@@ -753,10 +759,13 @@ impl Simulator {
 
     /// Arms past a stop are put on it; arms arriving with speed stop inelastically, all at
     /// once: the impulses `p_S` on the contact set `S` solve `E_Sᵀ (ν + M⁻¹ E_S p_S) = 0`
-    /// (every arm in `S` ends at rest on its stop; other speeds change through `M⁻¹`). An
-    /// impulse that would pull an arm onto its stop (adhesion) drops the arm from `S`; an
-    /// arm that another's impulse drives into its stop joins `S`. At most four rounds.
-    fn resolve_stops(&self, s: &mut SimState) {
+    /// (every arm in `S` ends at rest on its stop; other speeds change through `M⁻¹`). `S`
+    /// starts with the arms moving into a stop and the arms held on one during the step
+    /// (`held_torque ≠ 0`). As in a time-stepping (Moreau) scheme the stop may pull on an arm
+    /// no more than it pushed during the step: an arm whose impulse would pull harder than
+    /// `|λ_i| h` leaves `S`; an arm that another's impulse drives into its stop joins it. At
+    /// most four rounds.
+    fn resolve_stops(&self, s: &mut SimState, held_torque: &[f64; 4]) {
         if self.settings.hinges_locked {
             return;
         }
@@ -768,7 +777,12 @@ impl Simulator {
             return;
         };
         let nu0 = Self::speeds(s);
-        let mut set: [bool; 4] = core::array::from_fn(|i| Self::moving_into_stop(s, i));
+        let h = self.settings.step;
+        let on_a_stop =
+            |s: &SimState, i: usize| s.hinge_angle[i] <= 0.0 || s.hinge_angle[i] >= FOLDED;
+        let mut set: [bool; 4] = core::array::from_fn(|i| {
+            Self::moving_into_stop(s, i) || (on_a_stop(s, i) && held_torque[i] != 0.0)
+        });
         let mut nu = nu0;
         for _ in 0..4 {
             if !set.iter().any(|x| *x) {
@@ -800,8 +814,9 @@ impl Simulator {
                 let at_unfolded = s.hinge_angle[i] <= 0.0;
                 if set[i] {
                     nu[6 + i] = 0.0;
-                    let pulls = if at_unfolded { p[i] < 0.0 } else { p[i] > 0.0 };
-                    if pulls {
+                    // Impulse toward the free side (> 0 at the unfolded stop) is a push.
+                    let push = if at_unfolded { p[i] } else { -p[i] };
+                    if push < -held_torque[i].abs() * h {
                         set[i] = false;
                         changed = true;
                     }

@@ -1,0 +1,252 @@
+//! The comparison harness end to end: what the bounds buy in the multibody simulator, the two
+//! QP solvers flying the same flight, the transitions of the tunnel and the gap, and the
+//! report's files.
+
+use hinged_quad::comparison::{
+    report, run, AllocatorKind, ComparisonVehicle, RunResult, RunSettings, RunSpec,
+};
+use hinged_quad::scenario::Scenario;
+
+const EIGHT_FAST: Scenario = Scenario::FigureEight {
+    omega: 2.75,
+    cycles: 2,
+};
+
+fn fly(scenario: Scenario, allocator: AllocatorKind, folding_margin: f64) -> RunResult {
+    let spec = RunSpec {
+        scenario,
+        allocator,
+        folding_margin,
+    };
+    run(
+        &ComparisonVehicle::experimental(),
+        &spec,
+        &RunSettings::default(),
+    )
+    .expect("the experimental vehicle flies every scenario")
+}
+
+/// At ω = 2.75 rad/s the yaw torque reaches the folding bounds (sec:figEight). Without them
+/// (pseudoinverse) arms swing tens of degrees; with the bounds and a 5 mN m margin no arm
+/// leaves its stop; welded hinges cannot move. The bounds with δ = 0 let arms lift by a few
+/// degrees: the small-ω, a = z_B f_Σ/m model leaves out terms the simulator keeps.
+#[test]
+fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_not() {
+    let pinv = fly(EIGHT_FAST, AllocatorKind::Pseudoinverse, 0.0);
+    assert!(pinv.summary.folding_bound_active_fraction > 0.05);
+    assert!(pinv.summary.unintended_hinge_events > 0);
+    assert!(
+        pinv.summary.unintended_hinge_max_deg > 20.0,
+        "{:?}",
+        pinv.summary
+    );
+
+    for kind in [AllocatorKind::Hierarchical, AllocatorKind::QpActiveSet] {
+        let margin = fly(EIGHT_FAST, kind, 0.005);
+        assert!(margin.summary.folding_bound_active_fraction > 0.05);
+        assert_eq!(
+            margin.summary.unintended_hinge_events, 0,
+            "{:?}",
+            margin.summary
+        );
+        assert_eq!(margin.summary.unintended_hinge_max_deg, 0.0);
+        let bare = fly(EIGHT_FAST, kind, 0.0);
+        assert!(
+            bare.summary.unintended_hinge_max_deg < 10.0,
+            "{:?}",
+            bare.summary
+        );
+        assert!(
+            bare.summary.unintended_hinge_max_deg < pinv.summary.unintended_hinge_max_deg / 4.0
+        );
+    }
+
+    let conventional = fly(EIGHT_FAST, AllocatorKind::Conventional, 0.0);
+    assert_eq!(conventional.summary.folding_bound_active_fraction, 0.0);
+    assert_eq!(conventional.summary.unintended_hinge_events, 0);
+    assert!(conventional.samples.iter().all(|s| s.hinge_deg == [0.0; 4]));
+    // Tracking: the same as the hinged vehicle's to a few centimetres (sec:figEight).
+    let hinged = fly(EIGHT_FAST, AllocatorKind::QpActiveSet, 0.005);
+    let d =
+        (conventional.summary.position_error_mean_m - hinged.summary.position_error_mean_m).abs();
+    assert!(d < 0.03, "mean position errors differ by {d} m");
+    assert!(!hinged.summary.failed && !conventional.summary.failed);
+}
+
+/// Differential: the active set and Clarabel solve the same QP, so they fly the same flight.
+#[test]
+fn the_active_set_and_clarabel_fly_the_same_figure_eight() {
+    let a = fly(EIGHT_FAST, AllocatorKind::QpActiveSet, 0.0);
+    let b = fly(EIGHT_FAST, AllocatorKind::QpClarabel, 0.0);
+    assert_eq!(a.samples.len(), b.samples.len());
+    let worst = a
+        .samples
+        .iter()
+        .zip(&b.samples)
+        .map(|(x, y)| (x.position - y.position).norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "trajectories differ by {worst} m");
+    assert!(a.summary.allocation_time_median_us < b.summary.allocation_time_median_us);
+}
+
+#[test]
+fn the_tunnel_folds_two_arms_flies_and_unfolds_without_unintended_hinge_motion() {
+    let r = fly(Scenario::Tunnel, AllocatorKind::QpActiveSet, 0.0);
+    let names: Vec<_> = r.summary.transitions.iter().map(|t| t.name).collect();
+    assert_eq!(names, ["fold_two_arms", "unfold_two_arms"]);
+    let fold = r.summary.transitions[0]
+        .arms_settled_after_s
+        .expect("arms 2, 4 folded");
+    let unfold = r.summary.transitions[1]
+        .arms_settled_after_s
+        .expect("arms unfolded");
+    // sec:tunnel: 0.25 s to fold, 0.5 s to unfold.
+    assert!((0.1..0.5).contains(&fold), "fold took {fold} s");
+    assert!((0.2..1.0).contains(&unfold), "unfold took {unfold} s");
+    let mid = r.samples.iter().find(|s| s.time > 6.0).unwrap();
+    assert_eq!(mid.mode, "two_arms_folded_24");
+    assert_eq!(mid.hinge_deg, [0.0, 90.0, 0.0, 90.0]);
+    assert_eq!(r.summary.unintended_hinge_events, 0);
+    let end = r.samples.last().unwrap();
+    assert!(
+        (end.position.x - 2.0).abs() < 0.1,
+        "flew 2 m: {}",
+        end.position
+    );
+    assert_eq!(end.hinge_deg, [0.0; 4]);
+    assert!(!r.summary.failed);
+}
+
+#[test]
+fn the_gap_folds_all_four_arms_falls_unfolds_and_stops() {
+    let r = fly(Scenario::VerticalGap, AllocatorKind::QpActiveSet, 0.0);
+    let t = &r.summary.transitions;
+    assert_eq!(t.len(), 2);
+    let fold = t[0].arms_settled_after_s.expect("folded");
+    let unfold = t[1].arms_settled_after_s.expect("unfolded");
+    // sec:vertGap: about 0.38 s to fold and 0.25 s to unfold at ∓1 N.
+    assert!((0.15..0.6).contains(&fold), "fold took {fold} s");
+    assert!((0.1..0.5).contains(&unfold), "unfold took {unfold} s");
+    assert!(r
+        .samples
+        .iter()
+        .any(|s| s.mode == "four_arms_folded" && s.hinge_deg == [90.0; 4]));
+    // Ballistic while folded: the vehicle falls below where it folded.
+    let folded_at = r
+        .samples
+        .iter()
+        .find(|s| s.time >= t[0].commanded_at_s)
+        .unwrap();
+    let lowest = r
+        .samples
+        .iter()
+        .map(|s| s.position.z)
+        .fold(f64::MAX, f64::min);
+    assert!(lowest < folded_at.position.z - 0.1);
+    // It stops: at the end it holds the point where it unfolded.
+    let end = r.samples.last().unwrap();
+    assert!(
+        (end.position - end.reference).norm() < 0.1,
+        "{} vs {}",
+        end.position,
+        end.reference
+    );
+    assert_eq!(r.summary.unintended_hinge_events, 0);
+}
+
+#[test]
+fn the_payload_is_carried_with_two_arms_folded() {
+    let r = fly(Scenario::Payload, AllocatorKind::Hierarchical, 0.0);
+    assert!(r
+        .samples
+        .iter()
+        .all(|s| s.mode == "two_arms_folded_24_payload"));
+    assert!(r.summary.position_error_max_m < 0.15, "{:?}", r.summary);
+    assert_eq!(r.summary.unintended_hinge_events, 0);
+}
+
+#[test]
+fn the_report_holds_the_summary_keys_a_csv_per_run_and_readable_figures() {
+    let runs = vec![
+        fly(EIGHT_FAST, AllocatorKind::Hierarchical, 0.0),
+        fly(EIGHT_FAST, AllocatorKind::Pseudoinverse, 0.0),
+    ];
+    let dir = std::env::temp_dir().join(format!("hinged-quad-report-{}", std::process::id()));
+    let v = ComparisonVehicle::experimental();
+    let files = report::write_report(&dir, &v.name, &v.model, &runs, 1.0, true).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let list = json.as_array().unwrap();
+    assert_eq!(list.len(), 2);
+    for key in [
+        "scenario",
+        "allocator",
+        "position_error_mean_m",
+        "position_error_max_m",
+        "yaw_error_mean_deg",
+        "yaw_error_max_deg",
+        "unintended_hinge_events",
+        "unintended_hinge_max_deg",
+        "allocation_time_median_us",
+    ] {
+        assert!(list.iter().all(|o| o.get(key).is_some()), "missing {key}");
+    }
+    assert_eq!(list[1]["allocator"], "pinv");
+    let csv = std::fs::read_to_string(dir.join("runs/figure_eight_w2.75__pinv.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<_> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "time_s");
+    let rows: Vec<_> = lines.collect();
+    assert_eq!(rows.len(), runs[1].samples.len());
+    assert!(rows.iter().all(|r| r.split(',').count() == header.len()));
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(md.contains("| figure_eight_w2.75 | pinv |"));
+    for plot in ["_commands.svg", "_hinges.svg", "_trajectory.svg"] {
+        let p = dir.join(format!("plots/figure_eight_w2.75__hierarchical{plot}"));
+        let svg = std::fs::read_to_string(&p).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert!(
+            !svg.contains("NaN") && !svg.contains("inf"),
+            "{}",
+            p.display()
+        );
+    }
+    assert!(files.files.iter().any(|f| f.ends_with("plots/sweep.svg")));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_vehicle_without_payload_cannot_fly_the_payload_scenario() {
+    let mut v = hinged_quad::vehicle_file::Vehicle::experimental();
+    v.params.payload = None;
+    let cv = ComparisonVehicle::new(&v).expect("valid vehicle");
+    let spec = RunSpec {
+        scenario: Scenario::Payload,
+        allocator: AllocatorKind::QpActiveSet,
+        folding_margin: 0.0,
+    };
+    let err = run(&cv, &spec, &RunSettings::default()).unwrap_err();
+    assert!(err.to_string().contains("[payload]"), "{err}");
+}
+
+#[test]
+fn the_plan_flies_every_allocator_that_applies_and_the_margins_once_more() {
+    let plan = hinged_quad::comparison::plan(
+        &[EIGHT_FAST, Scenario::Tunnel],
+        &AllocatorKind::ALL,
+        &[0.0, 0.005],
+    );
+    // Eight: 5 allocators + 2 with δ; tunnel: 4 (no conventional) + 2 with δ.
+    assert_eq!(plan.len(), 7 + 6);
+    assert!(!plan
+        .iter()
+        .any(|r| r.scenario == Scenario::Tunnel && r.allocator == AllocatorKind::Conventional));
+    assert_eq!(plan.iter().filter(|r| r.folding_margin > 0.0).count(), 4);
+    assert_eq!(
+        AllocatorKind::parse("qp-active-set").unwrap(),
+        AllocatorKind::QpActiveSet
+    );
+    assert!(AllocatorKind::parse("lp")
+        .unwrap_err()
+        .contains("unknown allocator `lp`"));
+}
