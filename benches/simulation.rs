@@ -1,10 +1,14 @@
 //! Real-time factor of the multibody simulator: 10 s of flight per run (hover under constant
 //! thrust with all arms on their stops, and a tumbling free swing of the arms), wall time
-//! measured five times, median reported. Run: `cargo bench --bench simulation`.
+//! measured five times, median reported; then closed-loop runs of the comparison (simulator
+//! plus controller plus allocator) and the whole default comparison (`hinged-quad compare`
+//! without options, without writing the report). Run: `cargo bench --bench simulation`.
 
 use std::time::Instant;
 
+use hinged_quad::comparison::{self, AllocatorKind, ComparisonVehicle, RunSettings, RunSpec};
 use hinged_quad::configuration::FoldPattern;
+use hinged_quad::scenario::Scenario;
 use hinged_quad::simulation::{MultibodyModel, SimState, Simulator, SimulatorSettings};
 use hinged_quad::VehicleParams;
 use nalgebra::Vector3;
@@ -67,4 +71,75 @@ fn main() {
         seconds,
         repeats,
     );
+
+    let vehicle = ComparisonVehicle::experimental();
+    let settings = RunSettings::default();
+    let cycles = if quick { 1 } else { 10 };
+    println!();
+    println!("| closed loop (1 kHz control) | simulated | wall time (median of {repeats}) | real-time factor |");
+    println!("|---|---|---|---|");
+    for (scenario, allocator) in [
+        (
+            Scenario::FigureEight {
+                omega: 2.75,
+                cycles,
+            },
+            AllocatorKind::QpActiveSet,
+        ),
+        (
+            Scenario::FigureEight {
+                omega: 2.75,
+                cycles,
+            },
+            AllocatorKind::Hierarchical,
+        ),
+        (
+            Scenario::FigureEight {
+                omega: 2.75,
+                cycles,
+            },
+            AllocatorKind::QpClarabel,
+        ),
+        (Scenario::Tunnel, AllocatorKind::QpActiveSet),
+    ] {
+        let spec = RunSpec {
+            scenario,
+            allocator,
+            folding_margin: 0.0,
+        };
+        let mut walls = Vec::new();
+        let mut simulated = 0.0;
+        for _ in 0..repeats {
+            let t = Instant::now();
+            let r = comparison::run(&vehicle, &spec, &settings).unwrap();
+            walls.push(t.elapsed().as_secs_f64());
+            simulated = r.summary.duration_s;
+        }
+        walls.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let median = walls[walls.len() / 2];
+        println!(
+            "| {} with {} | {simulated:.1} s | {:.3} s | {:.0}× |",
+            scenario.name(),
+            allocator.name(),
+            median,
+            simulated / median
+        );
+    }
+    if !quick {
+        let plan = comparison::plan(&Scenario::default_set(), &AllocatorKind::ALL, &[0.005]);
+        let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let t = Instant::now();
+        let results = comparison::run_all(&vehicle, &plan, &settings, jobs, &|_, _, _| {});
+        let wall = t.elapsed().as_secs_f64();
+        let simulated: f64 = results
+            .iter()
+            .filter_map(|r| r.as_ref().ok())
+            .map(|r| r.summary.duration_s)
+            .sum();
+        println!();
+        println!(
+            "default comparison: {} runs, {simulated:.0} s simulated, {wall:.1} s wall on {jobs} threads",
+            plan.len()
+        );
+    }
 }

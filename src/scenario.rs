@@ -31,7 +31,7 @@ pub enum Scenario {
     /// `sec:tunnel`: hover at 1 m, fold arms 2 and 4 at [`TUNNEL_FOLD_AT`], fly 2 m along
     /// `x_E` (minimum-jerk, 3 s), hover, unfold at [`TUNNEL_UNFOLD_AT`], hover.
     Tunnel,
-    /// `sec:vertGap`: hover at 2 m, accelerate upward at [`GAP_CLIMB_ACCELERATION`] from
+    /// `sec:vertGap`: hover at [`GAP_START_HEIGHT`], accelerate upward at [`GAP_CLIMB_ACCELERATION`] from
     /// [`GAP_CLIMB_AT`], fold all four arms at [`GAP_FOLD_AT`] (constant reverse thrust),
     /// hold the four-arms attitude controller for [`GAP_FOLDED_HOLD`] after the arms have
     /// folded, unfold (constant forward thrust), then stop at the point where the arms are
@@ -47,6 +47,8 @@ pub enum Scenario {
 pub const TUNNEL_FOLD_AT: f64 = 2.0;
 /// Tunnel: time of the unfold, s.
 pub const TUNNEL_UNFOLD_AT: f64 = 9.0;
+/// Gap: hover height before the climb, m (the fall and the stop take about 3.5 m).
+pub const GAP_START_HEIGHT: f64 = 4.0;
 /// Gap: start of the climb, s.
 pub const GAP_CLIMB_AT: f64 = 2.0;
 /// Gap: commanded upward acceleration of the climb, m/s².
@@ -278,7 +280,7 @@ impl Scenario {
                 setpoint(move_between(t, a, b, 4.0, 3.0), 0.0)
             }
             Scenario::VerticalGap => {
-                let z0 = 2.0;
+                let z0 = GAP_START_HEIGHT;
                 if t <= GAP_CLIMB_AT {
                     setpoint(
                         (

@@ -281,7 +281,8 @@ pub struct Sample {
     pub time: f64,
     /// Centre of mass, frame `E`, m.
     pub position: Vector3<f64>,
-    /// Reference (or hold point), frame `E`, m.
+    /// Reference (or hold point), frame `E`, m; NaN while the four-arms transitions and
+    /// the four-arms configuration fly without a position reference.
     pub reference: Vector3<f64>,
     /// Yaw, rad.
     pub yaw: f64,
@@ -315,6 +316,9 @@ pub struct TransitionRecord {
     pub commanded_at_s: f64,
     /// Time until every arm rested on its new stop, s (`None`: not within the window).
     pub arms_settled_after_s: Option<f64>,
+    /// Largest excursion from their stop of the arms that were to stay where they were
+    /// (arms 1 and 3 in a two-arms transition), deg, during the transition.
+    pub staying_arms_max_deg: f64,
 }
 
 /// The summary of one run (one row of the report).
@@ -428,6 +432,8 @@ impl Mode {
 struct Window {
     record: usize,
     target: [f64; 4],
+    /// Arms whose stop does not change.
+    staying: [bool; 4],
     deadline: f64,
 }
 
@@ -585,7 +591,7 @@ pub fn run(
                     window = Some(open_window(
                         &mut transitions,
                         "fold_two_arms",
-                        t,
+                        (t, Configuration::Unfolded),
                         pair,
                         t + 2.0 * times.fold_two_arms.max(0.25),
                     ));
@@ -596,7 +602,7 @@ pub fn run(
                     window = Some(open_window(
                         &mut transitions,
                         "unfold_two_arms",
-                        t,
+                        (t, c),
                         Configuration::Unfolded,
                         t + 2.0 * times.unfold_two_arms.max(0.25),
                     ));
@@ -610,6 +616,7 @@ pub fn run(
                         name: "fold_four_arms",
                         commanded_at_s: t,
                         arms_settled_after_s: None,
+                        staying_arms_max_deg: 0.0,
                     });
                 }
                 _ => {}
@@ -634,6 +641,7 @@ pub fn run(
                     name: "unfold_four_arms",
                     commanded_at_s: t,
                     arms_settled_after_s: None,
+                    staying_arms_max_deg: 0.0,
                 });
             }
             Mode::UnfoldingFour { since } => {
@@ -652,6 +660,13 @@ pub fn run(
             _ => {}
         }
         if let Some(w) = &window {
+            let r = &mut transitions[w.record];
+            for i in 0..4 {
+                if w.staying[i] {
+                    let d = (sim.state.hinge_angle[i] - w.target[i]).abs().to_degrees();
+                    r.staying_arms_max_deg = r.staying_arms_max_deg.max(d);
+                }
+            }
             let settled = on_target(&sim, &w.target);
             if settled || t >= w.deadline {
                 if settled {
@@ -782,7 +797,11 @@ pub fn run(
             samples.push(Sample {
                 time: t,
                 position: vs.position_e,
-                reference: sp.position_e,
+                reference: if matches!(mode, Mode::Sustained(_)) {
+                    sp.position_e
+                } else {
+                    Vector3::repeat(f64::NAN)
+                },
                 yaw,
                 yaw_reference: wrap(sp.yaw),
                 request,
@@ -853,7 +872,7 @@ pub fn run(
 fn open_window(
     transitions: &mut Vec<TransitionRecord>,
     name: &'static str,
-    t: f64,
+    (t, from): (f64, Configuration),
     to: Configuration,
     deadline: f64,
 ) -> Window {
@@ -861,11 +880,14 @@ fn open_window(
         name,
         commanded_at_s: t,
         arms_settled_after_s: None,
+        staying_arms_max_deg: 0.0,
     });
     let pattern = to.fold_pattern();
+    let before = from.fold_pattern();
     Window {
         record: transitions.len() - 1,
         target: core::array::from_fn(|i| if pattern.is_folded(i) { FOLDED } else { 0.0 }),
+        staying: core::array::from_fn(|i| pattern.is_folded(i) == before.is_folded(i)),
         deadline,
     }
 }

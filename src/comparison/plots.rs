@@ -196,6 +196,16 @@ fn panel_svg(out: &mut String, p: &Panel, ox: f64, oy: f64) {
         );
     }
     let mut ly = oy + MARGIN_T + 14.0;
+    let labelled = p.series.iter().filter(|s| !s.label.is_empty()).count();
+    if labelled > 0 {
+        let _ = writeln!(
+            out,
+            "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"160\" height=\"{:.1}\" fill=\"white\" fill-opacity=\"0.8\" stroke=\"#ccc\"/>",
+            px(x1) - 156.0,
+            ly - 10.0,
+            15.0 * labelled as f64 + 6.0
+        );
+    }
     for s in p.series.iter().filter(|s| !s.label.is_empty()) {
         let lx = px(x1) - 150.0;
         let dash = s

@@ -152,6 +152,7 @@ pub fn summary_markdown(vehicle: &str, summaries: &[&RunSummary], wall_s: f64) -
         summaries.len()
     );
     s.push_str(&summary_markdown_table(summaries));
+    s.push_str("\nThe columns: position error of the centre of mass (cm), yaw error (deg), share of control steps with a thrust / folding bound active, unintended hinge motion (events, time off the stop, largest angle), allocation time per call (µs; measured while runs share the cores).\n");
     let limits = sweep_limits(summaries);
     if !limits.is_empty() {
         s.push_str("\n## Figure-eight sweep\n\n| allocator | tracked up to ω (rad/s) | first failure at ω |\n|---|---|---|\n");

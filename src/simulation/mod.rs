@@ -562,26 +562,60 @@ impl Simulator {
         }
     }
 
+    /// `M = Σ_b J_bᵀ diag(m_b, I_b) J_b`, from the Jacobians' block structure: every body's
+    /// `J_b = [I, A_b, h_b e_iᵀ; 0, R, y_b e_iᵀ]` (`A_b = −[ρ_b]× R`; the hinge column only for
+    /// arm `i`), so arms couple to the body but not to each other.
     fn mass_matrix(k: &Kinematics) -> Mass {
         let mut m = Mass::zeros();
+        let r = k.jac[0].fixed_view::<3, 3>(3, 3).into_owned();
+        let mut total = 0.0;
+        let mut lin_rot = Matrix3::zeros();
+        let mut rot_rot = Matrix3::zeros();
+        let mut inertia_e = Matrix3::zeros();
         for b in 0..6 {
-            let jv = k.jac[b].fixed_rows::<3>(0);
-            let jw = k.jac[b].fixed_rows::<3>(3);
-            m += jv.transpose() * jv * k.mass[b] + jw.transpose() * (k.inertia[b] * jw);
+            let a = k.jac[b].fixed_view::<3, 3>(0, 3);
+            total += k.mass[b];
+            lin_rot += a * k.mass[b];
+            rot_rot += a.transpose() * a * k.mass[b];
+            inertia_e += k.inertia[b];
+        }
+        rot_rot += r.transpose() * inertia_e * r;
+        for j in 0..3 {
+            m[(j, j)] = total;
+        }
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&lin_rot);
+        m.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&lin_rot.transpose());
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&rot_rot);
+        for i in 0..4 {
+            let b = i + 1;
+            let c = 6 + i;
+            let a = k.jac[b].fixed_view::<3, 3>(0, 3);
+            let h = k.jac[b].fixed_view::<3, 1>(0, c).into_owned();
+            let y = k.jac[b].fixed_view::<3, 1>(3, c).into_owned();
+            let lin = h * k.mass[b];
+            let rot = a.transpose() * lin + r.transpose() * (k.inertia[b] * y);
+            for j in 0..3 {
+                m[(j, c)] = lin[j];
+                m[(c, j)] = lin[j];
+                m[(3 + j, c)] = rot[j];
+                m[(c, 3 + j)] = rot[j];
+            }
+            m[(c, c)] = k.mass[b] * h.norm_squared() + y.dot(&(k.inertia[b] * y));
         }
         m
     }
 
-    /// Generalised forces `Σ J_bᵀ ([F; T] − bias terms)`.
-    fn forces(&self, s: &SimState, k: &Kinematics) -> Nu {
+    /// Each body's applied force and torque minus its velocity-product terms, frame `E`:
+    /// `F_b = m_b (g − a_b⁰) + thrust`, `T_b = −I_b α_b⁰ − Ω_b × I_b Ω_b + propeller moments`.
+    fn body_wrenches(&self, s: &SimState, k: &Kinematics) -> [(Vector3<f64>, Vector3<f64>); 6] {
         let p = &self.model.params;
         let g = if self.settings.gravity {
             Vector3::new(0.0, 0.0, -p.gravity)
         } else {
             Vector3::zeros()
         };
-        let mut f = Nu::zeros();
-        for b in 0..6 {
+        core::array::from_fn(|b| {
             let mut force = g * k.mass[b] - k.bias[b].0 * k.mass[b];
             let mut torque =
                 -(k.inertia[b] * k.bias[b].1) - k.omega[b].cross(&(k.inertia[b] * k.omega[b]));
@@ -595,8 +629,27 @@ impl Simulator {
                 torque +=
                     lever.cross(&(z * thrust)) + z * (self.reaction_per_thrust(i, thrust) * thrust);
             }
-            f += k.jac[b].fixed_rows::<3>(0).transpose() * force
-                + k.jac[b].fixed_rows::<3>(3).transpose() * torque;
+            (force, torque)
+        })
+    }
+
+    /// Generalised forces `Σ J_bᵀ [F_b; T_b]`, by the Jacobians' blocks (see `mass_matrix`).
+    fn forces(&self, s: &SimState, k: &Kinematics) -> Nu {
+        let mut f = Nu::zeros();
+        for (b, (force, torque)) in self.body_wrenches(s, k).iter().enumerate() {
+            let a = k.jac[b].fixed_view::<3, 3>(0, 3);
+            let r = k.jac[b].fixed_view::<3, 3>(3, 3);
+            let fw = a.transpose() * force + r.transpose() * torque;
+            for j in 0..3 {
+                f[j] += force[j];
+                f[3 + j] += fw[j];
+            }
+            if (1..=4).contains(&b) {
+                let c = 5 + b;
+                let h = k.jac[b].fixed_view::<3, 1>(0, c);
+                let y = k.jac[b].fixed_view::<3, 1>(3, c);
+                f[c] += h.dot(force) + y.dot(torque);
+            }
         }
         f
     }
@@ -933,6 +986,31 @@ impl Simulator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_block_mass_matrix_equals_the_dense_sum_over_the_bodies() {
+        let params = VehicleParams::experimental();
+        let model = MultibodyModel::with_payload(&params).unwrap();
+        let mut s = SimState::at_rest(Vector3::zeros(), FoldPattern::UNFOLDED, [1.0; 4]);
+        s.hinge_angle = [0.3, 1.2, 0.0, FOLDED];
+        s.hinge_rate = [0.5, -1.0, 2.0, 0.0];
+        s.attitude = UnitQuaternion::from_euler_angles(0.4, -0.3, 2.0);
+        s.angular_velocity = Vector3::new(1.0, -2.0, 0.5);
+        let sim = Simulator::new(model, SimulatorSettings::default(), s);
+        let k = sim.kinematics(&s);
+        let mut dense = Mass::zeros();
+        let mut f_dense = Nu::zeros();
+        let wrenches = sim.body_wrenches(&s, &k);
+        for b in 0..6 {
+            let jv = k.jac[b].fixed_rows::<3>(0);
+            let jw = k.jac[b].fixed_rows::<3>(3);
+            dense += jv.transpose() * jv * k.mass[b] + jw.transpose() * (k.inertia[b] * jw);
+            f_dense += jv.transpose() * wrenches[b].0 + jw.transpose() * wrenches[b].1;
+        }
+        assert!((Simulator::mass_matrix(&k) - dense).amax() < 1e-15);
+        let f = sim.forces(&s, &k);
+        assert!((f_dense - f).amax() < 1e-13, "{f_dense} vs {f}");
+    }
 
     #[test]
     fn the_composite_rigid_body_matches_the_general_equations_on_the_stops() {
