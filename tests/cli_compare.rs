@@ -1,0 +1,90 @@
+//! `hinged-quad compare`: a small comparison end to end, and misuse.
+
+use std::process::Command;
+
+fn hinged_quad() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hinged-quad"))
+}
+
+#[test]
+fn a_small_comparison_writes_the_report_and_prints_the_table() {
+    let dir = std::env::temp_dir().join(format!("hinged-quad-cli-compare-{}", std::process::id()));
+    let out = hinged_quad()
+        .args([
+            "compare",
+            "--scenario",
+            "tunnel",
+            "--allocator",
+            "qp-active-set,pinv",
+        ])
+        .args(["--margin", "0", "--jobs", "2", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("| tunnel | qp_active_set |"), "{stdout}");
+    assert!(stdout.contains("| tunnel | pinv |"), "{stdout}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("[2/2]"),
+        "progress per run"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json.as_array().unwrap().len(), 2);
+    for f in [
+        "summary.md",
+        "runs/tunnel__qp_active_set.csv",
+        "runs/tunnel__pinv.csv",
+        "plots/tunnel__qp_active_set_hinges.svg",
+        "plots/tunnel__pinv_trajectory.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_options_name_what_was_wrong_and_exit_2() {
+    for (args, needle) in [
+        (vec!["--scenario", "loop"], "unknown scenario `loop`"),
+        (
+            vec!["--scenario", "figure-eight:fast"],
+            "ω must be a number",
+        ),
+        (vec!["--allocator", "lp"], "unknown allocator `lp`"),
+        (vec!["--margin=-0.1"], "--margin = -0.1"),
+        (
+            vec!["--motor-time-constant", "0"],
+            "--motor-time-constant = 0",
+        ),
+        (vec!["--jobs", "0"], "--jobs = 0"),
+        (
+            vec!["--scenario", "tunnel", "--allocator", "conventional"],
+            "conventional quadcopter flies the figure eights only",
+        ),
+    ] {
+        let out = hinged_quad().arg("compare").args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_bad_vehicle_file_is_reported_before_any_run() {
+    let file = std::env::temp_dir().join(format!("hinged-quad-bad-{}.toml", std::process::id()));
+    std::fs::write(&file, "name = 3\n").unwrap();
+    let out = hinged_quad()
+        .args(["compare", "--scenario", "tunnel", "--vehicle"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(&*file.to_string_lossy()));
+    std::fs::remove_file(&file).unwrap();
+}
