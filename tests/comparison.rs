@@ -250,3 +250,77 @@ fn the_plan_flies_every_allocator_that_applies_and_the_margins_once_more() {
         .unwrap_err()
         .contains("unknown allocator `lp`"));
 }
+
+/// Differential: the harness's controller is the library's. Without the yaw feed-forward the
+/// harness with the active set must fly exactly what `FlightState::control` (the typed
+/// states' cascade) flies in the same simulator from the same start.
+#[test]
+fn the_harness_flies_what_the_typed_states_fly() {
+    use hinged_quad::allocation::{AllocationProblem, AllocationSettings};
+    use hinged_quad::simulation::{SimState, Simulator};
+    use hinged_quad::states::{FlightContext, FlightState};
+    use hinged_quad::Configuration;
+    use nalgebra::{UnitQuaternion, Vector3};
+
+    let scenario = Scenario::FigureEight {
+        omega: 2.75,
+        cycles: 1,
+    };
+    let settings = RunSettings {
+        yaw_feedforward: false,
+        ..RunSettings::default()
+    };
+    let vehicle = ComparisonVehicle::experimental();
+    let spec = RunSpec {
+        scenario,
+        allocator: AllocatorKind::QpActiveSet,
+        folding_margin: 0.0,
+    };
+    let harness = run(&vehicle, &spec, &settings).unwrap();
+
+    let hover = AllocationProblem::new(
+        &vehicle.model,
+        Configuration::Unfolded,
+        &AllocationSettings::default(),
+    )
+    .unwrap()
+    .safe_thrusts;
+    let r0 = scenario.reference(0.0);
+    let mut s0 = SimState::at_rest(
+        Vector3::zeros(),
+        hinged_quad::FoldPattern::UNFOLDED,
+        hover.into(),
+    );
+    s0.attitude = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), r0.yaw);
+    s0.position = r0.position_e - s0.attitude * vehicle.plant.vehicle_com(&s0.hinge_angle);
+    s0.velocity = r0.velocity_e;
+    let mut sim = Simulator::new(vehicle.plant.clone(), settings.simulator, s0);
+    let mut flight = FlightState::start(FlightContext::<f64>::experimental());
+    let h = settings.simulator.step;
+    let mut typed = Vec::new();
+    for k in 0..=((scenario.duration() / h).round() as usize) {
+        let t = k as f64 * h;
+        let vs = sim.vehicle_state();
+        if k % 10 == 0 {
+            typed.push((t, vs.position_e));
+        }
+        let out = flight.control(&vs, &scenario.reference(t));
+        sim.step(&out.thrusts.into());
+    }
+    let worst = |r: &RunResult| {
+        assert_eq!(r.samples.len(), typed.len());
+        r.samples
+            .iter()
+            .zip(&typed)
+            .map(|(s, (t, p))| {
+                assert!((s.time - t).abs() < 1e-9);
+                (s.position - p).norm()
+            })
+            .fold(0.0, f64::max)
+    };
+    let d = worst(&harness);
+    assert!(d < 1e-9, "the two controllers' flights differ by {d} m");
+    // The comparison can tell them apart: with the yaw feed-forward the flight differs.
+    let with_feedforward = run(&vehicle, &spec, &RunSettings::default()).unwrap();
+    assert!(worst(&with_feedforward) > 1e-3);
+}
