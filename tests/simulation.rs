@@ -347,3 +347,48 @@ fn the_payload_is_held_as_a_point_mass_below_the_body() {
     assert!((m.total_mass() - p.total_mass(true)).abs() < 1e-12);
     assert!(MultibodyModel::with_payload(&VehicleParams { payload: None, ..p }).is_none());
 }
+
+/// What the folding bounds leave out (`ω²` terms): spinning about `z_B` at rate `r`, each arm's
+/// centre of mass needs the centripetal acceleration `−r² ρ_i` (`ρ_i` its horizontal offset
+/// from the vehicle's centre of mass), and since it sits `d_z` above its hinge that takes a
+/// hinge torque `y_i · ((r_i − h_i) × m_A (−r² ρ_i))` that `G u` does not contain. At the
+/// figure eight's yaw rates (≈ 5 rad/s) this is ≈ 4 mN m: the size of the folding margin the
+/// comparison needs (δ = 5 mN m) to keep every arm on its stop.
+#[test]
+fn the_stop_torque_at_a_yaw_rate_differs_from_g_u_by_the_centripetal_term() {
+    let m = model();
+    let p = VehicleParams::<f64>::experimental();
+    let w = p.total_mass(false) * p.gravity / 4.0;
+    let torque_at = |rate: f64| {
+        let mut s = SimState::at_rest(Vector3::zeros(), FoldPattern::UNFOLDED, [w; 4]);
+        s.angular_velocity = Vector3::new(0.0, 0.0, rate);
+        let settings = SimulatorSettings {
+            motor_time_constant: 1e-9,
+            ..SimulatorSettings::default()
+        };
+        let mut sim = Simulator::new(m.clone(), settings, s);
+        sim.step(&[w; 4]);
+        sim.stop_torque
+    };
+    let still = torque_at(0.0);
+    let rate = 5.0;
+    let spinning = torque_at(rate);
+    let c = m.vehicle_com(&[0.0; 4]);
+    let mut largest: f64 = 0.0;
+    for i in 0..4 {
+        let com = m.arm_com(i, 0.0);
+        let hinge = com + m.body_from_arm(i, 0.0) * p.hinge_from_arm_com;
+        let rho = Vector3::new(com.x - c.x, com.y - c.y, 0.0);
+        let y = m.body_from_arm(i, 0.0).column(1).into_owned();
+        let expected = y.dot(&((com - hinge).cross(&(-rho * rate * rate * p.arm_mass))));
+        let got = spinning[i] - still[i];
+        assert!(
+            (got - expected).abs() < 0.05 * expected.abs(),
+            "arm {}: Δλ = {got:e}, centripetal term {expected:e}",
+            i + 1
+        );
+        largest = largest.max(got.abs());
+    }
+    println!("largest centripetal hinge torque at 5 rad/s: {largest:e} N m");
+    assert!((0.003..0.005).contains(&largest), "{largest:e} N m");
+}
