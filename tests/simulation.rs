@@ -351,9 +351,9 @@ fn the_payload_is_held_as_a_point_mass_below_the_body() {
 /// What the folding bounds leave out (`ω²` terms): spinning about `z_B` at rate `r`, each arm's
 /// centre of mass needs the centripetal acceleration `−r² ρ_i` (`ρ_i` its horizontal offset
 /// from the vehicle's centre of mass), and since it sits `d_z` above its hinge that takes a
-/// hinge torque `y_i · ((r_i − h_i) × m_A (−r² ρ_i))` that `G u` does not contain. At the
-/// figure eight's yaw rates (≈ 5 rad/s) this is ≈ 4 mN m: the size of the folding margin the
-/// comparison needs (δ = 5 mN m) to keep every arm on its stop.
+/// hinge torque `y_i · ((r_i − h_i) × m_A (−r² ρ_i))` that `G u` does not contain: 3.6 mN m
+/// at 5 rad/s, 2.8 mN m at the 4.4 rad/s the figure eight's yaw reaches at ω = 2.75 — the
+/// size of the folding margin the comparison needs (δ = 5 mN m) to keep every arm on its stop.
 #[test]
 fn the_stop_torque_at_a_yaw_rate_differs_from_g_u_by_the_centripetal_term() {
     let m = model();
