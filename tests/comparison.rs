@@ -89,6 +89,21 @@ fn the_active_set_and_clarabel_fly_the_same_figure_eight() {
     assert!(a.summary.allocation_time_median_us < b.summary.allocation_time_median_us);
 }
 
+/// The flight code's arithmetic: the f32 active set flies the f64 flight to a millimetre.
+#[test]
+fn the_f32_active_set_flies_the_f64_figure_eight() {
+    let a = fly(EIGHT_FAST, AllocatorKind::QpActiveSet, 0.005);
+    let b = fly(EIGHT_FAST, AllocatorKind::QpActiveSetF32, 0.005);
+    let worst = a
+        .samples
+        .iter()
+        .zip(&b.samples)
+        .map(|(x, y)| (x.position - y.position).norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "f32 and f64 flights differ by {worst} m");
+    assert_eq!(b.summary.unintended_hinge_events, 0);
+}
+
 #[test]
 fn the_tunnel_folds_two_arms_flies_and_unfolds_without_unintended_hinge_motion() {
     let r = fly(Scenario::Tunnel, AllocatorKind::QpActiveSet, 0.0);
@@ -236,8 +251,8 @@ fn the_plan_flies_every_allocator_that_applies_and_the_margins_once_more() {
         &AllocatorKind::ALL,
         &[0.0, 0.005],
     );
-    // Eight: 5 allocators + 2 with δ; tunnel: 4 (no conventional) + 2 with δ.
-    assert_eq!(plan.len(), 7 + 6);
+    // Eight: 6 allocators + 2 with δ; tunnel: 5 (no conventional) + 2 with δ.
+    assert_eq!(plan.len(), 8 + 7);
     assert!(!plan
         .iter()
         .any(|r| r.scenario == Scenario::Tunnel && r.allocator == AllocatorKind::Conventional));

@@ -42,7 +42,7 @@ enum Command {
         /// tunnel, gap, payload, all (default: all).
         #[arg(long, value_delimiter = ',')]
         scenario: Vec<String>,
-        /// Allocators (repeatable or comma-separated): qp-active-set, qp-clarabel,
+        /// Allocators (repeatable or comma-separated): qp-active-set, qp-active-set-f32, qp-clarabel,
         /// hierarchical, pinv, conventional (default: all).
         #[arg(long, value_delimiter = ',')]
         allocator: Vec<String>,

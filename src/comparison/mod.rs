@@ -56,16 +56,19 @@ pub enum AllocatorKind {
     Hierarchical,
     /// The allocation QP on Clarabel (host reference).
     QpClarabel,
-    /// The allocation QP on the `no_std` active-set solver (the flight code).
+    /// The allocation QP on the `no_std` active-set solver (the flight code), f64.
     QpActiveSet,
+    /// The same solver in f32, the arithmetic of a flight controller's FPU.
+    QpActiveSetF32,
     /// A conventional quadcopter: hinges welded, hierarchical clamp without folding bounds.
     Conventional,
 }
 
 impl AllocatorKind {
     /// All of them, in report order.
-    pub const ALL: [AllocatorKind; 5] = [
+    pub const ALL: [AllocatorKind; 6] = [
         AllocatorKind::QpActiveSet,
+        AllocatorKind::QpActiveSetF32,
         AllocatorKind::QpClarabel,
         AllocatorKind::Hierarchical,
         AllocatorKind::Pseudoinverse,
@@ -79,6 +82,7 @@ impl AllocatorKind {
             AllocatorKind::Hierarchical => "hierarchical",
             AllocatorKind::QpClarabel => "qp_clarabel",
             AllocatorKind::QpActiveSet => "qp_active_set",
+            AllocatorKind::QpActiveSetF32 => "qp_active_set_f32",
             AllocatorKind::Conventional => "conventional",
         }
     }
@@ -91,7 +95,7 @@ impl AllocatorKind {
             .find(|k| k.name() == t)
             .ok_or_else(|| {
                 format!(
-                    "unknown allocator `{text}` (expected pinv, hierarchical, qp-clarabel, qp-active-set or conventional)"
+                    "unknown allocator `{text}` (expected pinv, hierarchical, qp-clarabel, qp-active-set, qp-active-set-f32 or conventional)"
                 )
             })
     }
@@ -475,6 +479,19 @@ impl Allocators {
                 AllocatorKind::Hierarchical => Box::new(HierarchicalAllocator::new(problem)),
                 AllocatorKind::QpClarabel => Box::new(ClarabelAllocator::new(problem, qp)?),
                 AllocatorKind::QpActiveSet => Box::new(ActiveSetAllocator::new(problem, qp)?),
+                AllocatorKind::QpActiveSetF32 => {
+                    let model32 = VehicleModel::<f32>::new(vehicle.model.params.cast())
+                        .map_err(ComparisonError::Model)?;
+                    let settings32 = AllocationSettings {
+                        idle_margin: settings.idle_margin as f32,
+                        folding_margin: settings.folding_margin as f32,
+                    };
+                    let p32 = AllocationProblem::new(&model32, cfg, &settings32)?;
+                    Box::new(SinglePrecision {
+                        problem,
+                        inner: ActiveSetAllocator::new(p32, QpSettings::recommended(cfg))?,
+                    })
+                }
                 AllocatorKind::Conventional => {
                     Box::new(HierarchicalAllocator::new(problem.without_folding_bounds()))
                 }
@@ -482,6 +499,35 @@ impl Allocators {
             by_configuration[cfg.index()] = Some(a);
         }
         Ok(Allocators { by_configuration })
+    }
+}
+
+/// The f32 active set behind the f64 interface: requests rounded to f32, answers widened.
+struct SinglePrecision {
+    problem: AllocationProblem<f64>,
+    inner: ActiveSetAllocator<f32>,
+}
+
+impl Allocator<f64> for SinglePrecision {
+    fn problem(&self) -> &AllocationProblem<f64> {
+        &self.problem
+    }
+
+    fn allocate(&mut self, request: &Vector4<f64>) -> crate::allocation::Allocation<f64> {
+        let a = self.inner.allocate(&request.map(|x| x as f32));
+        let wide = |v: Vector4<f32>| v.map(f64::from);
+        crate::allocation::Allocation {
+            thrusts: wide(a.thrusts),
+            achieved: wide(a.achieved),
+            shortfall: wide(a.shortfall),
+            status: a.status,
+            iterations: a.iterations,
+            active: a.active,
+            clipped: a.clipped,
+            folding_violated: a.folding_violated,
+            iteration_limit: a.iteration_limit,
+            margin_relaxed: a.margin_relaxed,
+        }
     }
 }
 
