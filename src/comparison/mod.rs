@@ -357,6 +357,9 @@ pub struct RunSummary {
     pub folding_bound_active_fraction: f64,
     /// Fraction where the allocator reduced the request.
     pub reduced_fraction: f64,
+    /// Fraction of control steps each of the twelve constraints was active (`u1>=lo` …
+    /// `u4<=hi`, `fold1` … `fold4`; a folding bound the pseudoinverse violates counts).
+    pub constraint_active_fraction: std::collections::BTreeMap<&'static str, f64>,
     /// Arms leaving their stop outside a transition.
     pub unintended_hinge_events: u32,
     /// Total time any arm was off its stop outside a transition, s.
@@ -607,6 +610,7 @@ pub fn run(
         (0.0, 0.0f64, 0.0, 0.0f64, 0usize);
     let (mut thrust_active, mut folding_active, mut reduced, mut control_steps) =
         (0usize, 0usize, 0usize, 0usize);
+    let mut per_constraint = [0usize; 12];
     // Per arm: `None` on its stop; `Some(since)` lifted (since: back on the stop since).
     let mut lifted: [Option<Option<f64>>; 4] = [None; 4];
     let (mut hinge_events, mut hinge_time, mut hinge_max) = (0u32, 0.0, 0.0f64);
@@ -790,6 +794,12 @@ pub fn run(
             let folding_bits = a.active.0 & 0x0f00 != 0 || a.folding_violated != 0;
             thrust_active += thrust_bits as usize;
             folding_active += folding_bits as usize;
+            // A clipped thrust sits on its bound, so `active` has it; a violated folding
+            // bound (pinv only) is not active but counts.
+            for (k, n) in per_constraint.iter_mut().enumerate() {
+                let violated = k >= 8 && a.folding_violated & (1 << (k - 8)) != 0;
+                *n += (a.active.contains(k) || violated) as usize;
+            }
             reduced += matches!(a.status, Status::Reduced { .. }) as usize;
         }
 
@@ -897,6 +907,14 @@ pub fn run(
         thrust_bound_active_fraction: frac(thrust_active),
         folding_bound_active_fraction: frac(folding_active),
         reduced_fraction: frac(reduced),
+        constraint_active_fraction: (0..12)
+            .map(|k| {
+                (
+                    crate::allocation::ConstraintSet::name(k),
+                    frac(per_constraint[k]),
+                )
+            })
+            .collect(),
         unintended_hinge_events: hinge_events,
         unintended_hinge_duration_s: hinge_time,
         unintended_hinge_max_deg: hinge_max,
