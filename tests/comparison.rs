@@ -118,6 +118,13 @@ fn the_tunnel_folds_two_arms_flies_and_unfolds_without_unintended_hinge_motion()
     // sec:tunnel: 0.25 s to fold, 0.5 s to unfold.
     assert!((0.1..0.5).contains(&fold), "fold took {fold} s");
     assert!((0.2..1.0).contains(&unfold), "unfold took {unfold} s");
+    // Finding, pinned: the fold leaves arms 1 and 3 on their stops, but the unfold as the
+    // paper commands it (an immediate switch to the unfolded allocator) swings them up by
+    // tens of degrees while arms 2 and 4 are mid-swing and their propellers reverse: the
+    // target configuration's bounds assume arms 2 and 4 already unfolded.
+    assert_eq!(r.summary.transitions[0].staying_arms_max_deg, 0.0);
+    let swing = r.summary.transitions[1].staying_arms_max_deg;
+    assert!((20.0..70.0).contains(&swing), "arms 1 and 3 swung {swing}°");
     let mid = r.samples.iter().find(|s| s.time > 6.0).unwrap();
     assert_eq!(mid.mode, "two_arms_folded_24");
     assert_eq!(mid.hinge_deg, [0.0, 90.0, 0.0, 90.0]);

@@ -171,12 +171,23 @@ pub fn summary_markdown(vehicle: &str, summaries: &[&RunSummary], wall_s: f64) -
             let list: Vec<String> = r
                 .transitions
                 .iter()
-                .map(|t| match t.arms_settled_after_s {
-                    Some(d) => format!("{} at {:.2} s: {:.2} s", t.name, t.commanded_at_s, d),
-                    None => format!(
-                        "{} at {:.2} s: not settled in its window",
+                .map(|t| {
+                    let settled = match t.arms_settled_after_s {
+                        Some(d) => format!("{d:.2} s"),
+                        None => "not settled in its window".into(),
+                    };
+                    let staying = if t.staying_arms_max_deg > 0.0 {
+                        format!(
+                            " (arms meant to stay moved up to {:.1}°)",
+                            t.staying_arms_max_deg
+                        )
+                    } else {
+                        String::new()
+                    };
+                    format!(
+                        "{} at {:.2} s: {settled}{staying}",
                         t.name, t.commanded_at_s
-                    ),
+                    )
                 })
                 .collect();
             let _ = writeln!(
