@@ -88,3 +88,53 @@ fn a_bad_vehicle_file_is_reported_before_any_run() {
     assert!(String::from_utf8_lossy(&out.stderr).contains(&*file.to_string_lossy()));
     std::fs::remove_file(&file).unwrap();
 }
+
+/// A vehicle file gets its gains by LQR synthesis; for the experimental vehicle's file they
+/// are the generated ones, so the flight is the embedded vehicle's.
+#[test]
+fn the_vehicle_file_of_the_embedded_vehicle_flies_the_same_run() {
+    let summary = |vehicle: Option<&str>| {
+        let dir = std::env::temp_dir().join(format!(
+            "hinged-quad-cli-vehicle-{}-{}",
+            std::process::id(),
+            vehicle.is_some()
+        ));
+        let mut cmd = hinged_quad();
+        cmd.args([
+            "compare",
+            "--scenario",
+            "payload",
+            "--allocator",
+            "hierarchical",
+        ])
+        .args(["--margin", "0", "--no-plots", "--out"])
+        .arg(&dir);
+        if let Some(v) = vehicle {
+            cmd.args(["--vehicle", v]);
+        }
+        let out = cmd.output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        json[0].clone()
+    };
+    let embedded = summary(None);
+    let file = summary(Some(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/vehicles/experimental.toml"
+    )));
+    for key in [
+        "position_error_mean_m",
+        "position_error_max_m",
+        "yaw_error_max_deg",
+    ] {
+        let (a, b) = (embedded[key].as_f64().unwrap(), file[key].as_f64().unwrap());
+        assert!((a - b).abs() < 1e-6 * (1.0 + a.abs()), "{key}: {a} vs {b}");
+    }
+}
