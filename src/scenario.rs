@@ -156,10 +156,14 @@ impl Scenario {
             let omega: f64 = w
                 .parse()
                 .map_err(|_| format!("figure-eight:{w}: ω must be a number (rad/s)"))?;
-            if !(omega > 0.0 && omega <= 20.0) {
-                return Err(format!("figure-eight:{w}: ω must be in (0, 20] rad/s"));
-            }
-            return Ok(vec![Scenario::FigureEight { omega, cycles: 10 }]);
+            let s = Scenario::FigureEight { omega, cycles: 10 };
+            return match s.validate() {
+                Ok(()) => Ok(vec![s]),
+                Err(("duration_s", d)) => Err(format!(
+                    "figure-eight:{w}: ten cycles would take {d:.0} s (at most 3600)"
+                )),
+                Err(_) => Err(format!("figure-eight:{w}: ω must be in (0, 20] rad/s")),
+            };
         }
         match text {
             "figure-eight" => Ok(Self::PAPER_FIGURE_EIGHTS.to_vec()),
@@ -172,6 +176,24 @@ impl Scenario {
                 "unknown scenario `{other}` (expected figure-eight, figure-eight:Ω, sweep, tunnel, gap, payload or all)"
             )),
         }
+    }
+
+    /// Checks a scenario built by hand: a figure eight needs `0 < ω ≤ 20` rad/s and at least
+    /// one cycle, and no run may be longer than an hour. `Err((field, value))`.
+    pub fn validate(&self) -> Result<(), (&'static str, f64)> {
+        if let Scenario::FigureEight { omega, cycles } = self {
+            if !(*omega > 0.0 && *omega <= 20.0) {
+                return Err(("figure_eight.omega", *omega));
+            }
+            if *cycles == 0 {
+                return Err(("figure_eight.cycles", 0.0));
+            }
+        }
+        let d = self.duration();
+        if !(d > 0.0 && d <= 3600.0) {
+            return Err(("duration_s", d));
+        }
+        Ok(())
     }
 
     /// File-name-safe name, e.g. `figure_eight_w2.75`, `tunnel`.

@@ -346,3 +346,59 @@ fn the_harness_flies_what_the_typed_states_fly() {
     let with_feedforward = run(&vehicle, &spec, &RunSettings::default()).unwrap();
     assert!(worst(&with_feedforward) > 1e-3);
 }
+
+/// Bad input gets an error naming the setting, and no run starts (a NaN ω would otherwise
+/// never end).
+#[test]
+fn bad_settings_and_scenarios_are_refused_by_name() {
+    let v = ComparisonVehicle::experimental();
+    let spec = |scenario| RunSpec {
+        scenario,
+        allocator: AllocatorKind::Hierarchical,
+        folding_margin: 0.0,
+    };
+    for (scenario, field) in [
+        (
+            Scenario::FigureEight {
+                omega: f64::NAN,
+                cycles: 10,
+            },
+            "figure_eight.omega",
+        ),
+        (
+            Scenario::FigureEight {
+                omega: -1.0,
+                cycles: 10,
+            },
+            "figure_eight.omega",
+        ),
+        (
+            Scenario::FigureEight {
+                omega: 2.0,
+                cycles: 0,
+            },
+            "figure_eight.cycles",
+        ),
+        (
+            Scenario::FigureEight {
+                omega: 0.01,
+                cycles: 10,
+            },
+            "duration_s",
+        ),
+    ] {
+        let e = run(&v, &spec(scenario), &RunSettings::default()).unwrap_err();
+        assert!(e.to_string().starts_with(field), "{e}");
+    }
+    let mut s = RunSettings::default();
+    s.simulator.step = 0.0;
+    let e = run(&v, &spec(Scenario::Tunnel), &s).unwrap_err();
+    assert!(e.to_string().starts_with("simulator.step = 0"), "{e}");
+    let mut s = RunSettings::default();
+    s.record_interval = f64::INFINITY;
+    assert!(run(&v, &spec(Scenario::Tunnel), &s).is_err());
+    let mut bad = spec(Scenario::Tunnel);
+    bad.folding_margin = f64::NAN;
+    let e = run(&v, &bad, &RunSettings::default()).unwrap_err();
+    assert!(e.to_string().starts_with("folding_margin = NaN"), "{e}");
+}

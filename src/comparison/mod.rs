@@ -168,6 +168,14 @@ pub enum ComparisonError {
     NoPayload,
     /// A worker thread stopped before it finished the run.
     Interrupted,
+    /// A run setting or scenario parameter is out of range (NaN, infinite, non-positive, or
+    /// a run longer than an hour).
+    InvalidSetting {
+        /// The setting's name.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
 }
 
 impl core::fmt::Display for ComparisonError {
@@ -184,6 +192,9 @@ impl core::fmt::Display for ComparisonError {
                 write!(f, "the payload scenario needs a [payload] section in the vehicle file")
             }
             ComparisonError::Interrupted => write!(f, "the run's worker thread stopped early"),
+            ComparisonError::InvalidSetting { field, value } => {
+                write!(f, "{field} = {value}: out of range")
+            }
         }
     }
 }
@@ -261,6 +272,63 @@ pub struct RunSettings {
     /// Allocation settings of every allocator (idle margin; the folding margin comes from
     /// the [`RunSpec`]); default: none, as in the paper.
     pub allocation: AllocationSettings<f64>,
+}
+
+impl RunSettings {
+    /// Checks every setting: finite, positive where it is a time or a distance, a step no
+    /// longer than 10 ms and a record interval no shorter than the step.
+    pub fn validate(&self) -> Result<(), ComparisonError> {
+        let sim = &self.simulator;
+        let checks: [(&'static str, f64, bool); 9] = [
+            (
+                "simulator.step",
+                sim.step,
+                sim.step > 0.0 && sim.step <= 0.01,
+            ),
+            (
+                "simulator.motor_time_constant",
+                sim.motor_time_constant,
+                sim.motor_time_constant > 0.0 && sim.motor_time_constant.is_finite(),
+            ),
+            (
+                "simulator.reversal_delay",
+                sim.reversal_delay,
+                sim.reversal_delay >= 0.0 && sim.reversal_delay.is_finite(),
+            ),
+            (
+                "record_interval",
+                self.record_interval,
+                self.record_interval >= sim.step && self.record_interval.is_finite(),
+            ),
+            (
+                "hinge_tolerance_deg",
+                self.hinge_tolerance_deg,
+                self.hinge_tolerance_deg >= 0.0 && self.hinge_tolerance_deg.is_finite(),
+            ),
+            (
+                "hinge_settle_s",
+                self.hinge_settle_s,
+                self.hinge_settle_s >= 0.0 && self.hinge_settle_s.is_finite(),
+            ),
+            (
+                "tracking_failure_m",
+                self.tracking_failure_m,
+                self.tracking_failure_m > 0.0,
+            ),
+            ("divergence_m", self.divergence_m, self.divergence_m > 0.0),
+            (
+                "allocation.idle_margin",
+                self.allocation.idle_margin,
+                self.allocation.idle_margin >= 0.0 && self.allocation.idle_margin.is_finite(),
+            ),
+        ];
+        for (field, value, ok) in checks {
+            if !ok {
+                return Err(ComparisonError::InvalidSetting { field, value });
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for RunSettings {
@@ -558,6 +626,16 @@ pub fn run(
     settings: &RunSettings,
 ) -> Result<RunResult, ComparisonError> {
     let wall = Instant::now();
+    settings.validate()?;
+    spec.scenario
+        .validate()
+        .map_err(|(field, value)| ComparisonError::InvalidSetting { field, value })?;
+    if !(spec.folding_margin >= 0.0 && spec.folding_margin.is_finite()) {
+        return Err(ComparisonError::InvalidSetting {
+            field: "folding_margin",
+            value: spec.folding_margin,
+        });
+    }
     let scenario = &spec.scenario;
     let allocator = spec.allocator;
     let mut allocation_settings = settings.allocation;
