@@ -394,8 +394,10 @@ fn bad_settings_and_scenarios_are_refused_by_name() {
     s.simulator.step = 0.0;
     let e = run(&v, &spec(Scenario::Tunnel), &s).unwrap_err();
     assert!(e.to_string().starts_with("simulator.step = 0"), "{e}");
-    let mut s = RunSettings::default();
-    s.record_interval = f64::INFINITY;
+    let s = RunSettings {
+        record_interval: f64::INFINITY,
+        ..RunSettings::default()
+    };
     assert!(run(&v, &spec(Scenario::Tunnel), &s).is_err());
     let mut bad = spec(Scenario::Tunnel);
     bad.folding_margin = f64::NAN;
