@@ -354,6 +354,8 @@ struct Kinematics {
     arm_rot: [Matrix3<f64>; 4],
     /// Centres of mass relative to B, frame E (0 for the body itself).
     rel_pos: [Vector3<f64>; 6],
+    /// Bodies in use: 5, or 6 with a payload.
+    bodies: usize,
 }
 
 /// The simulator.
@@ -524,9 +526,10 @@ impl Simulator {
         for i in 0..4 {
             let b = i + 1;
             let beta = s.hinge_angle[i];
-            let ra = r * self.model.body_from_arm(i, beta);
+            let rba = self.model.body_from_arm(i, beta);
+            let ra = r * rba;
             let rho_h = r * self.model.hinge_b[i];
-            let rho_a = r * self.model.arm_com(i, beta);
+            let rho_a = rho_h - ra * self.model.params.hinge_from_arm_com;
             let y = r * self.model.body_from_hinge[i].column(1);
             let arm_from_hinge = rho_a - rho_h;
             let big_omega = w_e + y * s.hinge_rate[i];
@@ -559,6 +562,7 @@ impl Simulator {
             mass,
             arm_rot,
             rel_pos,
+            bodies: if self.model.payload.is_some() { 6 } else { 5 },
         }
     }
 
@@ -572,7 +576,7 @@ impl Simulator {
         let mut lin_rot = Matrix3::zeros();
         let mut rot_rot = Matrix3::zeros();
         let mut inertia_e = Matrix3::zeros();
-        for b in 0..6 {
+        for b in 0..k.bodies {
             let a = k.jac[b].fixed_view::<3, 3>(0, 3);
             total += k.mass[b];
             lin_rot += a * k.mass[b];
@@ -636,7 +640,7 @@ impl Simulator {
     /// Generalised forces `Σ J_bᵀ [F_b; T_b]`, by the Jacobians' blocks (see `mass_matrix`).
     fn forces(&self, s: &SimState, k: &Kinematics) -> Nu {
         let mut f = Nu::zeros();
-        for (b, (force, torque)) in self.body_wrenches(s, k).iter().enumerate() {
+        for (b, (force, torque)) in self.body_wrenches(s, k).iter().enumerate().take(k.bodies) {
             let a = k.jac[b].fixed_view::<3, 3>(0, 3);
             let r = k.jac[b].fixed_view::<3, 3>(3, 3);
             let fw = a.transpose() * force + r.transpose() * torque;
@@ -662,31 +666,39 @@ impl Simulator {
         // Candidate contacts: arms resting at a stop (or all, when welded).
         let mut held: [bool; 4] =
             core::array::from_fn(|i| self.settings.hinges_locked || Self::on_stop(s, i));
+        // `M` is an arrowhead: the body block `A` (6×6), one coupling column `c_i` and one
+        // diagonal entry `d_i` per hinge (arms do not couple to each other). Held hinges have
+        // β̈_i = 0; the free ones are eliminated, `(A − Σ c_i c_iᵀ/d_i) a = f_b − Σ c_i f_i/d_i`,
+        // `β̈_i = (f_i − c_iᵀ a)/d_i`; a held hinge's stop torque is `λ_i = c_iᵀ a − f_i`.
+        let a_body = m.fixed_view::<6, 6>(0, 0).into_owned();
+        let f_body = f.fixed_rows::<6>(0).into_owned();
+        let coupling: [SVector<f64, 6>; 4] =
+            core::array::from_fn(|i| m.fixed_view::<6, 1>(0, 6 + i).into_owned());
         for _ in 0..5 {
-            // Held hinges have β̈_i = 0: replace their rows and columns of M by the identity and
-            // solve the SPD system by Cholesky; the stop torques are the held rows' residuals,
-            // λ_H = (M ν̇)_H − f_H.
-            let mut mr = m;
-            let mut fr = f;
+            let mut reduced = a_body;
+            let mut rhs = f_body;
             for i in 0..4 {
-                if held[i] {
-                    let k = 6 + i;
-                    mr.row_mut(k).fill(0.0);
-                    mr.column_mut(k).fill(0.0);
-                    mr[(k, k)] = 1.0;
-                    fr[k] = 0.0;
+                if !held[i] {
+                    let d = m[(6 + i, 6 + i)];
+                    reduced -= coupling[i] * coupling[i].transpose() / d;
+                    rhs -= coupling[i] * (f[6 + i] / d);
                 }
             }
-            let Some(chol) = mr.cholesky() else { break };
-            let x = chol.solve(&fr);
-            let mx = m * x;
+            let Some(chol) = reduced.cholesky() else {
+                break;
+            };
+            let a = chol.solve(&rhs);
+            let mut x = Nu::zeros();
+            x.fixed_rows_mut::<6>(0).copy_from(&a);
             let mut lambda = [0.0; 4];
             let mut release = None;
             for i in 0..4 {
+                let ca = coupling[i].dot(&a);
                 if !held[i] {
+                    x[6 + i] = (f[6 + i] - ca) / m[(6 + i, 6 + i)];
                     continue;
                 }
-                lambda[i] = mx[6 + i] - f[6 + i];
+                lambda[i] = ca - f[6 + i];
                 if !self.settings.hinges_locked
                     && !Self::pushes_in(s, i, lambda[i])
                     && release.is_none()
