@@ -42,6 +42,8 @@ pub struct Panel {
     pub bands: Vec<(f64, f64)>,
     /// Same scale on both axes (for top views).
     pub equal_aspect: bool,
+    /// Legend in the upper left corner instead of the upper right.
+    pub legend_at_left: bool,
 }
 
 const PANEL_W: f64 = 560.0;
@@ -196,18 +198,23 @@ fn panel_svg(out: &mut String, p: &Panel, ox: f64, oy: f64) {
         );
     }
     let mut ly = oy + MARGIN_T + 14.0;
+    let legend_x = if p.legend_at_left {
+        px(x0) + 10.0
+    } else {
+        px(x1) - 150.0
+    };
     let labelled = p.series.iter().filter(|s| !s.label.is_empty()).count();
     if labelled > 0 {
         let _ = writeln!(
             out,
             "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"160\" height=\"{:.1}\" fill=\"white\" fill-opacity=\"0.8\" stroke=\"#ccc\"/>",
-            px(x1) - 156.0,
+            legend_x - 6.0,
             ly - 10.0,
             15.0 * labelled as f64 + 6.0
         );
     }
     for s in p.series.iter().filter(|s| !s.label.is_empty()) {
-        let lx = px(x1) - 150.0;
+        let lx = legend_x;
         let dash = s
             .dash
             .map_or(String::new(), |d| format!(" stroke-dasharray=\"{d}\""));
@@ -520,13 +527,16 @@ pub fn commands_svg(run: &RunResult, problem: &AllocationProblem<f64>) -> String
     figure_svg(&title, &panels, 2)
 }
 
-/// Largest position error against `ω` for each allocator (the sweep), failures marked.
+/// The sweep against `ω`, one line per allocator: largest position and yaw errors, largest
+/// unintended hinge angle, share of steps with a folding bound active.
 pub fn sweep_svg(runs: &[&RunResult]) -> String {
-    const COLORS: [&str; 7] = [
-        "#1f77b4", "#17becf", "#ff7f0e", "#d62728", "#9467bd", "#2ca02c", "#8c564b",
+    const COLORS: [&str; 8] = [
+        "#1f77b4", "#17becf", "#aec7e8", "#ff7f0e", "#d62728", "#e377c2", "#9467bd", "#2ca02c",
     ];
     let mut series = Vec::new();
     let mut yaw_series = Vec::new();
+    let mut hinge_series = Vec::new();
+    let mut folding_series = Vec::new();
     let mut labels: Vec<String> = Vec::new();
     for kind in super::AllocatorKind::ALL {
         for r in runs.iter().filter(|r| r.allocator == kind) {
@@ -536,7 +546,7 @@ pub fn sweep_svg(runs: &[&RunResult]) -> String {
         }
     }
     for (n, label) in labels.iter().enumerate() {
-        let mut pts: Vec<(f64, f64, f64)> = runs
+        let mut pts: Vec<(f64, f64, f64, f64, f64)> = runs
             .iter()
             .filter(|r| r.summary.label() == *label)
             .filter_map(|r| {
@@ -545,6 +555,8 @@ pub fn sweep_svg(runs: &[&RunResult]) -> String {
                         w,
                         r.summary.position_error_max_m,
                         r.summary.yaw_error_max_deg,
+                        r.summary.unintended_hinge_max_deg,
+                        100.0 * r.summary.folding_bound_active_fraction,
                     )
                 })
             })
@@ -564,6 +576,18 @@ pub fn sweep_svg(runs: &[&RunResult]) -> String {
             dash,
             label,
         ));
+        hinge_series.push(line(
+            pts.iter().map(|p| (p.0, p.3)).collect(),
+            color,
+            dash,
+            label,
+        ));
+        folding_series.push(line(
+            pts.iter().map(|p| (p.0, p.4)).collect(),
+            color,
+            dash,
+            label,
+        ));
     }
     let panels = [
         Panel {
@@ -571,6 +595,7 @@ pub fn sweep_svg(runs: &[&RunResult]) -> String {
             x_label: "ω (rad/s)".into(),
             y_label: "m".into(),
             series,
+            legend_at_left: true,
             ..Panel::default()
         },
         Panel {
@@ -578,6 +603,23 @@ pub fn sweep_svg(runs: &[&RunResult]) -> String {
             x_label: "ω (rad/s)".into(),
             y_label: "deg".into(),
             series: yaw_series,
+            legend_at_left: true,
+            ..Panel::default()
+        },
+        Panel {
+            title: "largest unintended hinge angle (arm off its stop)".into(),
+            x_label: "ω (rad/s)".into(),
+            y_label: "deg".into(),
+            series: hinge_series,
+            legend_at_left: true,
+            ..Panel::default()
+        },
+        Panel {
+            title: "control steps with a folding bound active (pinv: violated)".into(),
+            x_label: "ω (rad/s)".into(),
+            y_label: "%".into(),
+            series: folding_series,
+            legend_at_left: true,
             ..Panel::default()
         },
     ];
