@@ -539,7 +539,7 @@ fn compare(
     });
     let simulated: f64 = plan.iter().map(|r| r.scenario.duration()).sum();
     eprintln!(
-        "hinged-quad compare: {} runs ({} scenarios × allocators), {simulated:.0} s of flight, {jobs} parallel",
+        "hinged-quad compare: {} runs ({} scenarios, each with the allocators that apply), {simulated:.0} s of flight, {jobs} parallel",
         plan.len(),
         scenarios.len()
     );
