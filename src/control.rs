@@ -187,6 +187,11 @@ pub fn attitude_control<T: Real>(
     gains.torque(&r, &(state.angular_velocity_b - desired_rate_b))
 }
 
+/// An angle wrapped to (−π, π], rad.
+pub fn wrap_angle<T: Real>(a: T) -> T {
+    a.sin().atan2(a.cos())
+}
+
 /// Yaw (heading of `x_B` about `z_E`) of an attitude, rad.
 pub fn yaw_of<T: Real>(attitude: &UnitQuaternion<T>) -> T {
     let x = attitude * Vector3::x();
@@ -258,6 +263,14 @@ mod tests {
         let q = attitude_from_thrust_direction(&z, 0.7f64);
         assert!(((q * Vector3::z()) - z).norm() < 1e-12);
         assert!((yaw_of(&q) - 0.7).abs() < 0.05);
+    }
+
+    #[test]
+    fn angles_wrap_into_minus_pi_to_pi() {
+        use core::f64::consts::PI;
+        assert!((wrap_angle(1.5 * PI) + 0.5 * PI).abs() < 1e-12);
+        assert!((wrap_angle(-2.5 * PI) + 0.5 * PI).abs() < 1e-12);
+        assert!((wrap_angle(0.3f64) - 0.3).abs() < 1e-15);
     }
 
     #[test]

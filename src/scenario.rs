@@ -272,7 +272,7 @@ impl Scenario {
     /// central differences of the (wrapped) yaw with a 0.1 ms step.
     pub fn yaw_rate_and_acceleration(&self, t: f64) -> (f64, f64) {
         let h = 1e-4;
-        let wrap = |a: f64| a.sin().atan2(a.cos());
+        let wrap = crate::control::wrap_angle::<f64>;
         let (y0, y1, y2) = (
             self.reference(t - h).yaw,
             self.reference(t).yaw,

@@ -378,8 +378,7 @@ impl<T: Real, C: Hovering> Sustained<T, C> {
 /// Re-bases the yaw target at a two-arms switch: the offset makes the setpoint's yaw equal
 /// the current yaw, so the yaw error right after the switch is zero (wrapped to (−π, π]).
 fn rebased<T: Real>(current_yaw: T, setpoint_yaw: T) -> T {
-    let d = current_yaw - setpoint_yaw;
-    d.sin().atan2(d.cos())
+    crate::control::wrap_angle(current_yaw - setpoint_yaw)
 }
 
 impl<T: Real> Sustained<T, Unfolded> {

@@ -26,6 +26,20 @@ fn fly(scenario: Scenario, allocator: AllocatorKind, folding_margin: f64) -> Run
     .expect("the experimental vehicle flies every scenario")
 }
 
+/// The largest distance between two runs' centres of mass at the same instants, m (the runs
+/// must have recorded the same instants).
+fn largest_position_gap(a: &RunResult, b: &RunResult) -> f64 {
+    assert_eq!(a.samples.len(), b.samples.len());
+    a.samples
+        .iter()
+        .zip(&b.samples)
+        .map(|(x, y)| {
+            assert_eq!(x.time, y.time);
+            (x.position - y.position).norm()
+        })
+        .fold(0.0, f64::max)
+}
+
 /// At ω = 2.75 rad/s the yaw torque reaches the folding bounds (sec:figEight). Without them
 /// (pseudoinverse) arms swing tens of degrees; with the bounds and a 5 mN m margin no arm
 /// leaves its stop; welded hinges cannot move. The bounds with δ = 0 let arms lift by a few
@@ -78,13 +92,7 @@ fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_
 fn the_active_set_and_clarabel_fly_the_same_figure_eight() {
     let a = fly(EIGHT_FAST, AllocatorKind::QpActiveSet, 0.0);
     let b = fly(EIGHT_FAST, AllocatorKind::QpClarabel, 0.0);
-    assert_eq!(a.samples.len(), b.samples.len());
-    let worst = a
-        .samples
-        .iter()
-        .zip(&b.samples)
-        .map(|(x, y)| (x.position - y.position).norm())
-        .fold(0.0, f64::max);
+    let worst = largest_position_gap(&a, &b);
     assert!(worst < 1e-3, "trajectories differ by {worst} m");
     assert!(a.summary.allocation_time_median_us < b.summary.allocation_time_median_us);
 }
@@ -94,12 +102,7 @@ fn the_active_set_and_clarabel_fly_the_same_figure_eight() {
 fn the_f32_active_set_flies_the_f64_figure_eight() {
     let a = fly(EIGHT_FAST, AllocatorKind::QpActiveSet, 0.005);
     let b = fly(EIGHT_FAST, AllocatorKind::QpActiveSetF32, 0.005);
-    let worst = a
-        .samples
-        .iter()
-        .zip(&b.samples)
-        .map(|(x, y)| (x.position - y.position).norm())
-        .fold(0.0, f64::max);
+    let worst = largest_position_gap(&a, &b);
     assert!(worst < 1e-3, "f32 and f64 flights differ by {worst} m");
     assert_eq!(b.summary.unintended_hinge_events, 0);
 }

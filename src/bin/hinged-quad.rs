@@ -520,10 +520,10 @@ fn compare(
     if jobs == Some(0) {
         return Err(misuse("--jobs = 0: need at least one".into()));
     }
-    let v = vehicle(vehicle_path)?;
+    // The embedded vehicle comes with its generated gains; a file's are synthesised.
     let cv = match vehicle_path {
         None => ComparisonVehicle::experimental(),
-        Some(_) => ComparisonVehicle::new(&v).map_err(|e| {
+        Some(_) => ComparisonVehicle::new(&vehicle(vehicle_path)?).map_err(|e| {
             eprintln!("error: invalid vehicle for the comparison: {e}");
             ExitCode::from(EXIT_BAD_VEHICLE)
         })?,

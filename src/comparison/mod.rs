@@ -40,10 +40,12 @@ use crate::allocation::{
 };
 use crate::attitude_gains::AttitudeGains;
 use crate::configuration::Configuration;
-use crate::control::{attitude_control, position_control, yaw_of, PositionGains, PositionSetpoint};
+use crate::control::{
+    attitude_control, position_control, wrap_angle, yaw_of, PositionGains, PositionSetpoint,
+};
 use crate::model::VehicleModel;
-use crate::scenario::{Action, Scenario, GAP_FOLD_AT, GAP_RECOVERY};
-use crate::simulation::{MultibodyModel, SimState, Simulator, FOLDED};
+use crate::scenario::{Action, Scenario, GAP_RECOVERY};
+use crate::simulation::{stop_angles, MultibodyModel, SimState, Simulator};
 use crate::states::TransitionSettings;
 use crate::vehicle_file::Vehicle;
 
@@ -372,8 +374,8 @@ pub struct Sample {
     pub hinge_deg: [f64; 4],
     /// The mode: a configuration name or a transition.
     pub mode: &'static str,
-    /// Allocation status label (`exact`, `reduced(...)`, `none` during a transition).
-    pub status: Status,
+    /// Allocation status; `None` during a four-arms transition (no allocation).
+    pub status: Option<Status>,
     /// Whether this instant counts toward the tracking errors.
     pub tracked: bool,
 }
@@ -458,11 +460,7 @@ impl RunSummary {
 pub struct RunResult {
     /// The summary.
     pub summary: RunSummary,
-    /// The scenario.
-    pub scenario: Scenario,
-    /// The allocator.
-    pub allocator: AllocatorKind,
-    /// The run.
+    /// The run: scenario, allocator, margin.
     pub spec: RunSpec,
     /// Samples every [`RunSettings::record_interval`].
     pub samples: Vec<Sample>,
@@ -471,9 +469,16 @@ pub struct RunResult {
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Mode {
     Sustained(Configuration),
-    FoldingFour { since: f64, hold: f64 },
-    FourArms { since: f64, hold: f64 },
-    UnfoldingFour { since: f64 },
+    /// Constant reverse thrust until the transition window closes, then `hold` s folded.
+    FoldingFour {
+        hold: f64,
+    },
+    FourArms {
+        since: f64,
+        hold: f64,
+    },
+    /// Constant forward thrust until the transition window closes.
+    UnfoldingFour,
 }
 
 impl Mode {
@@ -482,24 +487,17 @@ impl Mode {
             Mode::Sustained(c) => c.name(),
             Mode::FoldingFour { .. } => "folding_four_arms",
             Mode::FourArms { .. } => "four_arms_folded",
-            Mode::UnfoldingFour { .. } => "unfolding_four_arms",
+            Mode::UnfoldingFour => "unfolding_four_arms",
         }
     }
 
     /// The hinge angle each arm should rest at, or `None` while arms move on purpose.
     fn intended(self) -> Option<[f64; 4]> {
-        let pattern = match self {
-            Mode::Sustained(c) => c.fold_pattern(),
-            Mode::FourArms { .. } => crate::FoldPattern::ALL_FOLDED,
-            _ => return None,
-        };
-        Some(core::array::from_fn(|i| {
-            if pattern.is_folded(i) {
-                FOLDED
-            } else {
-                0.0
-            }
-        }))
+        match self {
+            Mode::Sustained(c) => Some(stop_angles(c.fold_pattern())),
+            Mode::FourArms { .. } => Some(stop_angles(crate::FoldPattern::ALL_FOLDED)),
+            _ => None,
+        }
     }
 }
 
@@ -515,10 +513,6 @@ struct Window {
 /// Whether every arm rests on the stop `target` gives it.
 fn on_target(sim: &Simulator, target: &[f64; 4]) -> bool {
     (0..4).all(|i| sim.resting_on_stop(i) && (sim.state.hinge_angle[i] - target[i]).abs() < 1e-6)
-}
-
-fn wrap(a: f64) -> f64 {
-    a.sin().atan2(a.cos())
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -542,6 +536,18 @@ impl Allocators {
         settings: &AllocationSettings<f64>,
     ) -> Result<Self, ComparisonError> {
         let mut by_configuration: [Option<Box<dyn Allocator<f64>>>; 5] = Default::default();
+        // The f32 model is derived once for every configuration.
+        let single = match kind {
+            AllocatorKind::QpActiveSetF32 => Some((
+                VehicleModel::<f32>::new(vehicle.model.params.cast())
+                    .map_err(ComparisonError::Model)?,
+                AllocationSettings {
+                    idle_margin: settings.idle_margin as f32,
+                    folding_margin: settings.folding_margin as f32,
+                },
+            )),
+            _ => None,
+        };
         for &cfg in configurations {
             let problem = AllocationProblem::new(&vehicle.model, cfg, settings)?;
             let qp = QpSettings::recommended(cfg);
@@ -551,13 +557,10 @@ impl Allocators {
                 AllocatorKind::QpClarabel => Box::new(ClarabelAllocator::new(problem, qp)?),
                 AllocatorKind::QpActiveSet => Box::new(ActiveSetAllocator::new(problem, qp)?),
                 AllocatorKind::QpActiveSetF32 => {
-                    let model32 = VehicleModel::<f32>::new(vehicle.model.params.cast())
-                        .map_err(ComparisonError::Model)?;
-                    let settings32 = AllocationSettings {
-                        idle_margin: settings.idle_margin as f32,
-                        folding_margin: settings.folding_margin as f32,
+                    let Some((model32, settings32)) = &single else {
+                        unreachable!("built above for this kind")
                     };
-                    let p32 = AllocationProblem::new(&model32, cfg, &settings32)?;
+                    let p32 = AllocationProblem::new(model32, cfg, settings32)?;
                     Box::new(SinglePrecision {
                         problem,
                         inner: ActiveSetAllocator::new(p32, QpSettings::recommended(cfg))?,
@@ -715,7 +718,7 @@ pub fn run(
             match (mode, action) {
                 (Mode::Sustained(Configuration::Unfolded), Action::FoldTwoArms(pair)) => {
                     mode = Mode::Sustained(pair);
-                    yaw_offset = wrap(yaw_now - ref_yaw);
+                    yaw_offset = wrap_angle(yaw_now - ref_yaw);
                     window = Some(open_window(
                         &mut transitions,
                         "fold_two_arms",
@@ -726,7 +729,7 @@ pub fn run(
                 }
                 (Mode::Sustained(c), Action::UnfoldTwoArms) if c != Configuration::Unfolded => {
                     mode = Mode::Sustained(Configuration::Unfolded);
-                    yaw_offset = wrap(yaw_now - ref_yaw);
+                    yaw_offset = wrap_angle(yaw_now - ref_yaw);
                     window = Some(open_window(
                         &mut transitions,
                         "unfold_two_arms",
@@ -739,54 +742,21 @@ pub fn run(
                     Mode::Sustained(Configuration::Unfolded),
                     Action::FoldFourArmsAndBack { hold },
                 ) => {
-                    mode = Mode::FoldingFour { since: t, hold };
-                    transitions.push(TransitionRecord {
-                        name: "fold_four_arms",
-                        commanded_at_s: t,
-                        arms_settled_after_s: None,
-                        staying_arms_max_deg: 0.0,
-                    });
+                    mode = Mode::FoldingFour { hold };
+                    window = Some(open_window(
+                        &mut transitions,
+                        "fold_four_arms",
+                        (t, Configuration::Unfolded),
+                        Configuration::FourArmsFolded,
+                        t + transition.fold_four_timeout,
+                    ));
                 }
                 _ => {}
             }
         }
-        // Four-arms transitions complete on the simulator's event or on the timeout.
-        match mode {
-            Mode::FoldingFour { since, hold } => {
-                let done = on_target(&sim, &[FOLDED; 4]);
-                if done || t - since >= transition.fold_four_timeout {
-                    if done {
-                        if let Some(r) = transitions.last_mut() {
-                            r.arms_settled_after_s = Some(t - since);
-                        }
-                    }
-                    mode = Mode::FourArms { since: t, hold };
-                }
-            }
-            Mode::FourArms { since, hold } if t - since >= hold => {
-                mode = Mode::UnfoldingFour { since: t };
-                transitions.push(TransitionRecord {
-                    name: "unfold_four_arms",
-                    commanded_at_s: t,
-                    arms_settled_after_s: None,
-                    staying_arms_max_deg: 0.0,
-                });
-            }
-            Mode::UnfoldingFour { since } => {
-                let done = on_target(&sim, &[0.0; 4]);
-                if done || t - since >= transition.unfold_four_timeout {
-                    if done {
-                        if let Some(r) = transitions.last_mut() {
-                            r.arms_settled_after_s = Some(t - since);
-                        }
-                    }
-                    mode = Mode::Sustained(Configuration::Unfolded);
-                    hold_point = Some(sim.vehicle_state().position_e);
-                    end_time = t + GAP_RECOVERY;
-                }
-            }
-            _ => {}
-        }
+        // A transition window closes when every arm rests on its new stop (the simulator's
+        // event) or at its deadline; the four-arms transitions complete with it.
+        let mut window_closed = false;
         if let Some(w) = &window {
             let r = &mut transitions[w.record];
             for i in 0..4 {
@@ -798,11 +768,32 @@ pub fn run(
             let settled = on_target(&sim, &w.target);
             if settled || t >= w.deadline {
                 if settled {
-                    let r = &mut transitions[w.record];
                     r.arms_settled_after_s = Some(t - r.commanded_at_s);
                 }
                 window = None;
+                window_closed = true;
             }
+        }
+        match mode {
+            Mode::FoldingFour { hold } if window_closed => {
+                mode = Mode::FourArms { since: t, hold };
+            }
+            Mode::FourArms { since, hold } if t - since >= hold => {
+                mode = Mode::UnfoldingFour;
+                window = Some(open_window(
+                    &mut transitions,
+                    "unfold_four_arms",
+                    (t, Configuration::FourArmsFolded),
+                    Configuration::Unfolded,
+                    t + transition.unfold_four_timeout,
+                ));
+            }
+            Mode::UnfoldingFour if window_closed => {
+                mode = Mode::Sustained(Configuration::Unfolded);
+                hold_point = Some(sim.vehicle_state().position_e);
+                end_time = t + GAP_RECOVERY;
+            }
+            _ => {}
         }
 
         // Control.
@@ -882,13 +873,13 @@ pub fn run(
         }
 
         // Metrics at this instant.
-        let tracked = matches!(mode, Mode::Sustained(_))
-            && window.is_none()
-            && hold_point.is_none()
-            && !(matches!(scenario, Scenario::VerticalGap) && t >= GAP_FOLD_AT);
+        // (The gap's climb reference goes on after the fold; it is not tracked because the
+        // fold leaves the sustained modes and the recovery holds a point.)
+        let tracked =
+            matches!(mode, Mode::Sustained(_)) && window.is_none() && hold_point.is_none();
         let pos_err = (sp.position_e - vs.position_e).norm();
         let yaw = yaw_of(&vs.attitude);
-        let yaw_err = wrap(yaw - sp.yaw).abs().to_degrees();
+        let yaw_err = wrap_angle(yaw - sp.yaw).abs().to_degrees();
         if tracked {
             pos_sum += pos_err;
             pos_max = pos_max.max(pos_err);
@@ -937,14 +928,14 @@ pub fn run(
                     Vector3::repeat(f64::NAN)
                 },
                 yaw,
-                yaw_reference: wrap(sp.yaw),
+                yaw_reference: wrap_angle(sp.yaw),
                 request,
                 achieved: allocation.map_or(Vector4::zeros(), |a| a.achieved),
                 command,
                 thrust: Vector4::from(sim.state.thrust),
                 hinge_deg: sim.state.hinge_angle.map(f64::to_degrees),
                 mode: mode.name(),
-                status: allocation.map_or(Status::Exact, |a| a.status),
+                status: allocation.map(|a| a.status),
                 tracked,
             });
         }
@@ -1004,8 +995,6 @@ pub fn run(
     };
     Ok(RunResult {
         summary,
-        scenario: *scenario,
-        allocator,
         spec: *spec,
         samples,
     })
@@ -1024,11 +1013,10 @@ fn open_window(
         arms_settled_after_s: None,
         staying_arms_max_deg: 0.0,
     });
-    let pattern = to.fold_pattern();
-    let before = from.fold_pattern();
+    let (pattern, before) = (to.fold_pattern(), from.fold_pattern());
     Window {
         record: transitions.len() - 1,
-        target: core::array::from_fn(|i| if pattern.is_folded(i) { FOLDED } else { 0.0 }),
+        target: stop_angles(pattern),
         staying: core::array::from_fn(|i| pattern.is_folded(i) == before.is_folded(i)),
         deadline,
     }

@@ -446,7 +446,7 @@ fn axis_interval(
 /// The simulated `fig:fig8`: the last full cycle of a figure eight, commands with both sets
 /// of bounds (`problem` is the unfolded configuration's, with its folding bounds).
 pub fn commands_svg(run: &RunResult, problem: &AllocationProblem<f64>) -> String {
-    let period = run.scenario.period();
+    let period = run.spec.scenario.period();
     let t_end = run.samples.last().map_or(0.0, |s| s.time);
     let t0 = (t_end - period).max(0.0);
     let cycle: Vec<_> = run.samples.iter().filter(|s| s.time >= t0).collect();
@@ -539,7 +539,7 @@ pub fn sweep_svg(runs: &[&RunResult]) -> String {
     let mut folding_series = Vec::new();
     let mut labels: Vec<String> = Vec::new();
     for kind in super::AllocatorKind::ALL {
-        for r in runs.iter().filter(|r| r.allocator == kind) {
+        for r in runs.iter().filter(|r| r.spec.allocator == kind) {
             if !labels.contains(&r.summary.label()) {
                 labels.push(r.summary.label());
             }

@@ -69,7 +69,10 @@ beta1_deg,beta2_deg,beta3_deg,beta4_deg,mode,status,tracked\n",
             let _ = write!(s, ",{b:.4}");
         }
         // The status label lists axes with commas: joined with `+` to keep one CSV field.
-        let status = p.status.label().replace(',', "+");
+        let status = p
+            .status
+            .map_or("none".to_string(), |s| s.label())
+            .replace(',', "+");
         let _ = writeln!(s, ",{},{status},{}", p.mode, p.tracked as u8);
     }
     s
@@ -272,7 +275,7 @@ pub fn write_report(
                 plots_dir.join(format!("{stem}_hinges.svg")),
                 &plots::hinges_svg(r),
             )?;
-            if let (Some(p), true) = (&unfolded, r.scenario.omega().is_some()) {
+            if let (Some(p), true) = (&unfolded, r.spec.scenario.omega().is_some()) {
                 write(
                     &mut files,
                     plots_dir.join(format!("{stem}_commands.svg")),
@@ -284,7 +287,7 @@ pub fn write_report(
     if with_plots {
         let sweep: Vec<&RunResult> = results
             .iter()
-            .filter(|r| r.scenario.omega().is_some())
+            .filter(|r| r.spec.scenario.omega().is_some())
             .collect();
         if !sweep.is_empty() {
             write(

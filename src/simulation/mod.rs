@@ -70,6 +70,11 @@ use crate::vehicle::VehicleParams;
 /// Hinge angle of a folded arm, rad.
 pub const FOLDED: f64 = core::f64::consts::FRAC_PI_2;
 
+/// The hinge angles of the stops a fold pattern puts the arms on (0 or [`FOLDED`]), rad.
+pub fn stop_angles(fold: FoldPattern) -> [f64; 4] {
+    core::array::from_fn(|i| if fold.is_folded(i) { FOLDED } else { 0.0 })
+}
+
 /// Settings of the simulator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimulatorSettings {
@@ -329,7 +334,7 @@ impl SimState {
             velocity: Vector3::zeros(),
             attitude: UnitQuaternion::identity(),
             angular_velocity: Vector3::zeros(),
-            hinge_angle: core::array::from_fn(|i| if fold.is_folded(i) { FOLDED } else { 0.0 }),
+            hinge_angle: stop_angles(fold),
             hinge_rate: [0.0; 4],
             thrust,
             reversal_wait: [0.0; 4],
@@ -412,8 +417,9 @@ impl Simulator {
         }
     }
 
-    /// Thrust force (N) and reaction torque (N m, with its sign per `eq:thrustToTorque`) of
-    /// propeller `i`, as a multiple of its axis.
+    /// Reaction torque of propeller `i` per unit of its thrust, along the propeller axis
+    /// (`eq:thrustToTorque`: κ⁺ or κ⁻ by the sign of the thrust, signed by the spin direction),
+    /// m.
     fn reaction_per_thrust(&self, i: usize, thrust: f64) -> f64 {
         let p = &self.model.params.propeller;
         let kappa = if thrust >= 0.0 {
