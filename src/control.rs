@@ -29,7 +29,8 @@ pub struct VehicleState<T: Real> {
     pub angular_velocity_b: Vector3<T>,
 }
 
-/// A position setpoint (with feed-forward) and the desired yaw.
+/// A position setpoint (with feed-forward) and the desired yaw with its rate and
+/// acceleration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PositionSetpoint<T: Real> {
     /// Desired position, frame `E`, m.
@@ -40,6 +41,49 @@ pub struct PositionSetpoint<T: Real> {
     pub acceleration_e: Vector3<T>,
     /// Desired yaw (heading of `x_B` about `z_E`), rad.
     pub yaw: T,
+    /// Feed-forward yaw rate `ψ̇` about `z_E`, rad/s (0: regulate to a fixed heading).
+    pub yaw_rate: T,
+    /// Feed-forward yaw acceleration `ψ̈` about `z_E`, rad/s² (0 by default).
+    pub yaw_acceleration: T,
+}
+
+impl<T: Real> PositionSetpoint<T> {
+    /// Hold `position_e` (frame `E`, m) at heading `yaw` (rad): no velocity, no feed-forward.
+    pub fn hold(position_e: Vector3<T>, yaw: T) -> Self {
+        PositionSetpoint {
+            position_e,
+            velocity_e: Vector3::zeros(),
+            acceleration_e: Vector3::zeros(),
+            yaw,
+            yaw_rate: T::zero(),
+            yaw_acceleration: T::zero(),
+        }
+    }
+
+    /// Whether every number is finite.
+    pub fn is_finite(&self) -> bool {
+        let v = |x: &Vector3<T>| x.iter().all(|c| c.is_finite());
+        v(&self.position_e)
+            && v(&self.velocity_e)
+            && v(&self.acceleration_e)
+            && self.yaw.is_finite()
+            && self.yaw_rate.is_finite()
+            && self.yaw_acceleration.is_finite()
+    }
+}
+
+impl<T: Real> VehicleState<T> {
+    /// Whether every number is finite (and the attitude a unit quaternion to 1e-3).
+    pub fn is_finite(&self) -> bool {
+        let v = |x: &Vector3<T>| x.iter().all(|c| c.is_finite());
+        let q = self.attitude.coords;
+        let norm = q.norm();
+        v(&self.position_e)
+            && v(&self.velocity_e)
+            && v(&self.angular_velocity_b)
+            && q.iter().all(|c| c.is_finite())
+            && (norm - T::one()).abs() < c(1e-3)
+    }
 }
 
 /// Gains and limits of the position controller (a PD law on each axis of `E`).
@@ -187,6 +231,22 @@ pub fn attitude_control<T: Real>(
     gains.torque(&r, &(state.angular_velocity_b - desired_rate_b))
 }
 
+/// The yaw feed-forward of a setpoint, frame `B`: the desired body rate
+/// `ω_d = ψ̇ R^{BE} z_E` (so that the LQR does not regulate the rate of a turning heading to
+/// zero) and the torque `τ_ff = J_Σ ψ̈ R^{BE} z_E` that accelerates the heading. Without it
+/// the LQR lags a turning reference by tens of degrees (the figure eight of `eq:figEight`).
+pub fn yaw_feedforward<T: Real>(
+    setpoint: &PositionSetpoint<T>,
+    attitude: &UnitQuaternion<T>,
+    vehicle_inertia: &nalgebra::Matrix3<T>,
+) -> (Vector3<T>, Vector3<T>) {
+    let z_b = attitude.inverse() * Vector3::z();
+    (
+        z_b * setpoint.yaw_rate,
+        vehicle_inertia * z_b * setpoint.yaw_acceleration,
+    )
+}
+
 /// An angle wrapped to (−π, π], rad.
 pub fn wrap_angle<T: Real>(a: T) -> T {
     a.sin().atan2(a.cos())
@@ -213,12 +273,7 @@ mod tests {
 
     #[test]
     fn hover_at_the_setpoint_commands_the_weight_and_level_attitude() {
-        let sp = PositionSetpoint {
-            position_e: Vector3::zeros(),
-            velocity_e: Vector3::zeros(),
-            acceleration_e: Vector3::zeros(),
-            yaw: 0.0,
-        };
+        let sp = PositionSetpoint::hold(Vector3::zeros(), 0.0);
         let cmd = position_control(&PositionGains::default(), &hover_state(), &sp, 0.624, 9.81);
         assert!((cmd.total_thrust - 0.624 * 9.81).abs() < 1e-12);
         assert!(cmd.attitude.angle() < 1e-12);
@@ -226,12 +281,7 @@ mod tests {
 
     #[test]
     fn a_far_setpoint_is_tilt_limited() {
-        let sp = PositionSetpoint {
-            position_e: Vector3::new(100.0, 0.0, 0.0),
-            velocity_e: Vector3::zeros(),
-            acceleration_e: Vector3::zeros(),
-            yaw: 0.0,
-        };
+        let sp = PositionSetpoint::hold(Vector3::new(100.0, 0.0, 0.0), 0.0);
         let cmd = position_control(&PositionGains::default(), &hover_state(), &sp, 0.624, 9.81);
         let z = cmd.attitude * Vector3::z();
         assert!((z.z.acos() - core::f64::consts::FRAC_PI_4).abs() < 1e-9);
@@ -263,6 +313,22 @@ mod tests {
         let q = attitude_from_thrust_direction(&z, 0.7f64);
         assert!(((q * Vector3::z()) - z).norm() < 1e-12);
         assert!((yaw_of(&q) - 0.7).abs() < 0.05);
+    }
+
+    #[test]
+    fn the_yaw_feedforward_turns_about_the_vertical_seen_from_the_body() {
+        // Rolled by 90° about x: y_B points along z_E, so the heading turns about y_B.
+        let att = UnitQuaternion::from_euler_angles(core::f64::consts::FRAC_PI_2, 0.0, 0.0);
+        let mut sp = PositionSetpoint::hold(Vector3::zeros(), 0.0);
+        sp.yaw_rate = 2.0;
+        sp.yaw_acceleration = 3.0;
+        let j = nalgebra::Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 4.0));
+        let (rate, torque) = yaw_feedforward(&sp, &att, &j);
+        let z_b = att.inverse() * Vector3::z();
+        assert!((z_b - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-12, "{z_b}");
+        assert!((rate - Vector3::new(0.0, 2.0, 0.0)).norm() < 1e-12);
+        assert!((torque - Vector3::new(0.0, 6.0, 0.0)).norm() < 1e-12);
+        assert!(sp.is_finite() && !PositionSetpoint { yaw: f64::NAN, ..sp }.is_finite());
     }
 
     #[test]

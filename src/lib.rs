@@ -29,6 +29,7 @@ pub mod states;
 #[cfg(feature = "testing")]
 pub mod testing;
 pub mod thrust_bounds;
+pub mod validation;
 pub mod vehicle;
 #[cfg(feature = "std")]
 pub mod vehicle_file;
@@ -39,4 +40,5 @@ pub use geometry::Geometry;
 pub use mixer::Mixer;
 pub use model::{ConfigurationModel, ModelError, VehicleModel};
 pub use thrust_bounds::{feasible_interval, ThrustBounds};
-pub use vehicle::{ParameterError, Problem, VehicleParams};
+pub use validation::{ParameterError, Problem};
+pub use vehicle::VehicleParams;

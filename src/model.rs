@@ -13,7 +13,8 @@ use crate::folding_bounds::{FoldingBoundSettings, FoldingBounds};
 use crate::geometry::Geometry;
 use crate::mixer::Mixer;
 use crate::scalar::Real;
-use crate::vehicle::{ParameterError, VehicleParams};
+use crate::validation::{derived_finite, ParameterError, Problem};
+use crate::vehicle::{field, VehicleParams};
 
 /// Why a model could not be built.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -62,8 +63,14 @@ impl core::fmt::Display for ModelError {
     }
 }
 
-#[cfg(feature = "std")]
-impl std::error::Error for ModelError {}
+impl core::error::Error for ModelError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            ModelError::Parameter(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
 /// Everything derived for one configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -117,14 +124,23 @@ impl<T: Real> ConfigurationModel<T> {
         let torque_pseudoinverse = mixer
             .torque_pseudoinverse()
             .ok_or(ModelError::SingularTorqueMap { configuration })?;
+        let inertia_field = VehicleParams::<T>::inertia_field(configuration);
         let folding_bounds =
             FoldingBounds::new(params, &geometry, &mixer, &vehicle_inertia, settings).ok_or(
-                ModelError::Parameter(ParameterError {
-                    field: VehicleParams::<T>::inertia_field(configuration),
-                    value: crate::scalar::to_f64(vehicle_inertia.determinant()),
-                    problem: crate::vehicle::Problem::NotPositiveDefinite,
-                }),
+                ModelError::Parameter(ParameterError::new(
+                    inertia_field,
+                    vehicle_inertia.determinant(),
+                    Problem::NotPositiveDefinite,
+                )),
             )?;
+        // Inputs of valid-looking magnitudes can still overflow on the way (an inertia of
+        // 1e300 kg m², a mass of 1e308 kg): every derived quantity must be finite.
+        derived_finite(field::PROPELLER_FROM_ARM_COM, mixer.matrix.iter())?;
+        derived_finite(inertia_field, folding_bounds.thrust_space.iter())?;
+        derived_finite(inertia_field, torque_pseudoinverse.iter())?;
+        if let Some(inv) = &mixer_inverse {
+            derived_finite(field::PROPELLER_FROM_ARM_COM, inv.iter())?;
+        }
         Ok(Some(ConfigurationModel {
             configuration,
             geometry,

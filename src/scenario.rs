@@ -108,6 +108,8 @@ fn setpoint(p: (Vector3<f64>, Vector3<f64>, Vector3<f64>), yaw: f64) -> Position
         velocity_e: p.1,
         acceleration_e: p.2,
         yaw,
+        yaw_rate: 0.0,
+        yaw_acceleration: 0.0,
     }
 }
 
@@ -284,7 +286,8 @@ impl Scenario {
     }
 
     /// The reference at time `t` (s): position, velocity and feed-forward acceleration of the
-    /// vehicle's centre of mass, frame `E`, and the yaw.
+    /// vehicle's centre of mass, frame `E`, and the yaw (its rate and acceleration are left
+    /// at zero here: [`Scenario::yaw_rate_and_acceleration`] gives them).
     pub fn reference(&self, t: f64) -> PositionSetpoint<f64> {
         match self {
             Scenario::FigureEight { omega, .. } => {

@@ -1,30 +1,49 @@
-//! Configuration states as types, with only the paper's transitions (`sec:transitions`).
+//! Configuration states as types, with only the paper's transitions (`sec:transitions`),
+//! generic over the allocator.
 //!
-//! A sustained state [`Sustained<T, C>`] owns its configuration's allocator and attitude
-//! gains, both typed by the configuration marker `C`, so one configuration's allocator or
-//! gains cannot be used in another. Transitions take the state by value:
+//! A [`FlightContext`] owns everything the controller needs, built and checked once: the
+//! vehicle model, one allocator per configuration (any [`Allocator`]: the flight code's
+//! [`ActiveSetAllocator`], the run-time choice [`AnyAllocator`](crate::allocation::AnyAllocator),
+//! a boxed one on the host), the attitude gains and the settings. The states *borrow* it:
+//! each is a small token (a reference, the yaw offset, a clock) whose type says which
+//! configuration flies, so only that configuration's allocator and gains can be reached, and
+//! a transition moves the token, never the allocators.
 //!
 //! ```text
-//! Unfolded ──fold_two_arms::<P>──▶ TwoArms P ──unfold_two_arms──▶ Unfolded       (immediate)
-//! Unfolded ──begin_fold_four──▶ FoldingFourArms ──complete / timeout──▶ FourArms
-//!                                      └──abort──▶ Unfolded
-//! FourArms ──begin_unfold_four──▶ UnfoldingFourArms ──complete / timeout──▶ Unfolded
-//!                                      └──abort──▶ FourArms
+//! FlightContext::start ─▶ Unfolded ──fold_two_arms::<P>──▶ FoldingTwoArms<P> ──complete──▶ P
+//!                            ▲  ▲  │                                          (P = 24 or 13)
+//!                            │  │  └──begin_fold_four──▶ FoldingFourArms ──complete──▶ FourArms
+//!                            │  └──complete── UnfoldingFourArms ◀──begin_unfold_four──┘
+//!                            └──complete── UnfoldingTwoArms<P> ◀──unfold_two_arms── P, 24+payload
+//!          Unfolded ──land──▶ Landed ──grasp──▶ Grasping ──advance (2 s)──▶ TwoArms24Payload
+//!                             Landed ──take_off──▶ Unfolded
 //! ```
 //!
-//! The two-arms change is, as in the paper, an immediate switch of controller; the yaw
-//! target is re-based so that the yaw error right after the switch is small (the reversing
-//! propellers yaw the vehicle, `sec:tunnel`). The four-arms changes are transition states with
-//! no allocator at all — the mixers are invalid while the arms move — whose only command is a
-//! constant thrust on every propeller (−1 N to fold, +1 N to unfold, `sec:vertGap`). They end
-//! on an explicit [`complete`](FoldingFourArms::complete) (the caller saw the arms settle: the
-//! library cannot see them) or when [`advance`](FoldingFourArms::advance) passes the timeout
-//! of [`TransitionSettings`], and can be aborted back to where they started. [`FlightState`]
-//! is the runtime wrapper for loops that keep "the current state" in one variable.
+//! - **Two-arms changes** fly the target configuration's cascade from the first instant, as
+//!   the paper's immediate switch does, with the yaw target re-based on the current yaw (the
+//!   reversing propellers yaw the vehicle, `sec:tunnel`); while the arms move, only the arms
+//!   meant to stay keep their folding bounds (the moving arms' rows are released).
+//! - **Four-arms changes** own no allocator — the mixers are invalid while all arms move —
+//!   and command a constant thrust on every propeller (−1 N to fold, +1 N to unfold,
+//!   `sec:vertGap`); they have neither `allocate` nor `control`.
+//! - Every change ends on [`complete`](Changing::complete) (the caller saw the arms settle:
+//!   the library cannot see them) or when [`advance`](Changing::advance) passes its timeout
+//!   ([`TransitionSettings`]). None can be reversed midway.
+//! - **Grasping** (`sec:experiments`): the paper lands, turns the motors off, grasps the box
+//!   with −2 N on arms 2 and 4 for 1 s and unfolds arms 1 and 3 with +1 N for 1 s, then takes
+//!   off with two arms folded; it drops the box in flight by unfolding. So the payload
+//!   configuration is entered only from [`Landed`], never by folding in the air.
+//!
+//! The only public ways into a state are [`FlightContext::start`] (unfolded, the initial
+//! state) and [`FlightContext::resume`], the documented recovery entry for a controller that
+//! restarts in flight: it classifies measured hinge angles and refuses anything that is not a
+//! sustained configuration. [`FlightState`] is the run-time wrapper for loops that keep the
+//! current state in one variable (opaque: its variants are not public); an illegal transition
+//! returns it unchanged inside [`IllegalTransition`].
 //!
 //! Illegal moves do not compile: see `proofs/` (trybuild cases run by `cargo test`).
 
-// Transitions return the unchanged state on refusal, by value: there is no heap to box it in.
+// Transitions return the unchanged state on refusal; the states are small tokens.
 #![allow(clippy::result_large_err)]
 
 use core::marker::PhantomData;
@@ -33,16 +52,17 @@ use nalgebra::{UnitQuaternion, Vector3, Vector4};
 
 use crate::allocation::{
     ActiveSetAllocator, Allocation, AllocationError, AllocationProblem, AllocationSettings,
-    Allocator, QpSettings,
+    Allocator, ArmSet, FoldingOffsets, QpSettings,
 };
 use crate::attitude_gains::AttitudeGains;
-use crate::configuration::Configuration;
+use crate::configuration::{Configuration, FoldPattern};
 use crate::control::{
-    attitude_control, position_control, PositionGains, PositionSetpoint, PropellerModel,
-    VehicleState,
+    attitude_control, position_control, wrap_angle, yaw_feedforward, PositionGains,
+    PositionSetpoint, PropellerModel, VehicleState,
 };
 use crate::model::VehicleModel;
-use crate::scalar::{c, Real};
+use crate::scalar::{c, to_f64, Real};
+use crate::validation::{finite, positive, ParameterError};
 
 mod sealed {
     pub trait Sealed {}
@@ -57,8 +77,13 @@ pub trait SustainedConfiguration: sealed::Sealed + Copy + core::fmt::Debug {
 /// A configuration that can hover and track a position (thrust along `z_B` exists).
 pub trait Hovering: SustainedConfiguration {}
 
-/// One of the two-arms-folded configurations.
+/// A two-arms-folded configuration (with or without the payload): it unfolds back to
+/// [`Unfolded`].
 pub trait TwoArmsPair: Hovering {}
+
+/// A two-arms-folded configuration that the unfolded vehicle can fold into in the air (the
+/// payload configuration is entered by grasping on the ground).
+pub trait FoldablePair: TwoArmsPair {}
 
 macro_rules! marker {
     ($(#[$doc:meta])* $name:ident, $cfg:expr) => {
@@ -105,8 +130,11 @@ impl Hovering for TwoArms24Payload {}
 impl TwoArmsPair for TwoArms24 {}
 impl TwoArmsPair for TwoArms13 {}
 impl TwoArmsPair for TwoArms24Payload {}
+impl FoldablePair for TwoArms24 {}
+impl FoldablePair for TwoArms13 {}
 
-/// Settings of the four-arms transitions (timeouts: see [`TransitionSettings::for_vehicle`]).
+/// Settings of the transitions: the four-arms thrusts, the grasping procedure and the
+/// timeouts after which a change completes by itself (see [`TransitionSettings::for_vehicle`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TransitionSettings<T> {
     /// Constant thrust on every propeller while folding all four arms, N (default −1, the
@@ -114,12 +142,26 @@ pub struct TransitionSettings<T> {
     pub fold_four_thrust: T,
     /// Constant thrust on every propeller while unfolding them, N (default +1).
     pub unfold_four_thrust: T,
-    /// Folding completes by itself after this long, s (default 0.76: twice the 0.38 s the
-    /// paper's arms took, `sec:vertGap` t₁ → t₂).
+    /// Folding all four arms completes by itself after this long, s (default 0.76: twice the
+    /// 0.38 s the paper's arms took, `sec:vertGap` t₁ → t₂).
     pub fold_four_timeout: T,
-    /// Unfolding completes by itself after this long, s (default 0.5: twice the 0.25 s of
-    /// t₃ → t₄).
+    /// Unfolding all four completes by itself after this long, s (default 0.5: twice the
+    /// 0.25 s of t₃ → t₄).
     pub unfold_four_timeout: T,
+    /// Folding two arms completes by itself after this long, s (default 0.5: twice the
+    /// paper's 0.25 s, `sec:tunnel`).
+    pub fold_two_timeout: T,
+    /// Unfolding two arms completes by itself after this long, s (default 1.0: twice 0.5 s).
+    pub unfold_two_timeout: T,
+    /// Grasping: thrust on the grasping arms (2 and 4) while they close on the box, N
+    /// (default −2, `sec:experiments`).
+    pub grasp_thrust: T,
+    /// Grasping: how long, s (default 1).
+    pub grasp_duration: T,
+    /// Grasping: thrust on arms 1 and 3 to unfold them fully before take-off, N (default 1).
+    pub grasp_unfold_thrust: T,
+    /// Grasping: how long, s (default 1).
+    pub grasp_unfold_duration: T,
 }
 
 impl<T: Real> TransitionSettings<T> {
@@ -128,8 +170,36 @@ impl<T: Real> TransitionSettings<T> {
         TransitionSettings {
             fold_four_timeout: times.fold_four_arms * c(2.0),
             unfold_four_timeout: times.unfold_four_arms * c(2.0),
+            fold_two_timeout: times.fold_two_arms * c(2.0),
+            unfold_two_timeout: times.unfold_two_arms * c(2.0),
             ..Self::default()
         }
+    }
+
+    /// Checks every setting: finite thrusts of the right sign, positive durations.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let negative = |field, x: T| {
+            finite(field, x)?;
+            if x < T::zero() {
+                Ok(())
+            } else {
+                Err(ParameterError::new(
+                    field,
+                    x,
+                    crate::validation::Problem::NotNegative,
+                ))
+            }
+        };
+        negative("transitions.fold_four_thrust", self.fold_four_thrust)?;
+        positive("transitions.unfold_four_thrust", self.unfold_four_thrust)?;
+        negative("transitions.grasp_thrust", self.grasp_thrust)?;
+        positive("transitions.grasp_unfold_thrust", self.grasp_unfold_thrust)?;
+        positive("transitions.fold_four_timeout", self.fold_four_timeout)?;
+        positive("transitions.unfold_four_timeout", self.unfold_four_timeout)?;
+        positive("transitions.fold_two_timeout", self.fold_two_timeout)?;
+        positive("transitions.unfold_two_timeout", self.unfold_two_timeout)?;
+        positive("transitions.grasp_duration", self.grasp_duration)?;
+        positive("transitions.grasp_unfold_duration", self.grasp_unfold_duration)
     }
 }
 
@@ -140,183 +210,581 @@ impl<T: Real> Default for TransitionSettings<T> {
             unfold_four_thrust: c(1.0),
             fold_four_timeout: c(0.76),
             unfold_four_timeout: c(0.5),
+            fold_two_timeout: c(0.5),
+            unfold_two_timeout: c(1.0),
+            grasp_thrust: c(-2.0),
+            grasp_duration: c(1.0),
+            grasp_unfold_thrust: c(1.0),
+            grasp_unfold_duration: c(1.0),
         }
     }
 }
 
-/// Everything the states need, built and checked once: the model, an allocator and gains for
-/// every configuration, the position-controller gains, the propeller model.
-#[derive(Clone, Copy, Debug)]
-pub struct FlightContext<T: Real> {
-    /// The vehicle model.
-    pub model: VehicleModel<T>,
-    allocators: [Option<ActiveSetAllocator<T>>; 5],
-    gains: [AttitudeGains<T>; 5],
+/// Settings of the controller (everything but the model, the allocators and the gains).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerSettings<T> {
     /// Position controller gains and limits.
     pub position: PositionGains<T>,
     /// Thrust-to-speed model.
     pub propeller: PropellerModel<T>,
-    /// Four-arms transition settings.
+    /// Transition thrusts and timeouts.
     pub transitions: TransitionSettings<T>,
+    /// [`FlightContext::resume`] accepts a hinge angle within this of a stop, rad
+    /// (default 5°).
+    pub resume_tolerance: T,
 }
 
-impl<T: Real> FlightContext<T> {
-    /// A context for `model` with the given attitude gains (in [`Configuration::ALL`] order),
-    /// allocation settings and the recommended QP settings per configuration.
-    pub fn new(
-        model: VehicleModel<T>,
-        gains: [AttitudeGains<T>; 5],
-        allocation: &AllocationSettings<T>,
-    ) -> Result<Self, AllocationError> {
-        let mut allocators = [None; 5];
-        for cfg in Configuration::ALL {
-            if model.configuration(cfg).is_some() {
-                let problem = AllocationProblem::new(&model, cfg, allocation)?;
-                allocators[cfg.index()] = Some(ActiveSetAllocator::new(
-                    problem,
-                    QpSettings::recommended(cfg),
-                )?);
-            }
-        }
-        Ok(FlightContext {
-            model,
-            allocators,
-            gains,
+impl<T: Real> ControllerSettings<T> {
+    /// The defaults with the vehicle's transition timeouts.
+    pub fn for_vehicle(model: &VehicleModel<T>) -> Self {
+        ControllerSettings {
             position: PositionGains::default(),
             propeller: PropellerModel::default(),
             transitions: TransitionSettings::for_vehicle(&model.params.transition_times),
+            resume_tolerance: c(5f64.to_radians()),
+        }
+    }
+
+    /// Checks every setting, naming the first bad one.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let p = &self.position;
+        for k in 0..3 {
+            positive("position.kp", p.kp[k])?;
+            positive("position.kd", p.kd[k])?;
+        }
+        crate::validation::in_range(
+            "position.max_tilt",
+            p.max_tilt,
+            0.0,
+            core::f64::consts::FRAC_PI_2,
+        )?;
+        positive(
+            "position.min_vertical_acceleration",
+            p.min_vertical_acceleration,
+        )?;
+        positive(
+            "propeller.forward_coefficient",
+            self.propeller.forward_coefficient,
+        )?;
+        positive(
+            "propeller.reverse_coefficient",
+            self.propeller.reverse_coefficient,
+        )?;
+        self.transitions.validate()?;
+        crate::validation::in_range(
+            "resume_tolerance",
+            self.resume_tolerance,
+            0.0,
+            core::f64::consts::FRAC_PI_4,
+        )
+    }
+}
+
+/// Why a flight context could not be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContextError {
+    /// A controller setting is out of range.
+    Setting(ParameterError),
+    /// An allocator could not be built (or belongs to another configuration or vehicle).
+    Allocation(AllocationError),
+    /// An attitude gain is not finite.
+    Gains(Configuration),
+}
+
+impl core::fmt::Display for ContextError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ContextError::Setting(e) => write!(f, "controller setting {e}"),
+            ContextError::Allocation(e) => write!(f, "allocator: {e}"),
+            ContextError::Gains(c) => write!(f, "attitude gains of {c} are not finite"),
+        }
+    }
+}
+
+impl core::error::Error for ContextError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            ContextError::Setting(e) => Some(e),
+            ContextError::Allocation(e) => Some(e),
+            ContextError::Gains(_) => None,
+        }
+    }
+}
+
+impl From<AllocationError> for ContextError {
+    fn from(e: AllocationError) -> Self {
+        ContextError::Allocation(e)
+    }
+}
+
+impl From<ParameterError> for ContextError {
+    fn from(e: ParameterError) -> Self {
+        ContextError::Setting(e)
+    }
+}
+
+/// Everything the states need, built and checked once and owned once: the model, one
+/// allocator per configuration the vehicle has, the attitude gains, the settings. The states
+/// borrow it ([`FlightContext::start`], [`FlightContext::resume`]).
+#[derive(Clone, Debug)]
+pub struct FlightContext<T: Real, A> {
+    model: VehicleModel<T>,
+    allocators: Allocators<A>,
+    gains: [AttitudeGains<T>; 5],
+    settings: ControllerSettings<T>,
+}
+
+/// One allocator per configuration: the four every vehicle has, and the payload one if the
+/// vehicle has a payload.
+#[derive(Clone, Debug)]
+struct Allocators<A> {
+    unfolded: A,
+    two_24: A,
+    two_13: A,
+    four: A,
+    payload: Option<A>,
+}
+
+impl<A> Allocators<A> {
+    /// The allocator of `configuration`. A state of the payload configuration exists only
+    /// when the payload allocator does; were it missing, the 2-4 pair's would answer.
+    fn get(&self, configuration: Configuration) -> &A {
+        match configuration {
+            Configuration::Unfolded => &self.unfolded,
+            Configuration::TwoArmsFolded24 => &self.two_24,
+            Configuration::TwoArmsFolded13 => &self.two_13,
+            Configuration::FourArmsFolded => &self.four,
+            Configuration::TwoArmsFolded24Payload => self.payload.as_ref().unwrap_or(&self.two_24),
+        }
+    }
+
+    fn get_mut(&mut self, configuration: Configuration) -> &mut A {
+        match configuration {
+            Configuration::Unfolded => &mut self.unfolded,
+            Configuration::TwoArmsFolded24 => &mut self.two_24,
+            Configuration::TwoArmsFolded13 => &mut self.two_13,
+            Configuration::FourArmsFolded => &mut self.four,
+            Configuration::TwoArmsFolded24Payload => match self.payload.as_mut() {
+                Some(a) => a,
+                None => &mut self.two_24,
+            },
+        }
+    }
+}
+
+/// The flight code's context: the `no_std` active-set QP in every configuration.
+pub type QpFlightContext<T> = FlightContext<T, ActiveSetAllocator<T>>;
+
+impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
+    /// A context for `model` with the gains of every configuration (in
+    /// [`Configuration::ALL`] order), the settings, and an allocator for every configuration
+    /// the vehicle has, built by `allocator(configuration, model)`. Each allocator must answer
+    /// for its own configuration of this model (its mixer is compared).
+    pub fn new(
+        model: VehicleModel<T>,
+        gains: [AttitudeGains<T>; 5],
+        settings: ControllerSettings<T>,
+        mut allocator: impl FnMut(Configuration, &VehicleModel<T>) -> Result<A, AllocationError>,
+    ) -> Result<Self, ContextError> {
+        settings.validate()?;
+        let mut build = |cfg: Configuration| -> Result<Option<A>, ContextError> {
+            let Some(m) = model.configuration(cfg) else {
+                return Ok(None);
+            };
+            if !gains[cfg.index()].k.iter().all(|x| x.is_finite()) {
+                return Err(ContextError::Gains(cfg));
+            }
+            let a = allocator(cfg, &model)?;
+            let p = a.problem();
+            if p.configuration != cfg || p.mixer != m.mixer.matrix {
+                return Err(ContextError::Allocation(
+                    AllocationError::WrongConfiguration {
+                        expected: cfg,
+                        found: p.configuration,
+                    },
+                ));
+            }
+            Ok(Some(a))
+        };
+        let mut required = |cfg: Configuration| {
+            build(cfg)?.ok_or(ContextError::Allocation(
+                AllocationError::MissingConfiguration(cfg),
+            ))
+        };
+        let unfolded = required(Configuration::Unfolded)?;
+        let two_24 = required(Configuration::TwoArmsFolded24)?;
+        let two_13 = required(Configuration::TwoArmsFolded13)?;
+        let four = required(Configuration::FourArmsFolded)?;
+        let payload = build(Configuration::TwoArmsFolded24Payload)?;
+        Ok(FlightContext {
+            allocators: Allocators {
+                unfolded,
+                two_24,
+                two_13,
+                four,
+                payload,
+            },
+            model,
+            gains,
+            settings,
+        })
+    }
+
+    /// The vehicle model.
+    pub fn model(&self) -> &VehicleModel<T> {
+        &self.model
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ControllerSettings<T> {
+        &self.settings
+    }
+
+    /// The attitude gains of a configuration.
+    pub fn gains(&self, configuration: Configuration) -> &AttitudeGains<T> {
+        &self.gains[configuration.index()]
+    }
+
+    /// The allocator of a configuration (read only: allocating goes through the states);
+    /// `None` for the payload configuration of a vehicle without payload.
+    pub fn allocator(&self, configuration: Configuration) -> Option<&A> {
+        self.has(configuration)
+            .then(|| self.allocators.get(configuration))
+    }
+
+    /// Whether the vehicle has this configuration (the payload one needs a payload).
+    pub fn has(&self, configuration: Configuration) -> bool {
+        configuration != Configuration::TwoArmsFolded24Payload || self.allocators.payload.is_some()
+    }
+
+    /// The initial state of a flight: unfolded.
+    pub fn start(&mut self) -> Sustained<'_, T, A, Unfolded> {
+        Sustained::enter(self, T::zero())
+    }
+
+    /// The recovery entry, for a controller that restarts in flight: the sustained
+    /// configuration whose stops the measured hinge angles (rad, 0 unfolded, π/2 folded) lie
+    /// on, each within [`ControllerSettings::resume_tolerance`]; `holds_payload` selects the
+    /// payload configuration for arms 2 and 4 folded. Anything else is refused: an arm
+    /// between its stops, a fold pattern that is not a configuration, a payload without arms
+    /// 2 and 4 folded, a configuration the vehicle lacks.
+    pub fn resume(
+        &mut self,
+        hinge_angles: [T; 4],
+        holds_payload: bool,
+    ) -> Result<FlightState<'_, T, A>, ResumeError> {
+        let tol = self.settings.resume_tolerance;
+        let half_pi: T = c(core::f64::consts::FRAC_PI_2);
+        let mut folded = [false; 4];
+        for (i, a) in hinge_angles.iter().enumerate() {
+            if (*a - half_pi).abs() <= tol {
+                folded[i] = true;
+            } else if !(a.abs() <= tol) {
+                return Err(ResumeError::ArmBetweenStops {
+                    arm: i,
+                    angle: to_f64(*a),
+                });
+            }
+        }
+        let pattern = FoldPattern(folded);
+        let configuration = match (pattern, holds_payload) {
+            (FoldPattern::UNFOLDED, false) => Configuration::Unfolded,
+            (FoldPattern::ALL_FOLDED, false) => Configuration::FourArmsFolded,
+            (FoldPattern([false, true, false, true]), false) => Configuration::TwoArmsFolded24,
+            (FoldPattern([true, false, true, false]), false) => Configuration::TwoArmsFolded13,
+            (FoldPattern([false, true, false, true]), true) => {
+                Configuration::TwoArmsFolded24Payload
+            }
+            _ => {
+                return Err(ResumeError::NotAConfiguration {
+                    folded,
+                    holds_payload,
+                })
+            }
+        };
+        if !self.has(configuration) {
+            return Err(ResumeError::MissingConfiguration(configuration));
+        }
+        Ok(FlightState(match configuration {
+            Configuration::Unfolded => Inner::Unfolded(Sustained::enter(self, T::zero())),
+            Configuration::TwoArmsFolded24 => Inner::TwoArms24(Sustained::enter(self, T::zero())),
+            Configuration::TwoArmsFolded13 => Inner::TwoArms13(Sustained::enter(self, T::zero())),
+            Configuration::TwoArmsFolded24Payload => {
+                Inner::TwoArms24Payload(Sustained::enter(self, T::zero()))
+            }
+            Configuration::FourArmsFolded => Inner::FourArms(Sustained::enter(self, T::zero())),
+        }))
+    }
+
+    fn mass(&self, configuration: Configuration) -> T {
+        self.model
+            .configuration(configuration)
+            .map_or(self.model.params.total_mass(false), |m| {
+                m.geometry.total_mass
+            })
+    }
+
+    /// Thrusts for `request` with `configuration`'s allocator under the arms `held`.
+    fn allocate(
+        &mut self,
+        configuration: Configuration,
+        request: &Vector4<T>,
+        held: ArmSet,
+    ) -> Allocation<T> {
+        let offsets = FoldingOffsets {
+            offsets: Vector4::zeros(),
+            held,
+        };
+        self.allocators
+            .get_mut(configuration)
+            .allocate_with(request, &offsets)
+    }
+
+    /// The safe command of a configuration: its allocator's zero-torque thrusts (hover
+    /// thrust where the vehicle can hover).
+    fn safe_thrusts(&self, configuration: Configuration) -> Vector4<T> {
+        self.allocators.get(configuration).problem().safe_thrusts
+    }
+
+    /// One step of the cascade of `fig:control` in `configuration` with the arms `held`.
+    fn cascade(
+        &mut self,
+        configuration: Configuration,
+        held: ArmSet,
+        yaw_offset: T,
+        state: &VehicleState<T>,
+        setpoint: &PositionSetpoint<T>,
+    ) -> ControlOutput<T> {
+        if let Some(fault) = check_inputs(state, setpoint) {
+            return self.fault(configuration, fault);
+        }
+        let mut sp = *setpoint;
+        sp.yaw += yaw_offset;
+        let g = self.model.params.gravity;
+        let cmd = position_control(
+            &self.settings.position,
+            state,
+            &sp,
+            self.mass(configuration),
+            g,
+        );
+        self.attitude_step(
+            configuration,
+            held,
+            state,
+            &cmd.attitude,
+            cmd.total_thrust,
+            &sp,
+        )
+    }
+
+    /// Attitude control toward `desired` with the setpoint's yaw feed-forward, then
+    /// allocation (`first`: `f_Σ`, or the collective `Σ u` with four arms folded) and speeds.
+    fn attitude_step(
+        &mut self,
+        configuration: Configuration,
+        held: ArmSet,
+        state: &VehicleState<T>,
+        desired: &UnitQuaternion<T>,
+        first: T,
+        setpoint: &PositionSetpoint<T>,
+    ) -> ControlOutput<T> {
+        let inertia = self
+            .model
+            .configuration(configuration)
+            .map_or(nalgebra::Matrix3::zeros(), |m| m.vehicle_inertia);
+        let (rate, tau_ff) = yaw_feedforward(setpoint, &state.attitude, &inertia);
+        let tau =
+            attitude_control(&self.gains[configuration.index()], state, desired, &rate) + tau_ff;
+        let request = Vector4::new(first, tau.x, tau.y, tau.z);
+        let allocation = self.allocate(configuration, &request, held);
+        let thrusts = allocation.thrusts;
+        ControlOutput {
+            request,
+            thrusts,
+            speeds: self.settings.propeller.speeds(&thrusts),
+            allocation: Some(allocation),
+            desired_attitude: *desired,
+            fault: None,
+        }
+    }
+
+    /// The defined safe command after a fault: the configuration's zero-torque thrusts.
+    fn fault(&self, configuration: Configuration, fault: ControlFault) -> ControlOutput<T> {
+        let thrusts = self.safe_thrusts(configuration);
+        ControlOutput {
+            request: Vector4::zeros(),
+            thrusts,
+            speeds: self.settings.propeller.speeds(&thrusts),
+            allocation: None,
+            desired_attitude: UnitQuaternion::identity(),
+            fault: Some(fault),
+        }
+    }
+
+    /// A constant thrust on every propeller (the four-arms transitions).
+    fn constant(&self, thrusts: Vector4<T>) -> ControlOutput<T> {
+        ControlOutput {
+            request: Vector4::zeros(),
+            thrusts,
+            speeds: self.settings.propeller.speeds(&thrusts),
+            allocation: None,
+            desired_attitude: UnitQuaternion::identity(),
+            fault: None,
+        }
+    }
+}
+
+impl<T: Real> FlightContext<T, ActiveSetAllocator<T>> {
+    /// The flight code's context for `model`: the active-set QP with
+    /// [`QpSettings::recommended`] and `allocation` settings in every configuration.
+    pub fn with_qp(
+        model: VehicleModel<T>,
+        gains: [AttitudeGains<T>; 5],
+        allocation: &AllocationSettings<T>,
+    ) -> Result<Self, ContextError> {
+        let settings = ControllerSettings::for_vehicle(&model);
+        Self::new(model, gains, settings, |cfg, m| {
+            ActiveSetAllocator::new(
+                AllocationProblem::new(m, cfg, allocation)?,
+                QpSettings::recommended(cfg),
+            )
         })
     }
 
     /// The experimental vehicle with its generated gains and default settings.
     pub fn experimental() -> Self {
         let gains = Configuration::ALL.map(AttitudeGains::experimental);
-        match Self::new(
+        match Self::with_qp(
             VehicleModel::experimental(),
             gains,
             &AllocationSettings::default(),
         ) {
             Ok(c) => c,
-            Err(_) => unreachable!("default settings are valid"),
+            Err(_) => unreachable!("the experimental vehicle's context is valid"),
         }
     }
+}
 
-    fn allocator<C: SustainedConfiguration>(&self) -> Option<ConfigAllocator<T, C>> {
-        self.allocators[C::CONFIGURATION.index()].map(|inner| ConfigAllocator {
-            inner,
-            _c: PhantomData,
+/// Why [`FlightContext::resume`] refused the measured state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ResumeError {
+    /// Arm `arm` (0-based) is not within the tolerance of either stop (or its angle is not
+    /// finite), rad.
+    ArmBetweenStops {
+        /// The arm.
+        arm: usize,
+        /// Its angle, rad.
+        angle: f64,
+    },
+    /// The arms' stops form no sustained configuration (three folded, or 1 and 2 folded...),
+    /// or the payload is held without arms 2 and 4 folded.
+    NotAConfiguration {
+        /// Which arms are folded.
+        folded: [bool; 4],
+        /// Whether the payload was said to be held.
+        holds_payload: bool,
+    },
+    /// The vehicle lacks the configuration (the payload one of a vehicle without payload).
+    MissingConfiguration(Configuration),
+}
+
+impl core::fmt::Display for ResumeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ResumeError::ArmBetweenStops { arm, angle } => write!(
+                f,
+                "arm {} is at {angle} rad, on neither stop: no configuration to resume",
+                arm + 1
+            ),
+            ResumeError::NotAConfiguration {
+                folded,
+                holds_payload,
+            } => write!(
+                f,
+                "folded arms {folded:?} (payload held: {holds_payload}) are no sustained configuration"
+            ),
+            ResumeError::MissingConfiguration(c) => write!(f, "the vehicle has no configuration {c}"),
+        }
+    }
+}
+
+impl core::error::Error for ResumeError {}
+
+/// Why a control step did not run the cascade.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ControlFault {
+    /// The state estimate held NaN or infinity (or a non-unit attitude).
+    NonFiniteState,
+    /// The setpoint held NaN or infinity.
+    NonFiniteSetpoint,
+}
+
+impl core::fmt::Display for ControlFault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            ControlFault::NonFiniteState => "non_finite_state",
+            ControlFault::NonFiniteSetpoint => "non_finite_setpoint",
         })
     }
-
-    fn gains<C: SustainedConfiguration>(&self) -> ConfigGains<T, C> {
-        ConfigGains {
-            gains: self.gains[C::CONFIGURATION.index()],
-            _c: PhantomData,
-        }
-    }
-
-    fn weight(&self, configuration: Configuration) -> T {
-        self.model
-            .configuration(configuration)
-            .map_or(T::zero(), |m| {
-                m.geometry.total_mass * self.model.params.gravity
-            })
-    }
 }
 
-/// An allocator that belongs to configuration `C`.
-#[derive(Clone, Copy, Debug)]
-pub struct ConfigAllocator<T, C> {
-    inner: ActiveSetAllocator<T>,
-    _c: PhantomData<C>,
-}
-
-impl<T: Real, C: SustainedConfiguration> ConfigAllocator<T, C> {
-    /// The QP allocator of `C` for `model`.
-    pub fn new(
-        model: &VehicleModel<T>,
-        allocation: &AllocationSettings<T>,
-        qp: QpSettings<T>,
-    ) -> Result<Self, AllocationError> {
-        let problem = AllocationProblem::new(model, C::CONFIGURATION, allocation)?;
-        Ok(ConfigAllocator {
-            inner: ActiveSetAllocator::new(problem, qp)?,
-            _c: PhantomData,
-        })
-    }
-}
-
-/// Attitude gains that belong to configuration `C`.
-#[derive(Clone, Copy, Debug)]
-pub struct ConfigGains<T, C> {
-    gains: AttitudeGains<T>,
-    _c: PhantomData<C>,
-}
-
-impl<T: Real, C: SustainedConfiguration> ConfigGains<T, C> {
-    /// The experimental vehicle's gains of `C`.
-    pub fn experimental() -> Self {
-        ConfigGains {
-            gains: AttitudeGains::experimental(C::CONFIGURATION),
-            _c: PhantomData,
-        }
-    }
-
-    /// Gains of `C` from rows (e.g. `hinged-quad gains --json` of another vehicle).
-    pub fn from_rows(rows: &[[f64; 6]; 3]) -> Self {
-        ConfigGains {
-            gains: AttitudeGains::from_rows(rows),
-            _c: PhantomData,
-        }
+fn check_inputs<T: Real>(
+    state: &VehicleState<T>,
+    setpoint: &PositionSetpoint<T>,
+) -> Option<ControlFault> {
+    if !state.is_finite() {
+        Some(ControlFault::NonFiniteState)
+    } else if !setpoint.is_finite() {
+        Some(ControlFault::NonFiniteSetpoint)
+    } else {
+        None
     }
 }
 
 /// What one control step produces.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[must_use = "a control step's thrusts (and its fault) must be used"]
 pub struct ControlOutput<T: Real> {
-    /// The allocation (thrusts, achieved wrench, status); `None` during a transition.
+    /// The requested `(f_Σ, τ)` (N, N m; zero during a four-arms transition or a fault).
+    pub request: Vector4<T>,
+    /// The allocation (thrusts, achieved wrench, status); `None` during a four-arms
+    /// transition, on the ground and after a fault.
     pub allocation: Option<Allocation<T>>,
     /// Propeller thrusts commanded, N.
     pub thrusts: Vector4<T>,
     /// Propeller speed commands, rad/s (negative: reverse).
     pub speeds: Vector4<T>,
-    /// The desired attitude used (identity during a transition).
+    /// The desired attitude used (identity during a transition or a fault).
     pub desired_attitude: UnitQuaternion<T>,
+    /// Set when the inputs were not usable: the thrusts are then the configuration's safe,
+    /// zero-torque thrusts, and the caller must handle it.
+    pub fault: Option<ControlFault>,
 }
 
-/// A sustained configuration `C`: owns `C`'s allocator and gains. Deliberately neither
-/// `Copy` nor `Clone`: a transition consumes it, and the old state cannot be used again.
+/// A sustained configuration `C`, borrowing the context. Neither `Copy` nor `Clone`: a
+/// transition consumes it, and the old state cannot be used again.
 #[derive(Debug)]
-pub struct Sustained<T: Real, C> {
-    ctx: FlightContext<T>,
-    allocator: ConfigAllocator<T, C>,
-    gains: ConfigGains<T, C>,
+pub struct Sustained<'c, T: Real, A, C> {
+    ctx: &'c mut FlightContext<T, A>,
     /// Added to every yaw setpoint (re-based at the two-arms switch), rad.
     yaw_offset: T,
+    _c: PhantomData<C>,
 }
 
-impl<T: Real, C: SustainedConfiguration> Sustained<T, C> {
-    /// The state from its own allocator and gains (typed: they must belong to `C`).
-    pub fn new(
-        ctx: FlightContext<T>,
-        allocator: ConfigAllocator<T, C>,
-        gains: ConfigGains<T, C>,
-    ) -> Self {
+/// Re-bases the yaw target at a two-arms switch: the offset makes the setpoint's yaw equal
+/// the current yaw, so the yaw error right after the switch is zero (wrapped to (−π, π]).
+fn rebased<T: Real>(current_yaw: T, setpoint_yaw: T) -> T {
+    wrap_angle(current_yaw - setpoint_yaw)
+}
+
+impl<'c, T: Real, A: Allocator<T>, C: SustainedConfiguration> Sustained<'c, T, A, C> {
+    fn enter(ctx: &'c mut FlightContext<T, A>, yaw_offset: T) -> Self {
         Sustained {
             ctx,
-            allocator,
-            gains,
-            yaw_offset: T::zero(),
-        }
-    }
-
-    fn enter(ctx: FlightContext<T>, yaw_offset: T) -> Option<Self> {
-        Some(Sustained {
-            allocator: ctx.allocator::<C>()?,
-            gains: ctx.gains::<C>(),
-            ctx,
             yaw_offset,
-        })
+            _c: PhantomData,
+        }
     }
 
     /// The configuration.
@@ -329,374 +797,675 @@ impl<T: Real, C: SustainedConfiguration> Sustained<T, C> {
         self.yaw_offset
     }
 
-    /// Thrusts for a requested `(f_Σ, τ)` with this configuration's allocator.
-    pub fn allocate(&mut self, request: &Vector4<T>) -> Allocation<T> {
-        self.allocator.inner.allocate(request)
+    /// The context (read only).
+    pub fn context(&self) -> &FlightContext<T, A> {
+        self.ctx
+    }
+
+    /// Thrusts for a requested `(f_Σ, τ)` with this configuration's allocator under
+    /// `offsets`.
+    pub fn allocate(&mut self, request: &Vector4<T>, offsets: &FoldingOffsets<T>) -> Allocation<T> {
+        self.ctx
+            .allocators
+            .get_mut(C::CONFIGURATION)
+            .allocate_with(request, offsets)
     }
 
     /// Attitude control toward `desired` (with `first`: `f_Σ`, or the collective `Σ u` with
-    /// four arms folded), then allocation and speeds.
+    /// four arms folded) and the setpoint's yaw feed-forward, then allocation and speeds.
     pub fn control_attitude(
         &mut self,
         state: &VehicleState<T>,
         desired: &UnitQuaternion<T>,
         first: T,
+        setpoint: &PositionSetpoint<T>,
     ) -> ControlOutput<T> {
-        let tau = attitude_control(&self.gains.gains, state, desired, &Vector3::zeros());
-        let allocation = self.allocate(&Vector4::new(first, tau.x, tau.y, tau.z));
-        ControlOutput {
-            thrusts: allocation.thrusts,
-            speeds: self.ctx.propeller.speeds(&allocation.thrusts),
-            allocation: Some(allocation),
-            desired_attitude: *desired,
+        if let Some(fault) = check_inputs(state, setpoint) {
+            return self.ctx.fault(C::CONFIGURATION, fault);
         }
+        self.ctx
+            .attitude_step(C::CONFIGURATION, ArmSet::ALL, state, desired, first, setpoint)
     }
 }
 
-impl<T: Real, C: Hovering> Sustained<T, C> {
-    /// One step of the full cascade of `fig:control`: position → attitude → allocation →
-    /// speeds. The setpoint's yaw is shifted by the state's yaw offset.
+impl<'c, T: Real, A: Allocator<T>, C: Hovering> Sustained<'c, T, A, C> {
+    /// One step of the full cascade of `fig:control`: position → attitude (with the
+    /// setpoint's yaw feed-forward) → allocation → speeds. The setpoint's yaw is shifted by the
+    /// state's yaw offset. A non-finite state or setpoint returns the safe command with
+    /// [`ControlOutput::fault`] set.
     pub fn control(
         &mut self,
         state: &VehicleState<T>,
         setpoint: &PositionSetpoint<T>,
     ) -> ControlOutput<T> {
-        let mut sp = *setpoint;
-        sp.yaw += self.yaw_offset;
-        let mass = self.ctx.weight(C::CONFIGURATION) / self.ctx.model.params.gravity;
-        let cmd = position_control(
-            &self.ctx.position,
-            state,
-            &sp,
-            mass,
-            self.ctx.model.params.gravity,
-        );
-        self.control_attitude(state, &cmd.attitude, cmd.total_thrust)
+        self.ctx
+            .cascade(C::CONFIGURATION, ArmSet::ALL, self.yaw_offset, state, setpoint)
     }
 }
 
-/// Re-bases the yaw target at a two-arms switch: the offset makes the setpoint's yaw equal
-/// the current yaw, so the yaw error right after the switch is zero (wrapped to (−π, π]).
-fn rebased<T: Real>(current_yaw: T, setpoint_yaw: T) -> T {
-    crate::control::wrap_angle(current_yaw - setpoint_yaw)
-}
-
-impl<T: Real> Sustained<T, Unfolded> {
-    /// The initial state of a flight: unfolded, with the context's allocator and gains.
-    pub fn start(ctx: FlightContext<T>) -> Self {
-        match Self::enter(ctx, T::zero()) {
-            Some(s) => s,
-            None => unreachable!("every vehicle has the unfolded configuration"),
-        }
-    }
-
-    /// Immediate switch to two arms folded (pair `P`), the yaw target re-based on the current
-    /// yaw. `Err(self)` only if the vehicle lacks `P` (the payload configuration of a vehicle
-    /// without payload).
-    pub fn fold_two_arms<P: TwoArmsPair>(
+impl<'c, T: Real, A: Allocator<T>> Sustained<'c, T, A, Unfolded> {
+    /// Starts folding the pair `P` (arms 2 and 4, or 1 and 3) in the air: `P`'s cascade flies
+    /// at once (the paper's immediate switch), the yaw target re-based on the current yaw.
+    pub fn fold_two_arms<P: FoldablePair>(
         self,
         current_yaw: T,
         setpoint_yaw: T,
-    ) -> Result<Sustained<T, P>, Self> {
-        let offset = rebased(current_yaw, setpoint_yaw);
-        Sustained::<T, P>::enter(self.ctx, offset).ok_or(self)
+    ) -> Changing<'c, T, A, Unfolded, P> {
+        Changing::begin(self.ctx, rebased(current_yaw, setpoint_yaw))
     }
 
     /// Starts folding all four arms (constant reverse thrust on every propeller).
-    pub fn begin_fold_four(self) -> FoldingFourArms<T> {
-        FoldingFourArms {
-            origin: self,
-            elapsed: T::zero(),
-        }
+    pub fn begin_fold_four(self) -> Changing<'c, T, A, Unfolded, FourArms> {
+        Changing::begin(self.ctx, T::zero())
+    }
+
+    /// The vehicle has landed (the caller saw it): motors off.
+    pub fn land(self) -> Landed<'c, T, A> {
+        Landed { ctx: self.ctx }
     }
 }
 
-impl<T: Real, P: TwoArmsPair> Sustained<T, P> {
-    /// Immediate switch back to unfolded, the yaw target re-based on the current yaw.
-    pub fn unfold_two_arms(self, current_yaw: T, setpoint_yaw: T) -> Sustained<T, Unfolded> {
-        let offset = rebased(current_yaw, setpoint_yaw);
-        match Sustained::<T, Unfolded>::enter(self.ctx, offset) {
-            Some(s) => s,
-            None => unreachable!("every vehicle has the unfolded configuration"),
-        }
+impl<'c, T: Real, A: Allocator<T>, P: TwoArmsPair> Sustained<'c, T, A, P> {
+    /// Starts unfolding the folded pair (dropping the payload, if held): the unfolded
+    /// cascade flies at once, the yaw target re-based on the current yaw.
+    pub fn unfold_two_arms(self, current_yaw: T, setpoint_yaw: T) -> Changing<'c, T, A, P, Unfolded> {
+        Changing::begin(self.ctx, rebased(current_yaw, setpoint_yaw))
     }
 }
 
-impl<T: Real> Sustained<T, FourArms> {
+impl<'c, T: Real, A: Allocator<T>> Sustained<'c, T, A, FourArms> {
+    /// Attitude control only (no thrust along `z_B`): toward a level attitude at the
+    /// setpoint's heading, with the collective of the four-arms fold command (`Σ u = 4 f`).
+    pub fn control(
+        &mut self,
+        state: &VehicleState<T>,
+        setpoint: &PositionSetpoint<T>,
+    ) -> ControlOutput<T> {
+        if let Some(fault) = check_inputs(state, setpoint) {
+            return self.ctx.fault(Configuration::FourArmsFolded, fault);
+        }
+        let level = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), setpoint.yaw);
+        let collective = self.ctx.settings.transitions.fold_four_thrust * c(4.0);
+        self.ctx.attitude_step(
+            Configuration::FourArmsFolded,
+            ArmSet::ALL,
+            state,
+            &level,
+            collective,
+            setpoint,
+        )
+    }
+
     /// Starts unfolding all four arms (constant forward thrust on every propeller).
-    pub fn begin_unfold_four(self) -> UnfoldingFourArms<T> {
-        UnfoldingFourArms {
-            origin: self,
-            elapsed: T::zero(),
-        }
+    pub fn begin_unfold_four(self) -> Changing<'c, T, A, FourArms, Unfolded> {
+        Changing::begin(self.ctx, T::zero())
     }
 }
 
-/// Progress of a transition after [`FoldingFourArms::advance`].
+/// Progress of a change after [`Changing::advance`] (or of [`Grasping::advance`]).
 #[derive(Debug)]
 pub enum Progress<Running, Done> {
     /// Still moving.
     Running(Running),
-    /// The timeout fired: the transition completed.
+    /// The timeout fired: the change completed.
     Done(Done),
 }
 
-macro_rules! four_arms_transition {
-    ($(#[$doc:meta])* $name:ident, $from:ty, $to:ty, $thrust:ident, $timeout:ident) => {
-        $(#[$doc])*
-        #[derive(Debug)]
-        pub struct $name<T: Real> {
-            origin: Sustained<T, $from>,
-            elapsed: T,
+/// Which configuration change is under way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ChangeKind {
+    /// Unfolded → two arms folded.
+    FoldTwoArms,
+    /// Two arms folded → unfolded.
+    UnfoldTwoArms,
+    /// Unfolded → four arms folded.
+    FoldFourArms,
+    /// Four arms folded → unfolded.
+    UnfoldFourArms,
+}
+
+impl ChangeKind {
+    fn of(from: Configuration, to: Configuration) -> Self {
+        match (from, to) {
+            (Configuration::Unfolded, Configuration::FourArmsFolded) => ChangeKind::FoldFourArms,
+            (Configuration::FourArmsFolded, _) => ChangeKind::UnfoldFourArms,
+            (Configuration::Unfolded, _) => ChangeKind::FoldTwoArms,
+            _ => ChangeKind::UnfoldTwoArms,
+        }
+    }
+
+    /// `fold_two_arms`, `unfold_two_arms`, `fold_four_arms`, `unfold_four_arms`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            ChangeKind::FoldTwoArms => "fold_two_arms",
+            ChangeKind::UnfoldTwoArms => "unfold_two_arms",
+            ChangeKind::FoldFourArms => "fold_four_arms",
+            ChangeKind::UnfoldFourArms => "unfold_four_arms",
+        }
+    }
+}
+
+/// A configuration change from `From` to `To` under way: the arms move. Two-arms changes fly
+/// `To`'s cascade with only the staying arms' folding bounds ([`Changing::control`]);
+/// four-arms changes only command a constant thrust ([`Changing::command`]).
+#[derive(Debug)]
+pub struct Changing<'c, T: Real, A, From, To> {
+    ctx: &'c mut FlightContext<T, A>,
+    yaw_offset: T,
+    elapsed: T,
+    _c: PhantomData<(From, To)>,
+}
+
+/// Unfolded → the pair `P` folded.
+pub type FoldingTwoArms<'c, T, A, P> = Changing<'c, T, A, Unfolded, P>;
+/// The pair `P` (with or without payload) → unfolded.
+pub type UnfoldingTwoArms<'c, T, A, P> = Changing<'c, T, A, P, Unfolded>;
+/// Unfolded → four arms folded.
+pub type FoldingFourArms<'c, T, A> = Changing<'c, T, A, Unfolded, FourArms>;
+/// Four arms folded → unfolded.
+pub type UnfoldingFourArms<'c, T, A> = Changing<'c, T, A, FourArms, Unfolded>;
+
+impl<'c, T: Real, A: Allocator<T>, From: SustainedConfiguration, To: SustainedConfiguration>
+    Changing<'c, T, A, From, To>
+{
+    fn begin(ctx: &'c mut FlightContext<T, A>, yaw_offset: T) -> Self {
+        Changing {
+            ctx,
+            yaw_offset,
+            elapsed: T::zero(),
+            _c: PhantomData,
+        }
+    }
+
+    /// Which change this is.
+    pub fn kind(&self) -> ChangeKind {
+        ChangeKind::of(From::CONFIGURATION, To::CONFIGURATION)
+    }
+
+    /// The configuration the change started from.
+    pub fn from(&self) -> Configuration {
+        From::CONFIGURATION
+    }
+
+    /// The configuration the change ends in.
+    pub fn to(&self) -> Configuration {
+        To::CONFIGURATION
+    }
+
+    /// The arms meant to stay on their stops (the same stop before and after).
+    pub fn staying_arms(&self) -> ArmSet {
+        let (a, b) = (
+            From::CONFIGURATION.fold_pattern(),
+            To::CONFIGURATION.fold_pattern(),
+        );
+        ArmSet::from_flags(core::array::from_fn(|i| a.is_folded(i) == b.is_folded(i)))
+    }
+
+    /// Time since the change began, s.
+    pub fn elapsed(&self) -> T {
+        self.elapsed
+    }
+
+    /// The yaw offset added to setpoints, rad.
+    pub fn yaw_offset(&self) -> T {
+        self.yaw_offset
+    }
+
+    /// The context (read only).
+    pub fn context(&self) -> &FlightContext<T, A> {
+        self.ctx
+    }
+
+    /// The change completes by itself after this long, s.
+    pub fn timeout(&self) -> T {
+        let t = &self.ctx.settings.transitions;
+        match self.kind() {
+            ChangeKind::FoldTwoArms => t.fold_two_timeout,
+            ChangeKind::UnfoldTwoArms => t.unfold_two_timeout,
+            ChangeKind::FoldFourArms => t.fold_four_timeout,
+            ChangeKind::UnfoldFourArms => t.unfold_four_timeout,
+        }
+    }
+
+    /// Advances the clock by `dt` (s); completes when the timeout passes. A non-finite or
+    /// negative `dt` does not advance it.
+    pub fn advance(mut self, dt: T) -> Progress<Self, Sustained<'c, T, A, To>> {
+        if dt > T::zero() && to_f64(dt).is_finite() {
+            self.elapsed += dt;
+        }
+        if self.elapsed >= self.timeout() {
+            Progress::Done(self.complete())
+        } else {
+            Progress::Running(self)
+        }
+    }
+
+    /// The caller saw the arms settle on their new stops: `To` takes over.
+    pub fn complete(self) -> Sustained<'c, T, A, To> {
+        Sustained::enter(self.ctx, self.yaw_offset)
+    }
+}
+
+impl<'c, T: Real, A: Allocator<T>, From: Hovering, To: Hovering> Changing<'c, T, A, From, To> {
+    /// One step of `To`'s cascade while the arms move: the folding bounds of the arms meant to
+    /// stay apply, the moving arms' are released.
+    pub fn control(
+        &mut self,
+        state: &VehicleState<T>,
+        setpoint: &PositionSetpoint<T>,
+    ) -> ControlOutput<T> {
+        let held = self.staying_arms();
+        self.ctx
+            .cascade(To::CONFIGURATION, held, self.yaw_offset, state, setpoint)
+    }
+}
+
+impl<'c, T: Real, A: Allocator<T>> Changing<'c, T, A, Unfolded, FourArms> {
+    /// The only command while all four arms fold: the same constant reverse thrust on every
+    /// propeller (there is no allocator while the arms move).
+    pub fn command(&self) -> ControlOutput<T> {
+        self.ctx
+            .constant(Vector4::repeat(self.ctx.settings.transitions.fold_four_thrust))
+    }
+}
+
+impl<'c, T: Real, A: Allocator<T>> Changing<'c, T, A, FourArms, Unfolded> {
+    /// The only command while all four arms unfold: the same constant forward thrust on
+    /// every propeller.
+    pub fn command(&self) -> ControlOutput<T> {
+        self.ctx
+            .constant(Vector4::repeat(self.ctx.settings.transitions.unfold_four_thrust))
+    }
+}
+
+/// On the ground, motors off (after [`Sustained::land`]).
+#[derive(Debug)]
+pub struct Landed<'c, T: Real, A> {
+    ctx: &'c mut FlightContext<T, A>,
+}
+
+impl<'c, T: Real, A: Allocator<T>> Landed<'c, T, A> {
+    /// The command on the ground: every motor off.
+    pub fn command(&self) -> ControlOutput<T> {
+        self.ctx.constant(Vector4::zeros())
+    }
+
+    /// Take off unfolded.
+    pub fn take_off(self) -> Sustained<'c, T, A, Unfolded> {
+        Sustained::enter(self.ctx, T::zero())
+    }
+
+    /// Starts the paper's grasping procedure on the payload under the vehicle; `Err(self)` if
+    /// the vehicle has no payload.
+    pub fn grasp(self) -> Result<Grasping<'c, T, A>, Self> {
+        if self.ctx.has(Configuration::TwoArmsFolded24Payload) {
+            Ok(Grasping {
+                ctx: self.ctx,
+                elapsed: T::zero(),
+            })
+        } else {
+            Err(self)
+        }
+    }
+
+    /// The context (read only).
+    pub fn context(&self) -> &FlightContext<T, A> {
+        self.ctx
+    }
+}
+
+/// The paper's grasping procedure, on the ground (`sec:experiments`): arms 2 and 4 close on
+/// the box under [`TransitionSettings::grasp_thrust`] for
+/// [`TransitionSettings::grasp_duration`], then arms 1 and 3 unfold fully under
+/// [`TransitionSettings::grasp_unfold_thrust`] for
+/// [`TransitionSettings::grasp_unfold_duration`] (arms 2 and 4 keep their grasp); then the
+/// vehicle takes off holding the payload.
+#[derive(Debug)]
+pub struct Grasping<'c, T: Real, A> {
+    ctx: &'c mut FlightContext<T, A>,
+    elapsed: T,
+}
+
+impl<'c, T: Real, A: Allocator<T>> Grasping<'c, T, A> {
+    /// The procedure's command at its current time.
+    pub fn command(&self) -> ControlOutput<T> {
+        let t = &self.ctx.settings.transitions;
+        let (outer, grasping) = if self.elapsed < t.grasp_duration {
+            (T::zero(), t.grasp_thrust)
+        } else {
+            (t.grasp_unfold_thrust, t.grasp_thrust)
+        };
+        self.ctx
+            .constant(Vector4::new(outer, grasping, outer, grasping))
+    }
+
+    /// Time since the grasp began, s.
+    pub fn elapsed(&self) -> T {
+        self.elapsed
+    }
+
+    /// Advances the clock by `dt` (s); when both phases have passed the vehicle holds the
+    /// payload with arms 2 and 4 folded.
+    pub fn advance(mut self, dt: T) -> Progress<Self, Sustained<'c, T, A, TwoArms24Payload>> {
+        if dt > T::zero() && to_f64(dt).is_finite() {
+            self.elapsed += dt;
+        }
+        let t = &self.ctx.settings.transitions;
+        if self.elapsed >= t.grasp_duration + t.grasp_unfold_duration {
+            Progress::Done(Sustained::enter(self.ctx, T::zero()))
+        } else {
+            Progress::Running(self)
+        }
+    }
+}
+
+macro_rules! flight_states {
+    ($( $variant:ident($ty:ty) => $name:literal, $config:expr, $change:expr; )*) => {
+        /// The run-time wrapper's states (what [`FlightState::kind`] reports).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum StateKind {
+            $(
+                #[doc = concat!("`", $name, "`.")]
+                $variant,
+            )*
         }
 
-        impl<T: Real> $name<T> {
-            /// The transition's only command: the same constant thrust on every propeller
-            /// (there is no allocator while the arms move).
-            pub fn command(&self) -> ControlOutput<T> {
-                let thrusts = Vector4::repeat(self.origin.ctx.transitions.$thrust);
-                ControlOutput {
-                    allocation: None,
-                    thrusts,
-                    speeds: self.origin.ctx.propeller.speeds(&thrusts),
-                    desired_attitude: UnitQuaternion::identity(),
+        impl StateKind {
+            /// The state's name (a configuration name, or the change under way).
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $(StateKind::$variant => $name,)*
                 }
             }
 
-            /// Time since the transition began, s.
-            pub fn elapsed(&self) -> T {
-                self.elapsed
-            }
-
-            /// Advances the clock by `dt` (s); completes when the timeout passes. A
-            /// non-finite or negative `dt` does not advance it.
-            pub fn advance(mut self, dt: T) -> Progress<Self, Sustained<T, $to>> {
-                if dt > T::zero() && crate::scalar::to_f64(dt).is_finite() {
-                    self.elapsed += dt;
-                }
-                if self.elapsed >= self.origin.ctx.transitions.$timeout {
-                    Progress::Done(self.complete())
-                } else {
-                    Progress::Running(self)
+            /// The sustained configuration, if the state is one.
+            pub const fn configuration(self) -> Option<Configuration> {
+                match self {
+                    $(StateKind::$variant => $config,)*
                 }
             }
 
-            /// The caller saw the arms settle: the target configuration takes over.
-            pub fn complete(self) -> Sustained<T, $to> {
-                match Sustained::<T, $to>::enter(self.origin.ctx, T::zero()) {
-                    Some(s) => s,
-                    None => unreachable!("four arms folded and unfolded always exist"),
+            /// The change under way, if the state is one (`(from, to)`).
+            pub const fn change(self) -> Option<(Configuration, Configuration)> {
+                match self {
+                    $(StateKind::$variant => $change,)*
                 }
             }
+        }
 
-            /// Back to where the transition started.
-            pub fn abort(self) -> Sustained<T, $from> {
-                self.origin
+        #[derive(Debug)]
+        enum Inner<'c, T: Real, A> {
+            $($variant($ty),)*
+        }
+
+        $(
+            impl<'c, T: Real, A> From<$ty> for FlightState<'c, T, A> {
+                fn from(s: $ty) -> Self {
+                    FlightState(Inner::$variant(s))
+                }
+            }
+        )*
+
+        impl<'c, T: Real, A> FlightState<'c, T, A> {
+            /// Which state this is.
+            pub fn kind(&self) -> StateKind {
+                match &self.0 {
+                    $(Inner::$variant(_) => StateKind::$variant,)*
+                }
             }
         }
     };
 }
 
-four_arms_transition!(
-    /// Folding all four arms: constant reverse thrust until the arms settle or the timeout.
-    FoldingFourArms,
-    Unfolded,
-    FourArms,
-    fold_four_thrust,
-    fold_four_timeout
-);
-four_arms_transition!(
-    /// Unfolding all four arms: constant forward thrust until the arms settle or the timeout.
-    UnfoldingFourArms,
-    FourArms,
-    Unfolded,
-    unfold_four_thrust,
-    unfold_four_timeout
-);
+use Configuration as Cfg;
 
-/// The runtime wrapper: "the current state" in one variable, offering only the legal
-/// transitions; an illegal one returns the unchanged state with an error.
-#[derive(Debug)]
-pub enum FlightState<T: Real> {
-    /// All arms unfolded.
-    Unfolded(Sustained<T, Unfolded>),
-    /// Arms 2 and 4 folded.
-    TwoArms24(Sustained<T, TwoArms24>),
-    /// Arms 1 and 3 folded.
-    TwoArms13(Sustained<T, TwoArms13>),
-    /// Arms 2 and 4 folded with the payload.
-    TwoArms24Payload(Sustained<T, TwoArms24Payload>),
-    /// All four arms folded.
-    FourArms(Sustained<T, FourArms>),
-    /// Folding all four arms.
-    FoldingFourArms(FoldingFourArms<T>),
-    /// Unfolding all four arms.
-    UnfoldingFourArms(UnfoldingFourArms<T>),
+flight_states! {
+    Unfolded(Sustained<'c, T, A, Unfolded>) => "unfolded", Some(Cfg::Unfolded), None;
+    TwoArms24(Sustained<'c, T, A, TwoArms24>) => "two_arms_folded_24", Some(Cfg::TwoArmsFolded24), None;
+    TwoArms13(Sustained<'c, T, A, TwoArms13>) => "two_arms_folded_13", Some(Cfg::TwoArmsFolded13), None;
+    TwoArms24Payload(Sustained<'c, T, A, TwoArms24Payload>) => "two_arms_folded_24_payload", Some(Cfg::TwoArmsFolded24Payload), None;
+    FourArms(Sustained<'c, T, A, FourArms>) => "four_arms_folded", Some(Cfg::FourArmsFolded), None;
+    FoldingTwoArms24(Changing<'c, T, A, Unfolded, TwoArms24>) => "folding_two_arms_24", None, Some((Cfg::Unfolded, Cfg::TwoArmsFolded24));
+    FoldingTwoArms13(Changing<'c, T, A, Unfolded, TwoArms13>) => "folding_two_arms_13", None, Some((Cfg::Unfolded, Cfg::TwoArmsFolded13));
+    UnfoldingTwoArms24(Changing<'c, T, A, TwoArms24, Unfolded>) => "unfolding_two_arms_24", None, Some((Cfg::TwoArmsFolded24, Cfg::Unfolded));
+    UnfoldingTwoArms13(Changing<'c, T, A, TwoArms13, Unfolded>) => "unfolding_two_arms_13", None, Some((Cfg::TwoArmsFolded13, Cfg::Unfolded));
+    UnfoldingTwoArms24Payload(Changing<'c, T, A, TwoArms24Payload, Unfolded>) => "unfolding_two_arms_24_payload", None, Some((Cfg::TwoArmsFolded24Payload, Cfg::Unfolded));
+    FoldingFourArms(Changing<'c, T, A, Unfolded, FourArms>) => "folding_four_arms", None, Some((Cfg::Unfolded, Cfg::FourArmsFolded));
+    UnfoldingFourArms(Changing<'c, T, A, FourArms, Unfolded>) => "unfolding_four_arms", None, Some((Cfg::FourArmsFolded, Cfg::Unfolded));
+    Landed(Landed<'c, T, A>) => "landed", None, None;
+    Grasping(Grasping<'c, T, A>) => "grasping", None, None;
 }
+
+/// The run-time wrapper: "the current state" in one variable, offering only the legal
+/// transitions; an illegal one returns the unchanged state inside [`IllegalTransition`].
+/// Opaque: a `FlightState` comes from [`FlightContext::start`], [`FlightContext::resume`], a
+/// typed state (`From`), or a transition of another `FlightState`.
+#[derive(Debug)]
+pub struct FlightState<'c, T: Real, A>(Inner<'c, T, A>);
 
 /// A transition the current state does not have (or the vehicle lacks its target).
 #[derive(Debug)]
-pub struct IllegalTransition<T: Real> {
+pub struct IllegalTransition<'c, T: Real, A> {
     /// The state, unchanged.
-    pub state: FlightState<T>,
+    pub state: FlightState<'c, T, A>,
     /// The transition that was asked for.
     pub requested: &'static str,
 }
 
-impl<T: Real> FlightState<T> {
-    /// Starts a flight unfolded.
-    pub fn start(ctx: FlightContext<T>) -> Self {
-        FlightState::Unfolded(Sustained::start(ctx))
+impl<'c, T: Real, A> core::fmt::Display for IllegalTransition<'c, T, A> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "{} is not a transition of {}",
+            self.requested,
+            self.state.kind().name()
+        )
+    }
+}
+
+impl<'c, T: Real, A: core::fmt::Debug> core::error::Error for IllegalTransition<'c, T, A> {}
+
+impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
+    /// Starts a flight unfolded ([`FlightContext::start`]).
+    pub fn start(ctx: &'c mut FlightContext<T, A>) -> Self {
+        ctx.start().into()
     }
 
-    /// The configuration in force (`None` during a four-arms transition).
+    /// The sustained configuration in force (`None` during a change, landed or grasping).
     pub fn configuration(&self) -> Option<Configuration> {
-        match self {
-            FlightState::Unfolded(s) => Some(s.configuration()),
-            FlightState::TwoArms24(s) => Some(s.configuration()),
-            FlightState::TwoArms13(s) => Some(s.configuration()),
-            FlightState::TwoArms24Payload(s) => Some(s.configuration()),
-            FlightState::FourArms(s) => Some(s.configuration()),
-            FlightState::FoldingFourArms(_) | FlightState::UnfoldingFourArms(_) => None,
-        }
+        self.kind().configuration()
     }
 
     /// Name of the state.
     pub fn name(&self) -> &'static str {
-        match self {
-            FlightState::FoldingFourArms(_) => "folding_four_arms",
-            FlightState::UnfoldingFourArms(_) => "unfolding_four_arms",
-            s => s.configuration().map_or("?", |c| c.name()),
+        self.kind().name()
+    }
+
+    /// The context (read only).
+    pub fn context(&self) -> &FlightContext<T, A> {
+        match &self.0 {
+            Inner::Unfolded(s) => s.context(),
+            Inner::TwoArms24(s) => s.context(),
+            Inner::TwoArms13(s) => s.context(),
+            Inner::TwoArms24Payload(s) => s.context(),
+            Inner::FourArms(s) => s.context(),
+            Inner::FoldingTwoArms24(s) => s.context(),
+            Inner::FoldingTwoArms13(s) => s.context(),
+            Inner::UnfoldingTwoArms24(s) => s.context(),
+            Inner::UnfoldingTwoArms13(s) => s.context(),
+            Inner::UnfoldingTwoArms24Payload(s) => s.context(),
+            Inner::FoldingFourArms(s) => s.context(),
+            Inner::UnfoldingFourArms(s) => s.context(),
+            Inner::Landed(s) => s.context(),
+            Inner::Grasping(s) => s.ctx,
         }
     }
 
-    fn illegal(self, requested: &'static str) -> Result<Self, IllegalTransition<T>> {
+    /// The yaw offset added to setpoints (0 outside the two-arms configurations), rad.
+    pub fn yaw_offset(&self) -> T {
+        match &self.0 {
+            Inner::Unfolded(s) => s.yaw_offset(),
+            Inner::TwoArms24(s) => s.yaw_offset(),
+            Inner::TwoArms13(s) => s.yaw_offset(),
+            Inner::TwoArms24Payload(s) => s.yaw_offset(),
+            Inner::FourArms(s) => s.yaw_offset(),
+            Inner::FoldingTwoArms24(s) => s.yaw_offset(),
+            Inner::FoldingTwoArms13(s) => s.yaw_offset(),
+            Inner::UnfoldingTwoArms24(s) => s.yaw_offset(),
+            Inner::UnfoldingTwoArms13(s) => s.yaw_offset(),
+            Inner::UnfoldingTwoArms24Payload(s) => s.yaw_offset(),
+            Inner::FoldingFourArms(s) => s.yaw_offset(),
+            Inner::UnfoldingFourArms(s) => s.yaw_offset(),
+            Inner::Landed(_) | Inner::Grasping(_) => T::zero(),
+        }
+    }
+
+    fn illegal(self, requested: &'static str) -> Result<Self, IllegalTransition<'c, T, A>> {
         Err(IllegalTransition {
             state: self,
             requested,
         })
     }
 
-    /// Unfolded → two arms folded (`configuration` one of the two-arms ones).
+    /// Unfolded → folding two arms (`configuration`: [`Configuration::TwoArmsFolded24`] or
+    /// [`Configuration::TwoArmsFolded13`]).
     pub fn fold_two_arms(
         self,
         configuration: Configuration,
         current_yaw: T,
         setpoint_yaw: T,
-    ) -> Result<Self, IllegalTransition<T>> {
-        let FlightState::Unfolded(s) = self else {
-            return self.illegal("fold_two_arms");
-        };
-        let back = |s| IllegalTransition {
-            state: FlightState::Unfolded(s),
-            requested: "fold_two_arms",
-        };
-        match configuration {
-            Configuration::TwoArmsFolded24 => s
+    ) -> Result<Self, IllegalTransition<'c, T, A>> {
+        match (self.0, configuration) {
+            (Inner::Unfolded(s), Configuration::TwoArmsFolded24) => Ok(s
                 .fold_two_arms::<TwoArms24>(current_yaw, setpoint_yaw)
-                .map(FlightState::TwoArms24)
-                .map_err(back),
-            Configuration::TwoArmsFolded13 => s
+                .into()),
+            (Inner::Unfolded(s), Configuration::TwoArmsFolded13) => Ok(s
                 .fold_two_arms::<TwoArms13>(current_yaw, setpoint_yaw)
-                .map(FlightState::TwoArms13)
-                .map_err(back),
-            Configuration::TwoArmsFolded24Payload => s
-                .fold_two_arms::<TwoArms24Payload>(current_yaw, setpoint_yaw)
-                .map(FlightState::TwoArms24Payload)
-                .map_err(back),
-            _ => Err(back(s)),
+                .into()),
+            (other, _) => FlightState(other).illegal("fold_two_arms"),
         }
     }
 
-    /// Two arms folded → unfolded.
+    /// Two arms folded (with or without payload) → unfolding.
     pub fn unfold_two_arms(
         self,
         current_yaw: T,
         setpoint_yaw: T,
-    ) -> Result<Self, IllegalTransition<T>> {
-        match self {
-            FlightState::TwoArms24(s) => Ok(FlightState::Unfolded(
-                s.unfold_two_arms(current_yaw, setpoint_yaw),
-            )),
-            FlightState::TwoArms13(s) => Ok(FlightState::Unfolded(
-                s.unfold_two_arms(current_yaw, setpoint_yaw),
-            )),
-            FlightState::TwoArms24Payload(s) => Ok(FlightState::Unfolded(
-                s.unfold_two_arms(current_yaw, setpoint_yaw),
-            )),
-            other => other.illegal("unfold_two_arms"),
+    ) -> Result<Self, IllegalTransition<'c, T, A>> {
+        match self.0 {
+            Inner::TwoArms24(s) => Ok(s.unfold_two_arms(current_yaw, setpoint_yaw).into()),
+            Inner::TwoArms13(s) => Ok(s.unfold_two_arms(current_yaw, setpoint_yaw).into()),
+            Inner::TwoArms24Payload(s) => Ok(s.unfold_two_arms(current_yaw, setpoint_yaw).into()),
+            other => FlightState(other).illegal("unfold_two_arms"),
         }
     }
 
     /// Unfolded → folding all four arms.
-    pub fn begin_fold_four(self) -> Result<Self, IllegalTransition<T>> {
-        match self {
-            FlightState::Unfolded(s) => Ok(FlightState::FoldingFourArms(s.begin_fold_four())),
-            other => other.illegal("begin_fold_four"),
+    pub fn begin_fold_four(self) -> Result<Self, IllegalTransition<'c, T, A>> {
+        match self.0 {
+            Inner::Unfolded(s) => Ok(s.begin_fold_four().into()),
+            other => FlightState(other).illegal("begin_fold_four"),
         }
     }
 
     /// Four arms folded → unfolding.
-    pub fn begin_unfold_four(self) -> Result<Self, IllegalTransition<T>> {
-        match self {
-            FlightState::FourArms(s) => Ok(FlightState::UnfoldingFourArms(s.begin_unfold_four())),
-            other => other.illegal("begin_unfold_four"),
+    pub fn begin_unfold_four(self) -> Result<Self, IllegalTransition<'c, T, A>> {
+        match self.0 {
+            Inner::FourArms(s) => Ok(s.begin_unfold_four().into()),
+            other => FlightState(other).illegal("begin_unfold_four"),
         }
     }
 
-    /// Completes a four-arms transition (the arms settled).
-    pub fn complete(self) -> Result<Self, IllegalTransition<T>> {
-        match self {
-            FlightState::FoldingFourArms(t) => Ok(FlightState::FourArms(t.complete())),
-            FlightState::UnfoldingFourArms(t) => Ok(FlightState::Unfolded(t.complete())),
-            other => other.illegal("complete"),
+    /// Unfolded → landed (motors off).
+    pub fn land(self) -> Result<Self, IllegalTransition<'c, T, A>> {
+        match self.0 {
+            Inner::Unfolded(s) => Ok(s.land().into()),
+            other => FlightState(other).illegal("land"),
         }
     }
 
-    /// Aborts a four-arms transition back to where it started.
-    pub fn abort(self) -> Result<Self, IllegalTransition<T>> {
-        match self {
-            FlightState::FoldingFourArms(t) => Ok(FlightState::Unfolded(t.abort())),
-            FlightState::UnfoldingFourArms(t) => Ok(FlightState::FourArms(t.abort())),
-            other => other.illegal("abort"),
+    /// Landed → unfolded, in the air.
+    pub fn take_off(self) -> Result<Self, IllegalTransition<'c, T, A>> {
+        match self.0 {
+            Inner::Landed(s) => Ok(s.take_off().into()),
+            other => FlightState(other).illegal("take_off"),
         }
     }
 
-    /// Advances a transition's clock (no effect on sustained states).
+    /// Landed → grasping the payload.
+    pub fn grasp(self) -> Result<Self, IllegalTransition<'c, T, A>> {
+        match self.0 {
+            Inner::Landed(s) => match s.grasp() {
+                Ok(g) => Ok(g.into()),
+                Err(s) => FlightState(Inner::Landed(s)).illegal("grasp"),
+            },
+            other => FlightState(other).illegal("grasp"),
+        }
+    }
+
+    /// Completes a configuration change (the arms settled).
+    pub fn complete(self) -> Result<Self, IllegalTransition<'c, T, A>> {
+        Ok(match self.0 {
+            Inner::FoldingTwoArms24(t) => t.complete().into(),
+            Inner::FoldingTwoArms13(t) => t.complete().into(),
+            Inner::UnfoldingTwoArms24(t) => t.complete().into(),
+            Inner::UnfoldingTwoArms13(t) => t.complete().into(),
+            Inner::UnfoldingTwoArms24Payload(t) => t.complete().into(),
+            Inner::FoldingFourArms(t) => t.complete().into(),
+            Inner::UnfoldingFourArms(t) => t.complete().into(),
+            other => return FlightState(other).illegal("complete"),
+        })
+    }
+
+    /// Advances a change's (or the grasp's) clock by `dt`, s; no effect on other states.
     pub fn advance(self, dt: T) -> Self {
-        match self {
-            FlightState::FoldingFourArms(t) => match t.advance(dt) {
-                Progress::Running(t) => FlightState::FoldingFourArms(t),
-                Progress::Done(s) => FlightState::FourArms(s),
-            },
-            FlightState::UnfoldingFourArms(t) => match t.advance(dt) {
-                Progress::Running(t) => FlightState::UnfoldingFourArms(t),
-                Progress::Done(s) => FlightState::Unfolded(s),
-            },
-            other => other,
+        fn step<'c, R, D, T: Real, A>(p: Progress<R, D>) -> FlightState<'c, T, A>
+        where
+            R: Into<FlightState<'c, T, A>>,
+            D: Into<FlightState<'c, T, A>>,
+        {
+            match p {
+                Progress::Running(r) => r.into(),
+                Progress::Done(d) => d.into(),
+            }
+        }
+        match self.0 {
+            Inner::FoldingTwoArms24(t) => step(t.advance(dt)),
+            Inner::FoldingTwoArms13(t) => step(t.advance(dt)),
+            Inner::UnfoldingTwoArms24(t) => step(t.advance(dt)),
+            Inner::UnfoldingTwoArms13(t) => step(t.advance(dt)),
+            Inner::UnfoldingTwoArms24Payload(t) => step(t.advance(dt)),
+            Inner::FoldingFourArms(t) => step(t.advance(dt)),
+            Inner::UnfoldingFourArms(t) => step(t.advance(dt)),
+            Inner::Grasping(g) => step(g.advance(dt)),
+            other => FlightState(other),
         }
     }
 
-    /// One control step: the cascade in hovering configurations, attitude toward a level
-    /// attitude at the setpoint's yaw with four arms folded, the constant command during a
-    /// four-arms transition.
+    /// One control step: the cascade in the hovering configurations and during two-arms
+    /// changes, attitude toward a level attitude at the setpoint's heading with four arms
+    /// folded, the constant command during a four-arms change, the grasping procedure's
+    /// command, motors off when landed.
     pub fn control(
         &mut self,
         state: &VehicleState<T>,
         setpoint: &PositionSetpoint<T>,
     ) -> ControlOutput<T> {
-        match self {
-            FlightState::Unfolded(s) => s.control(state, setpoint),
-            FlightState::TwoArms24(s) => s.control(state, setpoint),
-            FlightState::TwoArms13(s) => s.control(state, setpoint),
-            FlightState::TwoArms24Payload(s) => s.control(state, setpoint),
-            FlightState::FourArms(s) => {
-                let level = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), setpoint.yaw);
-                let collective = s.ctx.transitions.fold_four_thrust * c(4.0);
-                s.control_attitude(state, &level, collective)
-            }
-            FlightState::FoldingFourArms(t) => t.command(),
-            FlightState::UnfoldingFourArms(t) => t.command(),
+        match &mut self.0 {
+            Inner::Unfolded(s) => s.control(state, setpoint),
+            Inner::TwoArms24(s) => s.control(state, setpoint),
+            Inner::TwoArms13(s) => s.control(state, setpoint),
+            Inner::TwoArms24Payload(s) => s.control(state, setpoint),
+            Inner::FourArms(s) => s.control(state, setpoint),
+            Inner::FoldingTwoArms24(t) => t.control(state, setpoint),
+            Inner::FoldingTwoArms13(t) => t.control(state, setpoint),
+            Inner::UnfoldingTwoArms24(t) => t.control(state, setpoint),
+            Inner::UnfoldingTwoArms13(t) => t.control(state, setpoint),
+            Inner::UnfoldingTwoArms24Payload(t) => t.control(state, setpoint),
+            Inner::FoldingFourArms(t) => t.command(),
+            Inner::UnfoldingFourArms(t) => t.command(),
+            Inner::Landed(l) => l.command(),
+            Inner::Grasping(g) => g.command(),
         }
     }
 }
@@ -712,18 +1481,13 @@ mod tests {
             attitude: UnitQuaternion::identity(),
             angular_velocity_b: Vector3::zeros(),
         };
-        let sp = PositionSetpoint {
-            position_e: Vector3::zeros(),
-            velocity_e: Vector3::zeros(),
-            acceleration_e: Vector3::zeros(),
-            yaw: 0.0,
-        };
-        (s, sp)
+        (s, PositionSetpoint::hold(Vector3::zeros(), 0.0))
     }
 
     #[test]
     fn unfolded_hover_commands_a_quarter_of_the_weight_per_propeller() {
-        let mut s = Sustained::start(FlightContext::<f64>::experimental());
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let mut s = ctx.start();
         let (state, sp) = hover();
         let out = s.control(&state, &sp);
         for i in 0..4 {
@@ -734,14 +1498,18 @@ mod tests {
             );
             assert!(out.speeds[i] > 0.0);
         }
+        assert!(out.fault.is_none());
     }
 
     #[test]
-    fn the_paper_sequence_of_states_runs_and_transitions_command_constant_thrust() {
-        let s = Sustained::start(FlightContext::<f64>::experimental());
-        let two = s.fold_two_arms::<TwoArms24>(0.3, 0.0).unwrap();
+    fn the_paper_sequence_of_states_runs_and_four_arms_changes_command_constant_thrust() {
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let s = ctx.start();
+        let folding = s.fold_two_arms::<TwoArms24>(0.3, 0.0);
+        assert_eq!(folding.staying_arms(), ArmSet::from_flags([true, false, true, false]));
+        let two = folding.complete();
         assert!((two.yaw_offset() - 0.3).abs() < 1e-12);
-        let s = two.unfold_two_arms(0.0, 0.0);
+        let s = two.unfold_two_arms(0.0, 0.0).complete();
         let folding = s.begin_fold_four();
         assert_eq!(folding.command().thrusts, Vector4::repeat(-1.0));
         assert!(folding.command().allocation.is_none());
@@ -756,25 +1524,45 @@ mod tests {
         assert_eq!(four.configuration(), Configuration::FourArmsFolded);
         let unfolding = four.begin_unfold_four();
         assert_eq!(unfolding.command().thrusts, Vector4::repeat(1.0));
-        let back = unfolding.abort();
-        assert_eq!(back.configuration(), Configuration::FourArmsFolded);
+        assert_eq!(unfolding.complete().configuration(), Configuration::Unfolded);
+    }
+
+    #[test]
+    fn the_payload_is_grasped_on_the_ground_and_dropped_by_unfolding() {
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let landed = ctx.start().land();
+        assert_eq!(landed.command().thrusts, Vector4::zeros());
+        let grasping = landed.grasp().unwrap();
+        assert_eq!(grasping.command().thrusts, Vector4::new(0.0, -2.0, 0.0, -2.0));
+        let grasping = match grasping.advance(1.5) {
+            Progress::Running(g) => g,
+            Progress::Done(_) => panic!("two phases of 1 s"),
+        };
+        assert_eq!(grasping.command().thrusts, Vector4::new(1.0, -2.0, 1.0, -2.0));
+        let Progress::Done(holding) = grasping.advance(0.5) else {
+            panic!("done after 2 s")
+        };
+        assert_eq!(holding.configuration(), Configuration::TwoArmsFolded24Payload);
+        let dropped = holding.unfold_two_arms(0.0, 0.0).complete();
+        assert_eq!(dropped.configuration(), Configuration::Unfolded);
     }
 
     #[test]
     fn the_runtime_wrapper_refuses_illegal_transitions_and_keeps_the_state() {
-        let st = FlightState::start(FlightContext::<f64>::experimental());
-        let st = st
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let st = FlightState::start(&mut ctx)
             .fold_two_arms(Configuration::TwoArmsFolded13, 0.0, 0.0)
             .unwrap();
+        assert_eq!(st.kind(), StateKind::FoldingTwoArms13);
+        let st = st.complete().unwrap();
         let err = st.begin_fold_four().unwrap_err();
         assert_eq!(err.requested, "begin_fold_four");
-        assert_eq!(
-            err.state.configuration(),
-            Some(Configuration::TwoArmsFolded13)
-        );
+        assert_eq!(err.to_string(), "begin_fold_four is not a transition of two_arms_folded_13");
         let st = err
             .state
             .unfold_two_arms(0.0, 0.0)
+            .unwrap()
+            .complete()
             .unwrap()
             .begin_fold_four()
             .unwrap();
@@ -783,5 +1571,82 @@ mod tests {
             st.complete().unwrap().complete().is_err(),
             "a transition completes once"
         );
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let st = FlightState::start(&mut ctx);
+        let err = st
+            .fold_two_arms(Configuration::TwoArmsFolded24Payload, 0.0, 0.0)
+            .unwrap_err();
+        assert_eq!(err.state.kind(), StateKind::Unfolded, "no grasp in the air");
+    }
+
+    #[test]
+    fn resuming_classifies_the_hinge_angles_and_refuses_what_is_no_configuration() {
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let h = core::f64::consts::FRAC_PI_2;
+        assert_eq!(
+            ctx.resume([0.01, h, 0.0, h - 0.02], false).unwrap().kind(),
+            StateKind::TwoArms24
+        );
+        assert_eq!(
+            ctx.resume([0.0, h, 0.0, h], true).unwrap().kind(),
+            StateKind::TwoArms24Payload
+        );
+        assert_eq!(ctx.resume([h; 4], false).unwrap().kind(), StateKind::FourArms);
+        assert!(matches!(
+            ctx.resume([0.0, 0.7, 0.0, 0.0], false),
+            Err(ResumeError::ArmBetweenStops { arm: 1, .. })
+        ));
+        assert!(matches!(
+            ctx.resume([h, h, 0.0, 0.0], false),
+            Err(ResumeError::NotAConfiguration { .. })
+        ));
+        assert!(matches!(
+            ctx.resume([h, 0.0, h, 0.0], true),
+            Err(ResumeError::NotAConfiguration { .. })
+        ));
+        assert!(ctx.resume([f64::NAN, 0.0, 0.0, 0.0], false).is_err());
+    }
+
+    #[test]
+    fn a_non_finite_state_is_a_fault_with_the_safe_hover_command() {
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let mut s = ctx.start();
+        let (mut state, sp) = hover();
+        state.position_e.x = f64::NAN;
+        let out = s.control(&state, &sp);
+        assert_eq!(out.fault, Some(ControlFault::NonFiniteState));
+        assert!(out.allocation.is_none());
+        assert!((out.thrusts - Vector4::repeat(0.624 * 9.81 / 4.0)).amax() < 1e-12);
+        let (state, mut sp) = hover();
+        sp.yaw_rate = f64::INFINITY;
+        assert_eq!(s.control(&state, &sp).fault, Some(ControlFault::NonFiniteSetpoint));
+    }
+
+    #[test]
+    fn states_are_small_tokens_and_the_context_is_owned_once() {
+        // A reference, the yaw offset and a clock: transitions move a few words, never the
+        // allocators (tests/state_sizes.rs pins the f32 sizes on the target type).
+        assert!(core::mem::size_of::<Sustained<'static, f32, ActiveSetAllocator<f32>, Unfolded>>() <= 16);
+        assert!(core::mem::size_of::<FlightState<'static, f32, ActiveSetAllocator<f32>>>() <= 24);
+    }
+
+    #[test]
+    fn an_allocator_of_another_configuration_is_refused() {
+        let model = VehicleModel::<f64>::experimental();
+        let gains = Configuration::ALL.map(AttitudeGains::experimental);
+        let settings = ControllerSettings::for_vehicle(&model);
+        let e = FlightContext::new(model, gains, settings, |_, m| {
+            Ok(crate::allocation::HierarchicalAllocator::new(
+                AllocationProblem::new(m, Configuration::Unfolded, &AllocationSettings::default())?,
+            ))
+        })
+        .unwrap_err();
+        assert!(matches!(
+            e,
+            ContextError::Allocation(AllocationError::WrongConfiguration {
+                expected: Configuration::TwoArmsFolded24,
+                ..
+            })
+        ));
     }
 }

@@ -15,10 +15,11 @@
 //! [`VehicleParams::experimental`] is the paper's experimental vehicle, available without any
 //! file in the `no_std` core.
 
-use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use crate::configuration::Configuration;
 use crate::scalar::{c, to_f64, Real};
+use crate::validation::{finite, in_range, non_negative, positive};
 
 /// Propeller and powertrain parameters (`eq:thrustToTorque`, `sec:design`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -125,76 +126,7 @@ pub struct VehicleParams<T> {
     pub transition_times: TransitionTimes<T>,
 }
 
-/// What is wrong with a parameter.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Problem {
-    /// NaN or infinite.
-    NotFinite,
-    /// Must be strictly positive.
-    NotPositive,
-    /// Must be strictly negative.
-    NotNegative,
-    /// Must not be negative.
-    Negative,
-    /// Must lie in the open interval `(low, high)`.
-    OutOfRange {
-        /// Lower end (excluded).
-        low: f64,
-        /// Upper end (excluded).
-        high: f64,
-    },
-    /// A matrix that must be symmetric is not; `value` is the largest asymmetry `|J_ij − J_ji|`.
-    NotSymmetric,
-    /// A matrix that must be positive definite is not; `value` is its smallest eigenvalue.
-    NotPositiveDefinite,
-    /// Principal moments of inertia violate the triangle inequality `J_1 + J_2 ≥ J_3` (no rigid
-    /// body has them); `value` is the violation `J_3 − J_1 − J_2`.
-    NotPhysicalInertia,
-    /// A geometric quantity is degenerate (for example a zero-length arm); `value` says how.
-    Degenerate,
-}
-
-/// A parameter that fails validation: which field (by its vehicle-file path), which value, and
-/// what is wrong with it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ParameterError {
-    /// The field's path in the vehicle file, e.g. `"mass.arm_kg"`.
-    pub field: &'static str,
-    /// The offending value (or, for matrices, the number that shows the problem).
-    pub value: f64,
-    /// What is wrong.
-    pub problem: Problem,
-}
-
-impl core::fmt::Display for ParameterError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        let (field, v) = (self.field, self.value);
-        match self.problem {
-            Problem::NotFinite => write!(f, "{field} = {v}: must be a finite number"),
-            Problem::NotPositive => write!(f, "{field} = {v}: must be positive"),
-            Problem::NotNegative => write!(f, "{field} = {v}: must be negative"),
-            Problem::Negative => write!(f, "{field} = {v}: must not be negative"),
-            Problem::OutOfRange { low, high } => {
-                write!(f, "{field} = {v}: must lie strictly between {low} and {high}")
-            }
-            Problem::NotSymmetric => {
-                write!(f, "{field}: matrix is not symmetric (|J_ij - J_ji| = {v:e})")
-            }
-            Problem::NotPositiveDefinite => write!(
-                f,
-                "{field}: matrix is not positive definite (smallest eigenvalue {v:e})"
-            ),
-            Problem::NotPhysicalInertia => write!(
-                f,
-                "{field}: principal moments violate J1 + J2 >= J3 (excess {v:e}); no rigid body has this inertia"
-            ),
-            Problem::Degenerate => write!(f, "{field} = {v}: degenerate geometry"),
-        }
-    }
-}
-
-#[cfg(feature = "std")]
-impl std::error::Error for ParameterError {}
+pub use crate::validation::{ParameterError, Problem};
 
 /// Field paths, shared by validation and the vehicle file.
 pub mod field {
@@ -424,7 +356,11 @@ impl<T: Real> VehicleParams<T> {
         positive(field::KAPPA_REVERSE, p.kappa_reverse)?;
         finite(field::THRUST_MIN, p.thrust_min)?;
         if p.thrust_min >= T::zero() {
-            return Err(err(field::THRUST_MIN, p.thrust_min, Problem::NotNegative));
+            return Err(ParameterError::new(
+                field::THRUST_MIN,
+                p.thrust_min,
+                Problem::NotNegative,
+            ));
         }
         positive(field::THRUST_MAX, p.thrust_max)?;
         in_range(
@@ -439,7 +375,7 @@ impl<T: Real> VehicleParams<T> {
         let lever_x = lever.x;
         finite(field::PROPELLER_FROM_ARM_COM, lever_x)?;
         if lever_x.abs() <= c(1e-6) {
-            return Err(err(
+            return Err(ParameterError::new(
                 field::PROPELLER_FROM_ARM_COM,
                 lever_x,
                 Problem::Degenerate,
@@ -470,52 +406,48 @@ impl<T: Real> VehicleParams<T> {
     }
 }
 
-fn err<T: Real>(field: &'static str, value: T, problem: Problem) -> ParameterError {
-    ParameterError {
-        field,
-        value: to_f64(value),
-        problem,
-    }
-}
-
-fn finite<T: Real>(field: &'static str, x: T) -> Result<(), ParameterError> {
-    if to_f64(x).is_finite() {
-        Ok(())
-    } else {
-        Err(err(field, x, Problem::NotFinite))
-    }
-}
-
-fn positive<T: Real>(field: &'static str, x: T) -> Result<(), ParameterError> {
-    finite(field, x)?;
-    if x > T::zero() {
-        Ok(())
-    } else {
-        Err(err(field, x, Problem::NotPositive))
-    }
-}
-
-fn non_negative<T: Real>(field: &'static str, x: T) -> Result<(), ParameterError> {
-    finite(field, x)?;
-    if x >= T::zero() {
-        Ok(())
-    } else {
-        Err(err(field, x, Problem::Negative))
-    }
-}
-
-fn in_range<T: Real>(field: &'static str, x: T, low: f64, high: f64) -> Result<(), ParameterError> {
-    finite(field, x)?;
-    let v = to_f64(x);
-    if v > low && v < high {
-        Ok(())
-    } else {
-        Err(err(field, x, Problem::OutOfRange { low, high }))
-    }
-}
-
 fn finite_vector<T: Real>(field: &'static str, v: &Vector3<T>) -> Result<(), ParameterError> {
     v.iter().try_for_each(|x| finite(field, *x))
+}
+
+/// The eigenvalues of a symmetric 3×3 matrix in ascending order, in closed form (the
+/// trigonometric solution of the characteristic cubic; no iteration and no panic path, unlike
+/// a general eigensolver). Only the symmetric part of `j` is used.
+pub(crate) fn principal_moments<T: Real>(j: &Matrix3<T>) -> (T, T, T) {
+    let half = c::<T>(0.5);
+    let (a, b, cc) = (j[(0, 0)], j[(1, 1)], j[(2, 2)]);
+    let (d, e, f) = (
+        (j[(0, 1)] + j[(1, 0)]) * half,
+        (j[(0, 2)] + j[(2, 0)]) * half,
+        (j[(1, 2)] + j[(2, 1)]) * half,
+    );
+    let off = d * d + e * e + f * f;
+    let q = (a + b + cc) / c(3.0);
+    let p2 = (a - q) * (a - q) + (b - q) * (b - q) + (cc - q) * (cc - q) + off * c(2.0);
+    let p = (p2 / c(6.0)).sqrt();
+    let (mut lo, mut mid, mut hi) = if !(p > T::zero()) {
+        (a, b, cc)
+    } else {
+        // B = (J − q I) / p; det B / 2 = cos 3φ.
+        let (ba, bb, bc) = ((a - q) / p, (b - q) / p, (cc - q) / p);
+        let (bd, be, bf) = (d / p, e / p, f / p);
+        let det = ba * (bb * bc - bf * bf) - bd * (bd * bc - bf * be) + be * (bd * bf - bb * be);
+        let r = (det * half).max(-T::one()).min(T::one());
+        let phi = r.acos() / c(3.0);
+        let top = q + p * c::<T>(2.0) * phi.cos();
+        let bottom = q + p * c::<T>(2.0) * (phi + c(2.0 * core::f64::consts::FRAC_PI_3)).cos();
+        (bottom, q * c(3.0) - top - bottom, top)
+    };
+    if lo > mid {
+        core::mem::swap(&mut lo, &mut mid);
+    }
+    if mid > hi {
+        core::mem::swap(&mut mid, &mut hi);
+    }
+    if lo > mid {
+        core::mem::swap(&mut lo, &mut mid);
+    }
+    (lo, mid, hi)
 }
 
 /// A physical inertia tensor: finite, symmetric, positive definite, triangle inequality.
@@ -526,26 +458,19 @@ fn inertia<T: Real>(field: &'static str, j: &Matrix3<T>) -> Result<(), Parameter
         .iter()
         .fold(T::zero(), |m, x| m.max(x.abs()));
     if asym > scale * c(1e-9) {
-        return Err(err(field, asym, Problem::NotSymmetric));
+        return Err(ParameterError::new(field, asym, Problem::NotSymmetric));
     }
-    let eig = SymmetricEigen::new(*j).eigenvalues;
-    let (mut lo, mut mid, mut hi) = (eig[0], eig[1], eig[2]);
-    // Sort the three principal moments.
-    if lo > mid {
-        core::mem::swap(&mut lo, &mut mid);
-    }
-    if mid > hi {
-        core::mem::swap(&mut mid, &mut hi);
-    }
-    if lo > mid {
-        core::mem::swap(&mut lo, &mut mid);
-    }
+    let (lo, mid, hi) = principal_moments(j);
     if lo <= T::zero() {
-        return Err(err(field, lo, Problem::NotPositiveDefinite));
+        return Err(ParameterError::new(field, lo, Problem::NotPositiveDefinite));
     }
     let excess = hi - lo - mid;
     if excess > hi * c(1e-9) {
-        return Err(err(field, excess, Problem::NotPhysicalInertia));
+        return Err(ParameterError::new(
+            field,
+            excess,
+            Problem::NotPhysicalInertia,
+        ));
     }
     Ok(())
 }
@@ -607,6 +532,19 @@ mod tests {
         let e = p.validate().unwrap_err();
         assert_eq!(e.problem, Problem::NotPhysicalInertia);
         assert!((e.value - 1e-5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn principal_moments_of_a_rotated_diagonal_inertia_are_its_diagonal() {
+        let r = nalgebra::Rotation3::from_euler_angles(0.3, -0.7, 1.1).into_inner();
+        let d = Matrix3::from_diagonal(&Vector3::new(2.0e-3, 5.0e-3, 3.0e-3));
+        let (lo, mid, hi) = principal_moments(&(r * d * r.transpose()));
+        assert!((lo - 2.0e-3).abs() < 1e-15 && (mid - 3.0e-3).abs() < 1e-15);
+        assert!((hi - 5.0e-3).abs() < 1e-15);
+        // A diagonal matrix (p = 0 branch for equal entries) and an indefinite one.
+        assert_eq!(principal_moments(&Matrix3::<f64>::identity()), (1.0, 1.0, 1.0));
+        let (lo, _, _) = principal_moments(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0));
+        assert!((lo + 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -2,8 +2,14 @@
 //!
 //! The QP of [`qp`](super::qp) is passed in thrust space — `P = Mᵀ S² M + λ I`,
 //! `q = −Mᵀ S² v − λ u_ref`, the twelve rows `a_k u ≥ b_k` as `−a_k u + s = −b_k`, `s ≥ 0` —
-//! independently of the coordinates the active-set solver uses. The solver is set up once and
-//! only `q` is updated per request.
+//! independently of the coordinates the active-set solver uses. The solver is set up once;
+//! per request `q` is updated, and `b` when the call's folding offsets change (a released
+//! arm's row gets `b = −10³ N m`, which no thrusts in the box can reach).
+//!
+//! Outcomes: `Solved`/`AlmostSolved` → [`Termination::Optimal`] (polished);
+//! primal infeasibility (the call's `c + δ` cannot be met) → the margin LP's thrusts,
+//! [`Termination::MarginsUnreachable`]; anything else → the hierarchical clamp's thrusts,
+//! [`Termination::SolverFailed`].
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -12,19 +18,29 @@ use clarabel::solver::{
 };
 use nalgebra::{DMatrix, DVector, Vector4};
 
-use super::outcome::Allocation;
-use super::problem::{is_finite_request, AllocationError, AllocationProblem};
+use super::hierarchical::HierarchicalAllocator;
+use super::holding_margin::HoldingMargin;
+use super::outcome::{Allocation, Termination};
+use super::problem::{
+    is_finite_request, AllocationError, AllocationProblem, CallBounds, FoldingOffsets,
+};
 use super::qp::{QpObjective, QpSettings};
 use super::Allocator;
+
+/// Right-hand side of a released folding row (N m): below anything `G u` reaches in the box.
+const RELEASED_ROW: f64 = -1e3;
 
 /// Clarabel on the allocation QP.
 pub struct ClarabelAllocator {
     problem: AllocationProblem<f64>,
     objective: QpObjective<f64>,
     solver: DefaultSolver<f64>,
+    fallback: HierarchicalAllocator<f64>,
+    margin: HoldingMargin<f64>,
     multipliers: [f64; 12],
     last_status: Option<SolverStatus>,
     q_buffer: Vec<f64>,
+    b_buffer: Vec<f64>,
 }
 
 impl std::fmt::Debug for ClarabelAllocator {
@@ -73,23 +89,36 @@ impl ClarabelAllocator {
             .map(|k| (0..4).map(|j| -problem.rows[k][j]).collect())
             .collect();
         let a = CscMatrix::from(&a_dense);
-        let b: Vec<f64> = problem.rhs.iter().map(|x| -x).collect();
+        let call = problem.call_bounds(&FoldingOffsets::none());
+        let b = Self::rhs(&call);
         let q = vec![0.0; 4];
         let cones = [NonnegativeConeT(12)];
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings()).map_err(|_| {
-            AllocationError::SettingOutOfRange {
-                field: "clarabel",
-                value: f64::NAN,
-            }
-        })?;
+        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
+            .map_err(|_| AllocationError::SolverSetup)?;
         Ok(ClarabelAllocator {
+            fallback: HierarchicalAllocator::new(problem),
+            margin: HoldingMargin::new(&problem),
             problem,
             objective,
             solver,
             multipliers: [0.0; 12],
             last_status: None,
             q_buffer: vec![0.0; 4],
+            b_buffer: b,
         })
+    }
+
+    /// Clarabel's `b` of one call: `−b_k`, released rows at [`RELEASED_ROW`].
+    fn rhs(call: &CallBounds<f64>) -> Vec<f64> {
+        (0..12)
+            .map(|k| {
+                if call.enabled.contains(k) {
+                    -call.rhs[k]
+                } else {
+                    -RELEASED_ROW
+                }
+            })
+            .collect()
     }
 
     /// Solution polishing (as in OSQP): take the constraints whose dual exceeds their slack as
@@ -100,17 +129,22 @@ impl ClarabelAllocator {
     fn polish(
         &mut self,
         request: &Vector4<f64>,
+        call: &CallBounds<f64>,
         u: &Vector4<f64>,
         z: &[f64],
     ) -> Option<Vector4<f64>> {
         let p = &self.problem;
-        let slacks = p.slacks(u);
-        let active: Vec<usize> = (0..12).filter(|k| z[*k] > slacks[*k].max(0.0)).collect();
+        let slacks = p.call_slacks(u, call);
+        let active: Vec<usize> = call
+            .enabled
+            .iter()
+            .filter(|k| z[*k] > slacks[*k].max(0.0))
+            .collect();
         let n = 4 + active.len();
         let mut kkt = DMatrix::<f64>::zeros(n, n);
         let mut rhs = DVector::<f64>::zeros(n);
         let h = &self.objective.hessian;
-        let q = self.objective.linear_term_in_thrusts(request);
+        let q = self.objective.linear_term(request);
         for i in 0..4 {
             for j in 0..4 {
                 kkt[(i, j)] = h[(i, j)];
@@ -122,12 +156,12 @@ impl ClarabelAllocator {
                 kkt[(4 + r, j)] = p.rows[*k][j];
                 kkt[(j, 4 + r)] = -p.rows[*k][j];
             }
-            rhs[4 + r] = p.rhs[*k];
+            rhs[4 + r] = call.rhs[*k];
         }
         let x = kkt.lu().solve(&rhs)?;
         let polished = Vector4::new(x[0], x[1], x[2], x[3]);
         let tol = 1e-12 * (1.0 + polished.amax());
-        let feasible = p.slacks(&polished).iter().all(|s| *s >= -tol);
+        let feasible = p.is_feasible_for(&polished, call, tol);
         let dual_ok = (0..active.len()).all(|r| x[4 + r] >= -1e-12);
         if !(feasible && dual_ok && x.iter().all(|v| v.is_finite())) {
             return None;
@@ -139,7 +173,8 @@ impl ClarabelAllocator {
         Some(polished)
     }
 
-    /// Multipliers of the last allocation (Clarabel's dual `z`), in constraint order.
+    /// Multipliers of the last allocation (Clarabel's dual `z`, polished), in constraint
+    /// order.
     pub fn multipliers(&self) -> &[f64; 12] {
         &self.multipliers
     }
@@ -160,40 +195,61 @@ impl Allocator<f64> for ClarabelAllocator {
         &self.problem
     }
 
-    fn allocate(&mut self, request: &Vector4<f64>) -> Allocation<f64> {
-        if !is_finite_request(request) {
+    fn allocate_with(
+        &mut self,
+        request: &Vector4<f64>,
+        offsets: &FoldingOffsets<f64>,
+    ) -> Allocation<f64> {
+        self.multipliers = [0.0; 12];
+        if !is_finite_request(request) || !offsets.is_finite() {
             self.last_status = None;
             return self.problem.non_finite();
         }
-        let q = self.objective.linear_term_in_thrusts(request);
+        let v = self.problem.within_reach(request);
+        let call = self.problem.call_bounds(offsets);
+        let b = Self::rhs(&call);
+        let mut ok = true;
+        if b != self.b_buffer {
+            self.b_buffer = b;
+            ok &= self.solver.update_b(&self.b_buffer).is_ok();
+        }
+        let q = self.objective.linear_term(&v);
         self.q_buffer.copy_from_slice(q.as_slice());
-        let ok = self.solver.update_q(&self.q_buffer).is_ok();
+        ok &= self.solver.update_q(&self.q_buffer).is_ok();
         if ok {
             self.solver.solve();
         }
         let sol = &self.solver.solution;
         self.last_status = Some(sol.status);
-        let solved = ok
-            && matches!(
-                sol.status,
-                SolverStatus::Solved | SolverStatus::AlmostSolved
-            );
+        let iterations = u16::try_from(sol.iterations).unwrap_or(u16::MAX);
         let raw = Vector4::new(sol.x[0], sol.x[1], sol.x[2], sol.x[3]);
-        if !solved || !raw.iter().all(|x| x.is_finite()) {
-            let iterations = sol.iterations as u16;
-            let mut out = self
-                .problem
-                .finish(request, self.problem.safe_thrusts, iterations);
-            out.iteration_limit = true;
-            return out;
+        let finite = raw.iter().all(|x| x.is_finite());
+        match sol.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved if ok && finite => {
+                for k in 0..12 {
+                    self.multipliers[k] = sol.z[k];
+                }
+                let z: Vec<f64> = sol.z.clone();
+                let u = self.polish(&v, &call, &raw, &z).unwrap_or(raw);
+                self.problem
+                    .finish(request, u, &call, iterations, Termination::Optimal)
+            }
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible if ok => {
+                let (u, _) = self.margin.maximise(&self.problem, &call);
+                self.problem.finish(
+                    request,
+                    u,
+                    &call,
+                    iterations,
+                    Termination::MarginsUnreachable,
+                )
+            }
+            _ => {
+                let mut out = self.fallback.allocate_with(request, offsets);
+                out.termination = Termination::SolverFailed;
+                out.iterations = iterations;
+                out
+            }
         }
-        for k in 0..12 {
-            self.multipliers[k] = sol.z[k];
-        }
-        let iterations = sol.iterations as u16;
-        let z: Vec<f64> = sol.z.clone();
-        let raw = self.polish(request, &raw, &z).unwrap_or(raw);
-        let u = self.problem.bounds.clamp(&raw);
-        self.problem.finish(request, u, iterations)
     }
 }

@@ -19,19 +19,26 @@
 //!    polygon that always contains `ρ = 0` (the problem's zero-torque point); take the largest
 //!    `ρ` and the `f_Σ` closest to `r_f` there; finally give back as much yaw as fits (1-D).
 //!
-//! Every step is closed form (a fixed number of half-plane clips and 1-D reductions), and the
-//! output satisfies every thrust and folding bound for every finite request. Compared with
+//! With per-call offsets `c` ([`FoldingOffsets`]) the same steps run on the shifted rows
+//! `G u ⪰ c + δ`; only when not even the zero-torque line meets them (step 3's polygon is
+//! empty, which `c = 0` rules out) does the clamp fall back on the margin LP
+//! ([`HoldingMargin`]): its point pulled toward the request as far as it stays feasible, or,
+//! when no thrusts meet the bounds, the largest common holding margin.
+//!
+//! Every step is closed form (a fixed number of half-plane clips and 1-D reductions; the
+//! margin LP has a fixed iteration limit), and the output satisfies every thrust and folding
+//! bound for every finite request whose bounds can be met. Compared with
 //! the paper's sequence it never gives up more yaw or thrust than needed: where the paper
 //! zeroes `τ_z` before moving `f_Σ`, this keeps the largest `τ_z` that the moved `f_Σ` allows.
 
 use nalgebra::Vector4;
 
-use super::outcome::Allocation;
-use super::polygon::Polygon;
-use super::problem::{is_finite_request, AllocationProblem};
+use super::holding_margin::HoldingMargin;
+use super::outcome::{Allocation, Termination};
+use super::polygon::{clip_all, Polygon};
+use super::problem::{is_finite_request, AllocationProblem, CallBounds, FoldingOffsets};
 use super::Allocator;
 use crate::scalar::{c, Real};
-use crate::thrust_bounds::feasible_interval;
 
 /// The generalised hierarchical clamp; closed form, no iteration, no heap.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,10 +46,11 @@ pub struct HierarchicalAllocator<T> {
     problem: AllocationProblem<T>,
     /// Half-width of the box bounding the first coordinate, from the thrust box.
     span: T,
-    /// `R_k`: the largest `|w_k|` any thrusts in the box produce, per coordinate.
-    reach: Vector4<T>,
-    /// First coordinate of the problem's safe thrusts (the zero-torque fallback).
-    safe_first: T,
+    /// The margin LP for calls whose folding bounds the zero-torque line cannot meet.
+    margin: HoldingMargin<T>,
+    /// How often rounding left the polygon's answer outside a bound and the final 1-D pull
+    /// toward a feasible point changed it.
+    repairs: u64,
 }
 
 /// Which step decided the output (for tests and diagnostics).
@@ -56,134 +64,159 @@ pub enum ClampStep {
     YawThenThrust,
     /// Roll and pitch had to be reduced.
     RollPitch,
+    /// Not even zero torque meets the call's folding bounds (large offsets `c`): the thrusts
+    /// of the margin LP, pulled toward the request as far as they stay feasible (or, when no
+    /// thrusts meet the bounds, the largest common holding margin).
+    HoldingMargin,
 }
 
 impl<T: Real> HierarchicalAllocator<T> {
     /// The clamp for `problem`.
     pub fn new(problem: AllocationProblem<T>) -> Self {
-        // |w_0| ≤ Σ_j |(B⁻¹)_{0j}| max(|lo_j|, |hi_j|): bound the first coordinate over the box.
-        let inv = problem
-            .basis
-            .try_inverse()
-            .unwrap_or_else(nalgebra::Matrix4::zeros);
-        let thrust_reach = problem.bounds.lower.abs().sup(&problem.bounds.upper.abs());
-        let reach = Vector4::from_fn(|k, _| {
-            (0..4).fold(T::zero(), |s, j| s + inv[(k, j)].abs() * thrust_reach[j])
-        });
-        let span = reach[0] + T::one();
-        let safe_first = (inv * problem.safe_thrusts)[0];
         HierarchicalAllocator {
+            span: problem.reach[0] + T::one(),
+            margin: HoldingMargin::new(&problem),
             problem,
-            span,
-            reach,
-            safe_first,
+            repairs: 0,
         }
     }
 
+    /// How many outputs the final rounding repair changed so far (0 in `f64` in every test;
+    /// `f32` rounding can need it).
+    pub fn repairs(&self) -> u64 {
+        self.repairs
+    }
+
+    /// The allocation and the step that produced it, without offsets.
+    pub fn allocate_with_step(&mut self, request: &Vector4<T>) -> (Allocation<T>, ClampStep) {
+        self.allocate_step(request, &FoldingOffsets::none())
+    }
+
     /// The allocation and the step that produced it.
-    pub fn allocate_with_step(&self, request: &Vector4<T>) -> (Allocation<T>, ClampStep) {
-        let p = &self.problem;
-        if !is_finite_request(request) {
+    pub fn allocate_step(
+        &mut self,
+        request: &Vector4<T>,
+        offsets: &FoldingOffsets<T>,
+    ) -> (Allocation<T>, ClampStep) {
+        let p = self.problem;
+        if !is_finite_request(request) || !offsets.is_finite() {
             return (p.non_finite(), ClampStep::NonFiniteRequest);
         }
-        let r = self.within_reach(request);
+        let call = p.call_bounds(offsets);
+        let r = p.within_reach(request);
         let direct = p.basis * r;
-        if p.is_feasible(&direct, p.tolerance(&direct)) {
-            return (self.finish(request, &direct), ClampStep::Exact);
+        if p.is_feasible_for(&direct, &call, repair_tolerance(&direct)) {
+            return (self.finish(request, &direct, &call), ClampStep::Exact);
         }
         let tol = T::default_epsilon() * c(16.0);
         // Step 2: polygon in (f, y), w = (f, r_x, r_y, y r_z).
         let base = Vector4::new(T::zero(), r[1], r[2], T::zero());
         let yaw = Vector4::new(T::zero(), T::zero(), T::zero(), r[3]);
-        let q = self.polygon(&base, &Vector4::x(), &yaw, tol);
+        let mut q = Polygon::empty();
+        let mut scratch = Polygon::empty();
+        self.polygon(&mut q, &mut scratch, &call, &base, &yaw, tol);
         if !q.is_empty() {
             let (lo, hi) = q.x_range();
             let f = r[0].max(lo).min(hi);
             let y = q.max_y_at(f).max(T::zero()).min(T::one());
             let w = Vector4::new(f, r[1], r[2], y * r[3]);
             return (
-                self.finish(request, &(p.basis * w)),
+                self.finish(request, &(p.basis * w), &call),
                 ClampStep::YawThenThrust,
             );
         }
         // Step 3: polygon in (f, ρ), w = (f, ρ r_x, ρ r_y, 0).
         let roll_pitch = Vector4::new(T::zero(), r[1], r[2], T::zero());
-        let q = self.polygon(&Vector4::zeros(), &Vector4::x(), &roll_pitch, tol);
-        let (rho, f) = if q.is_empty() {
-            // Unreachable: the zero-torque safe point lies in this polygon. Stay safe anyway.
-            (T::zero(), self.safe_first)
-        } else {
-            let (rho, lo, hi) = q.top(tol);
-            (rho.max(T::zero()).min(T::one()), r[0].max(lo).min(hi))
-        };
+        self.polygon(&mut q, &mut scratch, &call, &Vector4::zeros(), &roll_pitch, tol);
+        if q.is_empty() {
+            // With c = 0 the zero-torque safe point lies in this polygon; only offsets can
+            // empty it.
+            let (u, _) = self.margin.maximise(&p, &call);
+            let mut out = if p.is_feasible_for(&u, &call, p.tolerance(&u)) {
+                let t = p
+                    .segment_interval(&call, &u, &(direct - u))
+                    .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
+                self.finish(request, &(u + (direct - u) * t), &call)
+            } else {
+                p.finish(request, u, &call, 0, Termination::MarginsUnreachable)
+            };
+            if out.termination == Termination::ClosedForm && !out.folding_violated.is_empty() {
+                out.termination = Termination::MarginsUnreachable;
+            }
+            return (out, ClampStep::HoldingMargin);
+        }
+        let (rho, lo, hi) = q.top(tol);
+        let (rho, f) = (rho.max(T::zero()).min(T::one()), r[0].max(lo).min(hi));
         let w = Vector4::new(f, rho * r[1], rho * r[2], T::zero());
         let u0 = p.basis * w;
         let dir = p.basis * yaw;
-        let y = feasible_interval(&p.bounds, Some(&p.folding), p.folding_margin, &u0, &dir)
+        let y = p
+            .segment_interval(&call, &u0, &dir)
             .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
-        (self.finish(request, &(u0 + dir * y)), ClampStep::RollPitch)
+        (
+            self.finish(request, &(u0 + dir * y), &call),
+            ClampStep::RollPitch,
+        )
     }
 
-    /// The request with each axis limited to what any thrusts can produce: `f_Σ` and `τ_z`
-    /// clamped, `(τ_x, τ_y)` scaled together (keeping their direction). No output changes —
-    /// the reductions below would cut further anyway — but huge requests stay well scaled.
-    fn within_reach(&self, request: &Vector4<T>) -> Vector4<T> {
-        let mut r = *request;
-        let lim = |x: T, reach: T| x.max(-reach).min(reach);
-        r[0] = lim(r[0], self.reach[0]);
-        r[3] = lim(r[3], self.reach[3]);
-        let mut k = T::one();
-        for i in 1..3 {
-            if r[i].abs() > self.reach[i] {
-                k = k.min(self.reach[i] / r[i].abs());
-            }
-        }
-        r[1] *= k;
-        r[2] *= k;
-        r
-    }
-
-    /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`.
-    fn polygon(&self, base: &Vector4<T>, dx: &Vector4<T>, dy: &Vector4<T>, tol: T) -> Polygon<T> {
+    /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`, into
+    /// `poly` (`scratch` is the second buffer of the clipping).
+    fn polygon(
+        &self,
+        poly: &mut Polygon<T>,
+        scratch: &mut Polygon<T>,
+        call: &CallBounds<T>,
+        base: &Vector4<T>,
+        dy: &Vector4<T>,
+        tol: T,
+    ) {
         let p = &self.problem;
-        let mut poly = Polygon::rectangle(-self.span, self.span, T::zero(), T::one());
-        for k in 0..12 {
+        let span = self.span;
+        poly.set_rectangle(-span, span, T::zero(), T::one());
+        let planes = call.enabled.iter().map(|k| {
             let row = p.rows_in_coordinates[k];
-            let a = (row * dx)[0];
+            // dx is the first coordinate axis.
+            let a = row[0];
             let b = (row * dy)[0];
-            let c0 = (row * base)[0] - p.rhs[k];
-            let scale = T::one() + a.abs() * self.span + b.abs() + c0.abs();
-            poly = poly.clip(a, b, c0, tol * scale);
-            if poly.is_empty() {
-                break;
-            }
-        }
-        poly
+            let c0 = (row * base)[0] - call.rhs[k];
+            let scale = T::one() + a.abs() * span + b.abs() + c0.abs();
+            (a, b, c0, tol * scale)
+        });
+        clip_all(poly, scratch, planes);
     }
 
-    fn finish(&self, request: &Vector4<T>, u: &Vector4<T>) -> Allocation<T> {
+    fn finish(&mut self, request: &Vector4<T>, u: &Vector4<T>, call: &CallBounds<T>) -> Allocation<T> {
         let p = &self.problem;
         // Rounding (in f32 mostly) can leave the chosen point slightly outside a bound. Pull
-        // it toward the safe point, which is feasible, just far enough: a 1-D reduction whose
-        // accuracy does not depend on the polygon's.
-        let u = p.bounds.clamp(u);
-        let tol = T::default_epsilon() * c(16.0) * (T::one() + u.amax());
-        let u = if p.is_feasible(&u, tol) {
-            u
+        // it toward a feasible point just far enough: a 1-D reduction whose accuracy does not
+        // depend on the polygon's.
+        let raw = *u;
+        let clamped = p.bounds.clamp(u);
+        let tol = repair_tolerance(&clamped);
+        let repaired = if p.is_feasible_for(&clamped, call, tol) {
+            clamped
         } else {
-            let d = u - p.safe_thrusts;
-            let t = feasible_interval(
-                &p.bounds,
-                Some(&p.folding),
-                p.folding_margin,
-                &p.safe_thrusts,
-                &d,
-            )
-            .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
-            p.bounds.clamp(&(p.safe_thrusts + d * t))
+            self.repairs += 1;
+            let start = if p.is_feasible_for(&p.safe_thrusts, call, tol) {
+                p.safe_thrusts
+            } else {
+                self.margin.maximise(p, call).0
+            };
+            let d = clamped - start;
+            let t = p
+                .segment_interval(call, &start, &d)
+                .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
+            start + d * t
         };
-        p.finish(request, u, 0)
+        let mut out = p.finish(request, repaired, call, 0, Termination::ClosedForm);
+        out.raw_thrusts = raw;
+        out
     }
+}
+
+/// The violation the clamp accepts before it repairs: `16 ε (1 + ‖u‖∞)`.
+fn repair_tolerance<T: Real>(u: &Vector4<T>) -> T {
+    T::default_epsilon() * c(16.0) * (T::one() + u.amax())
 }
 
 impl<T: Real> Allocator<T> for HierarchicalAllocator<T> {
@@ -191,8 +224,8 @@ impl<T: Real> Allocator<T> for HierarchicalAllocator<T> {
         &self.problem
     }
 
-    fn allocate(&mut self, request: &Vector4<T>) -> Allocation<T> {
-        self.allocate_with_step(request).0
+    fn allocate_with(&mut self, request: &Vector4<T>, offsets: &FoldingOffsets<T>) -> Allocation<T> {
+        self.allocate_step(request, offsets).0
     }
 }
 
@@ -211,7 +244,7 @@ mod tests {
 
     #[test]
     fn hover_is_exact() {
-        let a = clamp(Configuration::Unfolded);
+        let mut a = clamp(Configuration::Unfolded);
         let (out, step) = a.allocate_with_step(&Vector4::new(0.624 * 9.81, 0.0, 0.0, 0.0));
         assert_eq!(step, ClampStep::Exact);
         assert_eq!(out.status, Status::Exact);
@@ -220,7 +253,7 @@ mod tests {
     #[test]
     fn excess_yaw_at_hover_is_cut_to_the_hinged_authority() {
         // sec:vehicleAgility: at hover the folding bounds allow |τ_z| ≤ 0.0675 N m.
-        let a = clamp(Configuration::Unfolded);
+        let mut a = clamp(Configuration::Unfolded);
         let (out, step) = a.allocate_with_step(&Vector4::new(0.624 * 9.81, 0.0, 0.0, 0.1));
         assert_eq!(step, ClampStep::YawThenThrust);
         assert!((out.achieved[0] - 0.624 * 9.81).abs() < 1e-9, "thrust kept");

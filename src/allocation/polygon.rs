@@ -1,27 +1,42 @@
-//! A fixed-capacity convex polygon in a plane, clipped by half-planes (Sutherland–Hodgman).
-//! Used by the hierarchical clamp for its exact 2-D reductions; no heap.
+//! A fixed-capacity convex polygon in a plane, clipped by half-planes (Sutherland–Hodgman),
+//! no heap. The hierarchical clamp clips between two buffers it owns (no polygon is copied),
+//! and the host's feasible-set analysis uses the same clipper for `fig:feasInputs`.
 
 use crate::scalar::Real;
 
-/// Capacity: a box (4) plus one vertex per clipping half-plane (at most 14 are used).
-const CAPACITY: usize = 20;
+/// Capacity: a box (4) plus one vertex per clipping half-plane (at most 16 are used).
+pub const CAPACITY: usize = 20;
 
 /// A convex polygon with at most [`CAPACITY`] vertices.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Polygon<T> {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Polygon<T> {
     pts: [[T; 2]; CAPACITY],
     len: usize,
 }
 
 impl<T: Real> Polygon<T> {
+    /// The empty polygon.
+    pub fn empty() -> Self {
+        Polygon {
+            pts: [[T::zero(); 2]; CAPACITY],
+            len: 0,
+        }
+    }
+
+    /// Makes this polygon the box `[x0, x1] × [y0, y1]` (counter-clockwise).
+    pub fn set_rectangle(&mut self, x0: T, x1: T, y0: T, y1: T) {
+        self.pts[0] = [x0, y0];
+        self.pts[1] = [x1, y0];
+        self.pts[2] = [x1, y1];
+        self.pts[3] = [x0, y1];
+        self.len = 4;
+    }
+
     /// The box `[x0, x1] × [y0, y1]`.
     pub fn rectangle(x0: T, x1: T, y0: T, y1: T) -> Self {
-        let mut pts = [[T::zero(); 2]; CAPACITY];
-        pts[0] = [x0, y0];
-        pts[1] = [x1, y0];
-        pts[2] = [x1, y1];
-        pts[3] = [x0, y1];
-        Polygon { pts, len: 4 }
+        let mut p = Self::empty();
+        p.set_rectangle(x0, x1, y0, y1);
+        p
     }
 
     /// Whether no vertex is left.
@@ -31,19 +46,17 @@ impl<T: Real> Polygon<T> {
 
     /// The vertices.
     pub fn vertices(&self) -> &[[T; 2]] {
-        &self.pts[..self.len]
+        &self.pts[..self.len.min(CAPACITY)]
     }
 
-    /// Keeps the part with `a x + b y + c ≥ −tol`.
-    pub fn clip(&self, a: T, b: T, c: T, tol: T) -> Self {
-        let mut out = Polygon {
-            pts: [[T::zero(); 2]; CAPACITY],
-            len: 0,
-        };
+    /// Writes into `out` the part of this polygon with `a x + b y + c ≥ −tol`.
+    pub fn clip_into(&self, out: &mut Polygon<T>, a: T, b: T, c: T, tol: T) {
+        out.len = 0;
+        let n = self.len.min(CAPACITY);
         let side = |p: &[T; 2]| a * p[0] + b * p[1] + c + tol;
-        for k in 0..self.len {
+        for k in 0..n {
             let cur = self.pts[k];
-            let next = self.pts[(k + 1) % self.len];
+            let next = self.pts[if k + 1 == n { 0 } else { k + 1 }];
             let (sc, sn) = (side(&cur), side(&next));
             if sc >= T::zero() && out.len < CAPACITY {
                 out.pts[out.len] = cur;
@@ -60,25 +73,25 @@ impl<T: Real> Polygon<T> {
                 out.len += 1;
             }
         }
-        out
     }
 
-    /// `[min x, max x]` over the polygon.
+    /// `[min x, max x]` over the polygon (`(0, 0)` when empty).
     pub fn x_range(&self) -> (T, T) {
+        let first = self.vertices().first().map_or(T::zero(), |p| p[0]);
         self.vertices()
             .iter()
-            .fold((self.pts[0][0], self.pts[0][0]), |(lo, hi), p| {
-                (lo.min(p[0]), hi.max(p[0]))
-            })
+            .fold((first, first), |(lo, hi), p| (lo.min(p[0]), hi.max(p[0])))
     }
 
-    /// Largest `y` of the polygon on the vertical line at `x` (which must cross it).
+    /// Largest `y` of the polygon on the vertical line at `x` (which must cross it; else the
+    /// `y` of the vertex nearest in `x`).
     pub fn max_y_at(&self, x: T) -> T {
+        let n = self.len.min(CAPACITY);
         let mut best: Option<T> = None;
         let mut take = |y: T| best = Some(best.map_or(y, |b: T| b.max(y)));
-        for k in 0..self.len {
+        for k in 0..n {
             let p = self.pts[k];
-            let q = self.pts[(k + 1) % self.len];
+            let q = self.pts[if k + 1 == n { 0 } else { k + 1 }];
             if p[0] == x {
                 take(p[1]);
             }
@@ -87,7 +100,6 @@ impl<T: Real> Polygon<T> {
                 take(p[1] + t * (q[1] - p[1]));
             }
         }
-        // The line touches only a vertex within rounding: take the nearest vertex.
         best.unwrap_or_else(|| {
             let mut nearest = self.pts[0];
             for p in self.vertices() {
@@ -101,23 +113,63 @@ impl<T: Real> Polygon<T> {
 
     /// Largest `y`, and the `x` range of the vertices within `tol` of it.
     pub fn top(&self, tol: T) -> (T, T, T) {
-        let ymax = self
-            .vertices()
-            .iter()
-            .fold(self.pts[0][1], |m, p| m.max(p[1]));
-        let mut lo = None::<T>;
-        let mut hi = None::<T>;
+        let first = self.vertices().first().copied().unwrap_or([T::zero(); 2]);
+        let ymax = self.vertices().iter().fold(first[1], |m, p| m.max(p[1]));
+        let (mut lo, mut hi) = (first[0], first[0]);
+        let mut any = false;
         for p in self.vertices() {
             if p[1] >= ymax - tol {
-                lo = Some(lo.map_or(p[0], |l: T| l.min(p[0])));
-                hi = Some(hi.map_or(p[0], |h: T| h.max(p[0])));
+                if !any {
+                    lo = p[0];
+                    hi = p[0];
+                    any = true;
+                }
+                lo = lo.min(p[0]);
+                hi = hi.max(p[0]);
             }
         }
-        (
-            ymax,
-            lo.unwrap_or(self.pts[0][0]),
-            hi.unwrap_or(self.pts[0][0]),
-        )
+        (ymax, lo, hi)
+    }
+
+    /// Whether `point` lies inside (within `tol` of every edge), for a counter-clockwise
+    /// polygon.
+    pub fn contains(&self, point: [T; 2], tol: T) -> bool {
+        let n = self.len.min(CAPACITY);
+        if n == 0 {
+            return false;
+        }
+        (0..n).all(|k| {
+            let a = self.pts[k];
+            let b = self.pts[if k + 1 == n { 0 } else { k + 1 }];
+            let cross = (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]);
+            let len = ((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1])).sqrt();
+            cross >= -tol * len
+        })
+    }
+}
+
+/// Clips `poly` by every half-plane `a x + b y + c ≥ −tol` of `planes` in turn, ping-ponging
+/// between `poly` and `scratch`; the result is left in `poly`. Stops early when empty.
+pub fn clip_all<T: Real>(
+    poly: &mut Polygon<T>,
+    scratch: &mut Polygon<T>,
+    planes: impl Iterator<Item = (T, T, T, T)>,
+) {
+    let mut in_scratch = false;
+    for (a, b, c, tol) in planes {
+        if in_scratch {
+            scratch.clip_into(poly, a, b, c, tol);
+        } else {
+            poly.clip_into(scratch, a, b, c, tol);
+        }
+        in_scratch = !in_scratch;
+        let current = if in_scratch { &*scratch } else { &*poly };
+        if current.is_empty() {
+            break;
+        }
+    }
+    if in_scratch {
+        core::mem::swap(poly, scratch);
     }
 }
 
@@ -127,17 +179,41 @@ mod tests {
 
     #[test]
     fn a_clipped_unit_square_keeps_its_upper_left_triangle() {
-        let p = Polygon::<f64>::rectangle(0.0, 1.0, 0.0, 1.0).clip(-1.0, 1.0, 0.0, 0.0);
+        let mut p = Polygon::<f64>::rectangle(0.0, 1.0, 0.0, 1.0);
+        let mut s = Polygon::empty();
+        clip_all(&mut p, &mut s, [(-1.0, 1.0, 0.0, 0.0)].into_iter());
         assert_eq!(p.vertices().len(), 3);
         assert_eq!(p.x_range(), (0.0, 1.0));
         assert!((p.max_y_at(0.25) - 1.0).abs() < 1e-15);
         let (ymax, lo, hi) = p.top(1e-12);
         assert_eq!((ymax, lo, hi), (1.0, 0.0, 1.0));
+        assert!(p.contains([0.2, 0.8], 0.0) && !p.contains([0.8, 0.2], 1e-12));
     }
 
     #[test]
     fn clipping_everything_away_leaves_nothing() {
-        let p = Polygon::<f64>::rectangle(0.0, 1.0, 0.0, 1.0).clip(1.0, 0.0, -2.0, 0.0);
+        let mut p = Polygon::<f64>::rectangle(0.0, 1.0, 0.0, 1.0);
+        let mut s = Polygon::empty();
+        clip_all(
+            &mut p,
+            &mut s,
+            [(1.0, 0.0, -2.0, 0.0), (0.0, 1.0, 0.0, 0.0)].into_iter(),
+        );
         assert!(p.is_empty());
+    }
+
+    #[test]
+    fn two_clips_end_in_the_first_buffer() {
+        let mut p = Polygon::<f64>::rectangle(-1.0, 1.0, -1.0, 1.0);
+        let mut s = Polygon::empty();
+        clip_all(
+            &mut p,
+            &mut s,
+            [(1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0)].into_iter(),
+        );
+        // The quarter [0, 1]².
+        assert_eq!(p.x_range(), (0.0, 1.0));
+        assert_eq!(p.top(1e-12).0, 1.0);
+        assert_eq!(p.vertices().len(), 4);
     }
 }

@@ -2,9 +2,22 @@
 //! per-propeller bounds, and the coordinates the allocators share.
 //!
 //! Constraints (twelve rows `a_k · u ≥ b_k`): lower thrust bounds `u_i ≥ u_lo,i` (rows 0..4),
-//! upper thrust bounds `−u_i ≥ −u_hi,i` (rows 4..8), folding bounds `G_i u ≥ δ` (rows 8..12).
+//! upper thrust bounds `−u_i ≥ −u_hi,i` (rows 4..8), folding bounds `G_i u ≥ c_i + δ`
+//! (rows 8..12).
 //! Per-propeller bounds come from [`ThrustBounds::for_configuration`]: forward propellers
 //! `[idle, f_max]`, reversed ones `[f_min, −idle]`, so no propeller crosses zero in flight.
+//!
+//! **Per-call offsets.** The folding rows can be shifted per call, `G_i u ≥ c_i + δ`
+//! ([`FoldingOffsets`]): `c` is the holding torque an arm needs beyond the paper's `G u`
+//! (the exact locked-arm bound's `c(ω)`, [`crate::folding_bounds`]), and a row can be
+//! released for an arm that is meant to move (a two-arms transition). The default, `c = 0`
+//! with every arm held, is the paper's bound.
+//!
+//! **Reach.** Every allocator first limits the request to what any thrusts in the box can
+//! produce ([`AllocationProblem::within_reach`]): `f_Σ` and `τ_z` clamped, `(τ_x, τ_y)`
+//! scaled together, keeping their direction. Requests within reach are unchanged; absurd ones
+//! (up to `±MAX`) become well scaled, so no arithmetic overflows, and every allocator answers
+//! them as the hierarchical clamp does.
 //!
 //! **Coordinates.** Every allocator writes the thrusts as `u = B w`. Where `M` is invertible
 //! `B = M⁻¹` and `w` is the wrench `(f_Σ, τ)` itself, so the constraints become the paper's
@@ -21,8 +34,9 @@ use crate::configuration::Configuration;
 use crate::model::VehicleModel;
 use crate::scalar::{c, to_f64, Real};
 use crate::thrust_bounds::{feasible_interval, ThrustBounds};
+use crate::validation::{finite, non_negative, ParameterError};
 
-use super::outcome::{Allocation, AxisSet, ConstraintSet, Status};
+use super::outcome::{Allocation, ArmSet, AxisSet, ConstraintSet, Status, Termination};
 
 /// Settings shared by every allocator of a configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,7 +44,7 @@ pub struct AllocationSettings<T> {
     /// Idle margin: forward propellers stay at or above it, reversed ones at or below its
     /// negative, N (≥ 0; default 0).
     pub idle_margin: T,
-    /// `δ`: every hinge must hold at least this torque, `G u ⪰ δ 1`, N m (≥ 0; default 0).
+    /// `δ`: every hinge must hold at least this torque, `G u ⪰ c + δ 1`, N m (≥ 0; default 0).
     pub folding_margin: T,
 }
 
@@ -46,66 +60,135 @@ impl<T: Real> Default for AllocationSettings<T> {
 /// Misuse of the allocation API (never raised by a request, only by set-up).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AllocationError {
-    /// A setting is NaN or infinite.
-    NonFiniteSetting {
-        /// The setting's name.
-        field: &'static str,
-        /// Its value.
-        value: f64,
-    },
-    /// A setting that must be non-negative (or positive) is not.
-    SettingOutOfRange {
-        /// The setting's name.
-        field: &'static str,
-        /// Its value.
-        value: f64,
-    },
+    /// A setting is out of range (which setting, which value, what is wrong).
+    Setting(ParameterError),
     /// The vehicle model has no such configuration (the payload configuration of a vehicle
     /// without payload).
     MissingConfiguration(Configuration),
     /// The torque rows of the mixer have no one-dimensional null space although `M` is
     /// singular (the configuration cannot be allocated).
     DegenerateMixer(Configuration),
-    /// The bounds admit no thrusts at all (lower above upper).
-    EmptyBounds,
+    /// The bounds admit no thrust for this propeller (0-based): lower above upper.
+    EmptyBounds {
+        /// The propeller.
+        propeller: usize,
+    },
+    /// The QP's Hessian `Mᵀ S² M + λ I` is not numerically positive definite in this scalar
+    /// type (`λ` too small for the weights), or a constraint row vanishes in its metric.
+    SingularObjective,
+    /// An allocator was given for another configuration than the one it was meant for.
+    WrongConfiguration {
+        /// The configuration expected.
+        expected: Configuration,
+        /// The allocator's configuration.
+        found: Configuration,
+    },
+    /// An external solver refused to set the problem up (Clarabel's set-up error), or the
+    /// method is not available in this build or scalar type.
+    SolverSetup,
+    /// The vehicle model (for example its `f32` version) could not be derived.
+    Model(crate::model::ModelError),
 }
 
 impl core::fmt::Display for AllocationError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            AllocationError::NonFiniteSetting { field, value } => {
-                write!(f, "{field} = {value}: must be finite")
-            }
-            AllocationError::SettingOutOfRange { field, value } => {
-                write!(f, "{field} = {value}: out of range")
-            }
+            AllocationError::Setting(e) => write!(f, "{e}"),
             AllocationError::MissingConfiguration(c) => {
                 write!(f, "the vehicle has no configuration {c}")
             }
             AllocationError::DegenerateMixer(c) => {
                 write!(f, "configuration {c}: mixer has no usable null space")
             }
-            AllocationError::EmptyBounds => write!(f, "thrust bounds are empty"),
+            AllocationError::EmptyBounds { propeller } => write!(
+                f,
+                "thrust bounds of propeller {} are empty (lower above upper)",
+                propeller + 1
+            ),
+            AllocationError::SingularObjective => write!(
+                f,
+                "the QP Hessian M^T S^2 M + lambda I is not positive definite in this precision \
+                 (raise qp.regularization)"
+            ),
+            AllocationError::WrongConfiguration { expected, found } => {
+                write!(f, "an allocator of {found} was given for {expected}")
+            }
+            AllocationError::SolverSetup => {
+                write!(f, "the solver could not be set up for this problem")
+            }
+            AllocationError::Model(e) => write!(f, "{e}"),
         }
     }
 }
 
-#[cfg(feature = "std")]
-impl std::error::Error for AllocationError {}
+impl core::error::Error for AllocationError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            AllocationError::Setting(e) => Some(e),
+            AllocationError::Model(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
-/// Checks a finite, non-negative setting.
-pub(crate) fn non_negative_setting<T: Real>(
-    field: &'static str,
-    value: T,
-) -> Result<(), AllocationError> {
-    let v = to_f64(value);
-    if !v.is_finite() {
-        return Err(AllocationError::NonFiniteSetting { field, value: v });
+impl From<crate::model::ModelError> for AllocationError {
+    fn from(e: crate::model::ModelError) -> Self {
+        AllocationError::Model(e)
     }
-    if v < 0.0 {
-        return Err(AllocationError::SettingOutOfRange { field, value: v });
+}
+
+impl From<ParameterError> for AllocationError {
+    fn from(e: ParameterError) -> Self {
+        AllocationError::Setting(e)
     }
-    Ok(())
+}
+
+/// Per-call offsets of the folding bounds: every held arm `i` must satisfy
+/// `G_i u ≥ c_i + δ`; arms outside [`FoldingOffsets::held`] have no folding bound this call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FoldingOffsets<T> {
+    /// `c`: holding torque each arm needs beyond `G u`, N m (0: the paper's bound).
+    pub offsets: Vector4<T>,
+    /// The arms whose folding bound applies (all of them outside a transition).
+    pub held: ArmSet,
+}
+
+impl<T: Real> FoldingOffsets<T> {
+    /// The paper's bound: `c = 0`, every arm held.
+    pub fn none() -> Self {
+        FoldingOffsets {
+            offsets: Vector4::zeros(),
+            held: ArmSet::ALL,
+        }
+    }
+
+    /// Offsets `c` on every arm.
+    pub fn new(offsets: Vector4<T>) -> Self {
+        FoldingOffsets {
+            offsets,
+            held: ArmSet::ALL,
+        }
+    }
+
+    /// Whether every offset is finite.
+    pub fn is_finite(&self) -> bool {
+        is_finite_request(&self.offsets)
+    }
+}
+
+impl<T: Real> Default for FoldingOffsets<T> {
+    fn default() -> Self {
+        Self::none()
+    }
+}
+
+/// The right-hand sides of one call: `b_k` with the offsets applied, and which rows apply.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CallBounds<T> {
+    /// `b_k`: box rows as built, folding rows `c_i + δ`.
+    pub rhs: [T; 12],
+    /// The rows that apply (every box row; the held arms' folding rows).
+    pub enabled: ConstraintSet,
 }
 
 /// One configuration's allocation data: `M`, `G`, the thrust box, the shared coordinates and a
@@ -118,10 +201,15 @@ pub struct AllocationProblem<T> {
     pub mixer: Matrix4<T>,
     /// `B`: thrusts from coordinates, `u = B w`.
     pub basis: Matrix4<T>,
+    /// `B⁻¹`: coordinates from thrusts.
+    pub basis_inverse: Matrix4<T>,
     /// `M B`: the wrench produced by coordinates (the identity where `M` is invertible).
     pub mixer_basis: Matrix4<T>,
     /// `G` (4×4), thrust-space folding bounds.
     pub folding: Matrix4<T>,
+    /// The arms that have a folding bound at all (all four; none for the conventional
+    /// quadcopter of [`AllocationProblem::without_folding_bounds`]).
+    pub folding_arms: ArmSet,
     /// Per-propeller bounds in effect.
     pub bounds: ThrustBounds<T>,
     /// `δ` in effect, N m.
@@ -130,13 +218,15 @@ pub struct AllocationProblem<T> {
     pub margin_relaxed: bool,
     /// Whether `f_Σ` is commanded (false with four arms folded).
     pub thrust_commanded: bool,
-    /// A feasible zero-torque output, returned for a non-finite request.
+    /// A feasible zero-torque output (for `c = 0`), returned for a non-finite request.
     pub safe_thrusts: Vector4<T>,
+    /// `R_k`: the largest `|w_k|` any thrusts in the box produce, per coordinate.
+    pub reach: Vector4<T>,
     /// `a_k` in thrust space.
     pub rows: [RowVector4<T>; 12],
     /// `a_k B`, the same rows in coordinates.
     pub rows_in_coordinates: [RowVector4<T>; 12],
-    /// `b_k`.
+    /// `b_k` without offsets (folding rows: `δ`).
     pub rhs: [T; 12],
 }
 
@@ -147,8 +237,8 @@ impl<T: Real> AllocationProblem<T> {
         configuration: Configuration,
         settings: &AllocationSettings<T>,
     ) -> Result<Self, AllocationError> {
-        non_negative_setting("idle_margin", settings.idle_margin)?;
-        non_negative_setting("folding_margin", settings.folding_margin)?;
+        non_negative("allocation.idle_margin", settings.idle_margin)?;
+        non_negative("allocation.folding_margin", settings.folding_margin)?;
         let prop = &model.params.propeller;
         let bounds = ThrustBounds::for_configuration(configuration, prop, settings.idle_margin);
         let relaxed = ThrustBounds::for_configuration(configuration, prop, T::zero());
@@ -170,11 +260,14 @@ impl<T: Real> AllocationProblem<T> {
         fallback_bounds: ThrustBounds<T>,
         folding_margin: T,
     ) -> Result<Self, AllocationError> {
-        non_negative_setting("folding_margin", folding_margin)?;
+        non_negative("allocation.folding_margin", folding_margin)?;
         for b in [&bounds, &fallback_bounds] {
             for i in 0..4 {
-                non_negative_setting("thrust_bounds", b.upper[i] - b.lower[i])
-                    .map_err(|_| AllocationError::EmptyBounds)?;
+                finite("thrust_bounds.lower", b.lower[i])?;
+                finite("thrust_bounds.upper", b.upper[i])?;
+                if !(b.upper[i] >= b.lower[i]) {
+                    return Err(AllocationError::EmptyBounds { propeller: i });
+                }
             }
         }
         let cfg = model
@@ -194,6 +287,9 @@ impl<T: Real> AllocationProblem<T> {
                 (b, snap_structural_zeros(mixer * b), false)
             }
         };
+        let basis_inverse = basis
+            .try_inverse()
+            .ok_or(AllocationError::DegenerateMixer(configuration))?;
         let weight = model.params.gravity * cfg.geometry.total_mass;
         let safe_target = if thrust_commanded {
             weight
@@ -206,13 +302,16 @@ impl<T: Real> AllocationProblem<T> {
             configuration,
             mixer,
             basis,
+            basis_inverse,
             mixer_basis,
             folding,
+            folding_arms: ArmSet::ALL,
             bounds,
             folding_margin,
             margin_relaxed: false,
             thrust_commanded,
             safe_thrusts: Vector4::zeros(),
+            reach: Vector4::zeros(),
             rows: [RowVector4::zeros(); 12],
             rows_in_coordinates: [RowVector4::zeros(); 12],
             rhs: [T::zero(); 12],
@@ -236,15 +335,13 @@ impl<T: Real> AllocationProblem<T> {
     }
 
     /// The conventional quadcopter's problem (the paper's baseline in `sec:figEight`): the same
-    /// mixer and thrust box, no folding bounds. `G` becomes zero and the folding rows the
-    /// vacuous `0 · u ≥ −1`, so no allocator enforces them or reports them active.
+    /// mixer and thrust box, no folding bounds. `G` becomes zero and no arm has a folding row,
+    /// so no allocator enforces them or reports them active.
     pub fn without_folding_bounds(mut self) -> Self {
         self.folding = Matrix4::zeros();
         self.folding_margin = T::zero();
+        self.folding_arms = ArmSet::NONE;
         self.build_rows();
-        for k in 8..12 {
-            self.rhs[k] = -T::one();
-        }
         self
     }
 
@@ -261,11 +358,93 @@ impl<T: Real> AllocationProblem<T> {
         for k in 0..12 {
             self.rows_in_coordinates[k] = self.rows[k] * self.basis;
         }
+        // |w_k| ≤ Σ_j |(B⁻¹)_{kj}| max(|lo_j|, |hi_j|) over the box.
+        let thrust_reach = self.bounds.lower.abs().sup(&self.bounds.upper.abs());
+        let inv = &self.basis_inverse;
+        self.reach = Vector4::from_fn(|k, _| {
+            (0..4).fold(T::zero(), |s, j| s + inv[(k, j)].abs() * thrust_reach[j])
+        });
     }
 
-    /// Slack `a_k · u − b_k` of every constraint (negative: violated).
+    /// The right-hand sides and enabled rows of one call with `offsets`.
+    pub fn call_bounds(&self, offsets: &FoldingOffsets<T>) -> CallBounds<T> {
+        let mut rhs = self.rhs;
+        let mut enabled = ConstraintSet::EMPTY;
+        for k in 0..8 {
+            enabled = enabled.with(k);
+        }
+        let held = ArmSet::from_flags(core::array::from_fn(|i| {
+            offsets.held.contains(i) && self.folding_arms.contains(i)
+        }));
+        for i in held.iter() {
+            rhs[8 + i] = self.folding_margin + offsets.offsets[i];
+            enabled = enabled.with(8 + i);
+        }
+        CallBounds { rhs, enabled }
+    }
+
+    /// The request limited to what any thrusts in the box can produce, per coordinate:
+    /// `w_0` (`f_Σ`, or the collective with four arms folded) and `w_3` (`τ_z`) clamped to
+    /// `±R_k`, `(τ_x, τ_y)` scaled together so that both are within reach (keeping their
+    /// direction). A request within reach is returned unchanged; the bounds would cut any
+    /// larger request further anyway, but this keeps every later computation well scaled.
+    /// Not finite in, not finite out.
+    pub fn within_reach(&self, request: &Vector4<T>) -> Vector4<T> {
+        let mut r = *request;
+        let lim = |x: T, reach: T| x.max(-reach).min(reach);
+        r[0] = lim(r[0], self.reach[0]);
+        r[3] = lim(r[3], self.reach[3]);
+        let mut k = T::one();
+        for i in 1..3 {
+            if r[i].abs() > self.reach[i] {
+                k = k.min(self.reach[i] / r[i].abs());
+            }
+        }
+        r[1] *= k;
+        r[2] *= k;
+        r
+    }
+
+    /// Slack `a_k · u − b_k` of every constraint without offsets (negative: violated).
     pub fn slacks(&self, u: &Vector4<T>) -> [T; 12] {
         core::array::from_fn(|k| (self.rows[k] * u)[0] - self.rhs[k])
+    }
+
+    /// Slacks of one call's rows (disabled rows: `+∞`, never violated).
+    pub fn call_slacks(&self, u: &Vector4<T>, call: &CallBounds<T>) -> [T; 12] {
+        core::array::from_fn(|k| {
+            if call.enabled.contains(k) {
+                (self.rows[k] * u)[0] - call.rhs[k]
+            } else {
+                c(f64::INFINITY)
+            }
+        })
+    }
+
+    /// The interval `[t_lo, t_hi]` of `t` for which `u₀ + t w` meets every row of `call`
+    /// (`None`: empty). Each row `a·u ≥ b` gives `(a·w) t ≥ b − a·u₀`: an upper limit on `t`
+    /// where `a·w < 0`, a lower one where `a·w > 0`; where `a·w = 0` the row holds for every
+    /// `t` or for none.
+    pub fn segment_interval(
+        &self,
+        call: &CallBounds<T>,
+        u0: &Vector4<T>,
+        w: &Vector4<T>,
+    ) -> Option<(T, T)> {
+        let mut lo: T = c(f64::NEG_INFINITY);
+        let mut hi: T = c(f64::INFINITY);
+        for k in call.enabled.iter() {
+            let slope = (self.rows[k] * w)[0];
+            let excess = (self.rows[k] * u0)[0] - call.rhs[k];
+            if slope > T::zero() {
+                lo = lo.max(-excess / slope);
+            } else if slope < T::zero() {
+                hi = hi.min(-excess / slope);
+            } else if excess < T::zero() {
+                return None;
+            }
+        }
+        (lo <= hi).then_some((lo, hi))
     }
 
     /// Tolerance for "active" and for feasibility checks: `10³ ε (1 + ‖u‖∞)`.
@@ -273,39 +452,62 @@ impl<T: Real> AllocationProblem<T> {
         T::default_epsilon() * c(1e3) * (T::one() + u.amax())
     }
 
-    /// Whether `u` satisfies every constraint within `tol`.
+    /// Whether `u` satisfies every constraint (without offsets) within `tol`.
     pub fn is_feasible(&self, u: &Vector4<T>, tol: T) -> bool {
         self.slacks(u).iter().all(|s| *s >= -tol)
     }
 
-    /// Builds the [`Allocation`] for thrusts `u` answering `request`.
-    pub fn finish(&self, request: &Vector4<T>, u: Vector4<T>, iterations: u16) -> Allocation<T> {
+    /// Whether `u` satisfies every row of one call within `tol`.
+    pub fn is_feasible_for(&self, u: &Vector4<T>, call: &CallBounds<T>, tol: T) -> bool {
+        self.call_slacks(u, call).iter().all(|s| *s >= -tol)
+    }
+
+    /// Builds the [`Allocation`] for the method's output `raw` answering `request` under
+    /// `call`: the thrusts are `raw` projected onto the box (a no-op unless rounding put it
+    /// outside), and everything else is measured on them.
+    pub fn finish(
+        &self,
+        request: &Vector4<T>,
+        raw: Vector4<T>,
+        call: &CallBounds<T>,
+        iterations: u16,
+        termination: Termination,
+    ) -> Allocation<T> {
+        let u = self.bounds.clamp(&raw);
         let achieved = self.mixer * u;
         let mut shortfall = request - achieved;
         if !self.thrust_commanded {
             shortfall[0] = T::zero();
         }
         let exact_tol = T::default_epsilon().sqrt() * c(10.0);
-        let mut axes = AxisSet::default();
+        let mut axes = AxisSet::EMPTY;
         for k in 0..4 {
-            if shortfall[k].abs() > exact_tol * (T::one() + request[k].abs()) {
+            if !(shortfall[k].abs() <= exact_tol * (T::one() + request[k].abs())) {
                 axes = axes.with(k);
             }
         }
         let tol = self.tolerance(&u);
-        let slacks = self.slacks(&u);
-        let mut active = ConstraintSet::default();
-        let mut folding_violated = 0u8;
+        let slacks = self.call_slacks(&u, call);
+        let mut active = ConstraintSet::EMPTY;
+        let mut folding_violated = ArmSet::NONE;
+        let mut worst = c::<T>(f64::INFINITY);
         for (k, s) in slacks.iter().enumerate() {
+            if !call.enabled.contains(k) {
+                continue;
+            }
             if s.abs() <= tol {
                 active = active.with(k);
             }
-            if k >= 8 && *s < -tol {
-                folding_violated |= 1 << (k - 8);
+            if k >= 8 {
+                worst = worst.min(*s);
+                if *s < -tol {
+                    folding_violated = folding_violated.with(k - 8);
+                }
             }
         }
         Allocation {
             thrusts: u,
+            raw_thrusts: raw,
             achieved,
             shortfall,
             status: if axes.is_empty() {
@@ -313,18 +515,21 @@ impl<T: Real> AllocationProblem<T> {
             } else {
                 Status::Reduced { axes }
             },
+            termination,
             iterations,
             active,
-            clipped: 0,
+            clipped: ArmSet::NONE,
             folding_violated,
-            iteration_limit: false,
+            holding_shortfall: (-worst).max(T::zero()),
             margin_relaxed: self.margin_relaxed,
         }
     }
 
-    /// The answer to a non-finite request: the safe thrusts.
+    /// The answer to a non-finite request (or non-finite offsets): the safe thrusts.
     pub fn non_finite(&self) -> Allocation<T> {
-        let mut a = self.finish(&(self.mixer * self.safe_thrusts), self.safe_thrusts, 0);
+        let call = self.call_bounds(&FoldingOffsets::none());
+        let request = self.mixer * self.safe_thrusts;
+        let mut a = self.finish(&request, self.safe_thrusts, &call, 0, Termination::NotRun);
         a.status = Status::NonFiniteRequest;
         a.shortfall = Vector4::zeros();
         a
@@ -436,7 +641,7 @@ mod tests {
     }
 
     #[test]
-    fn negative_margins_are_misuse() {
+    fn negative_margins_are_misuse_naming_the_setting() {
         let settings = AllocationSettings {
             idle_margin: -1.0,
             folding_margin: 0.0,
@@ -445,13 +650,47 @@ mod tests {
             &VehicleModel::<f64>::experimental(),
             Configuration::Unfolded,
             &settings,
-        );
-        assert!(matches!(
-            e,
-            Err(AllocationError::SettingOutOfRange {
-                field: "idle_margin",
-                ..
-            })
-        ));
+        )
+        .unwrap_err();
+        let AllocationError::Setting(p) = e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(p.field, "allocation.idle_margin");
+        assert_eq!(p.value, -1.0);
+        assert!(core::error::Error::source(&e).is_some());
+    }
+
+    #[test]
+    fn the_reach_of_the_unfolded_yaw_is_four_propellers_at_full_thrust_times_kappa() {
+        // Unfolded, B⁻¹ = M: R_3 = Σ_j |M_3j| f_max = 4 κ⁺ f_max (eq:unfoldedMmixer).
+        let p = problem(Configuration::Unfolded);
+        assert!((p.reach[3] - 4.0 * 0.0172 * 7.8).abs() < 1e-12, "{}", p.reach);
+        assert!((p.reach[0] - 4.0 * 7.8).abs() < 1e-12);
+        // Beyond reach: clamped, roll and pitch scaled together.
+        let r = p.within_reach(&Vector4::new(1e300, 3.0 * p.reach[1], -1.5 * p.reach[1], -1e9));
+        assert_eq!(r[0], p.reach[0]);
+        assert_eq!(r[3], -p.reach[3]);
+        assert!((r[1] / r[2] + 2.0).abs() < 1e-12 && r[1].abs() <= p.reach[1] * (1.0 + 1e-15));
+        let inside = Vector4::new(6.0, 0.1, -0.1, 0.01);
+        assert_eq!(p.within_reach(&inside), inside);
+    }
+
+    #[test]
+    fn offsets_shift_the_held_arms_rows_and_release_the_others() {
+        let p = problem(Configuration::Unfolded);
+        let call = p.call_bounds(&FoldingOffsets {
+            offsets: Vector4::new(0.001, 0.002, 0.003, 0.004),
+            held: ArmSet::from_flags([true, false, true, false]),
+        });
+        assert_eq!(call.rhs[8], 0.001);
+        assert_eq!(call.rhs[10], 0.003);
+        assert!(!call.enabled.contains(9) && !call.enabled.contains(11));
+        assert_eq!(call.enabled.len(), 10);
+        let conventional = p.without_folding_bounds();
+        assert!(conventional
+            .call_bounds(&FoldingOffsets::none())
+            .enabled
+            .folding()
+            .is_empty());
     }
 }

@@ -6,8 +6,8 @@
 
 use nalgebra::Vector4;
 
-use super::outcome::Allocation;
-use super::problem::{is_finite_request, AllocationProblem};
+use super::outcome::{Allocation, ArmSet, Termination};
+use super::problem::{is_finite_request, AllocationProblem, FoldingOffsets};
 use super::Allocator;
 use crate::scalar::Real;
 
@@ -29,21 +29,15 @@ impl<T: Real> Allocator<T> for PseudoinverseAllocator<T> {
         &self.problem
     }
 
-    fn allocate(&mut self, request: &Vector4<T>) -> Allocation<T> {
+    fn allocate_with(&mut self, request: &Vector4<T>, offsets: &FoldingOffsets<T>) -> Allocation<T> {
         let p = &self.problem;
-        if !is_finite_request(request) {
+        if !is_finite_request(request) || !offsets.is_finite() {
             return p.non_finite();
         }
-        let raw = p.basis * request;
-        let u = p.bounds.clamp(&raw);
-        let mut clipped = 0u8;
-        for i in 0..4 {
-            if u[i] != raw[i] {
-                clipped |= 1 << i;
-            }
-        }
-        let mut out = p.finish(request, u, 0);
-        out.clipped = clipped;
+        let raw = p.basis * p.within_reach(request);
+        let call = p.call_bounds(offsets);
+        let mut out = p.finish(request, raw, &call, 0, Termination::ClosedForm);
+        out.clipped = ArmSet::from_flags(core::array::from_fn(|i| out.thrusts[i] != raw[i]));
         out
     }
 }

@@ -24,15 +24,17 @@
 //! zero-torque thrusts can meet is relaxed to 0 when the [`AllocationProblem`] is built, and
 //! every allocation then reports [`Allocation::margin_relaxed`](super::Allocation).
 //!
-//! The solvers work in the problem's coordinates `u = B w`, where the objective is
-//! `½ wᵀ H_w w + q_wᵀ w` with `H_w = (MB)ᵀ S² (MB) + λ BᵀB` and
-//! `q_w = −(MB)ᵀ S² v − λ Bᵀ u_ref`; the constraints are `a_k B w ≥ b_k`. Where `M` is
-//! invertible `MB = I` and `H_w = S² + λ BᵀB` is well conditioned in `f32` as in `f64`.
+//! `v` is the request limited to the reach of the thrust box
+//! ([`AllocationProblem::within_reach`]), and the folding rows take the per-call offsets,
+//! `G u ⪰ c + δ` ([`super::FoldingOffsets`]). With offsets `c ≻ 0` the point `u = 0` is no
+//! longer feasible and the rows can be contradictory; the allocators then return the thrusts
+//! that maximise the smallest holding margin ([`super::Termination::MarginsUnreachable`]).
 
 use nalgebra::{Matrix4, Vector4};
 
-use super::problem::{non_negative_setting, AllocationError, AllocationProblem};
+use super::problem::{AllocationError, AllocationProblem, CallBounds};
 use crate::scalar::{c, Real};
+use crate::validation::{at_most, non_negative, positive, ParameterError, Problem};
 
 /// Settings of the allocation QP.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,9 +46,8 @@ pub struct QpSettings<T> {
     pub regularization: T,
     /// `u_ref`: thrusts the regularisation pulls toward, N (default 0: minimum norm).
     pub reference: Vector4<T>,
-    /// Hard limit on active-set iterations (each one equality-constrained solve; default 40,
-    /// 2.5 times the worst case of 16 observed in the 10⁵-requests-per-configuration
-    /// differential run).
+    /// Hard limit on active-set iterations (each one solve with the working set's factors;
+    /// default 40, see [`super::active_set`] for the counts observed).
     pub max_iterations: u16,
 }
 
@@ -78,51 +79,46 @@ impl<T: Real> QpSettings<T> {
     /// Checks the settings: finite non-negative weights (the torque weights positive),
     /// `λ > 0`, finite reference, at least one iteration.
     pub fn validate(&self) -> Result<(), AllocationError> {
-        const NAMES: [&str; 4] = ["weights.s_f", "weights.s_x", "weights.s_y", "weights.s_z"];
+        const NAMES: [&str; 4] = [
+            "qp.weights.s_f",
+            "qp.weights.s_x",
+            "qp.weights.s_y",
+            "qp.weights.s_z",
+        ];
         for k in 0..4 {
-            non_negative_setting(NAMES[k], self.weights[k])?;
-            if k > 0 && self.weights[k] <= T::zero() {
-                return Err(AllocationError::SettingOutOfRange {
-                    field: NAMES[k],
-                    value: crate::scalar::to_f64(self.weights[k]),
-                });
+            if k == 0 {
+                non_negative(NAMES[k], self.weights[k])?;
+            } else {
+                positive(NAMES[k], self.weights[k])?;
             }
+            at_most(NAMES[k], self.weights[k], 1e6)?;
         }
-        non_negative_setting("regularization", self.regularization)?;
-        if self.regularization <= T::zero() {
-            return Err(AllocationError::SettingOutOfRange {
-                field: "regularization",
-                value: 0.0,
-            });
-        }
+        positive("qp.regularization", self.regularization)?;
+        at_most("qp.regularization", self.regularization, 1e6)?;
         for k in 0..4 {
-            non_negative_setting("reference", self.reference[k].abs())?;
+            at_most("qp.reference", self.reference[k], 1e6)?;
         }
         if self.max_iterations == 0 {
-            return Err(AllocationError::SettingOutOfRange {
-                field: "max_iterations",
-                value: 0.0,
-            });
+            return Err(AllocationError::Setting(ParameterError::new(
+                "qp.max_iterations",
+                0.0f64,
+                Problem::NotPositive,
+            )));
         }
         Ok(())
     }
 }
 
-/// The QP's objective for one problem, in thrust space and in the problem's coordinates.
+/// The QP's objective for one problem, in thrust space:
+/// `½ uᵀ H u + q(v)ᵀ u` (the constant `½ ‖S v‖² + ½ λ ‖u_ref‖²` dropped).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QpObjective<T> {
-    /// `H_u = Mᵀ S² M + λ I`.
+    /// `H = Mᵀ S² M + λ I`.
     pub hessian: Matrix4<T>,
-    /// `H_w = (MB)ᵀ S² (MB) + λ BᵀB`.
-    pub hessian_in_coordinates: Matrix4<T>,
-    /// `(MB)ᵀ S²` (maps the request into `q_w`).
+    /// `Mᵀ S²` (maps the request into `q`).
     pub request_map: Matrix4<T>,
-    /// `−λ Bᵀ u_ref` (constant part of `q_w`).
-    pub reference_term: Vector4<T>,
-    /// `Mᵀ S²`.
-    request_map_u: Matrix4<T>,
     /// `λ u_ref`.
-    reference_term_u: Vector4<T>,
+    pub reference_term: Vector4<T>,
 }
 
 impl<T: Real> QpObjective<T> {
@@ -130,49 +126,41 @@ impl<T: Real> QpObjective<T> {
     pub fn new(problem: &AllocationProblem<T>, settings: &QpSettings<T>) -> Self {
         let s2 = Matrix4::from_diagonal(&settings.weights.component_mul(&settings.weights));
         let lam = settings.regularization;
-        let mb = problem.mixer_basis;
-        let b = problem.basis;
         let m = problem.mixer;
         QpObjective {
             hessian: m.transpose() * s2 * m + Matrix4::identity() * lam,
-            hessian_in_coordinates: mb.transpose() * s2 * mb + b.transpose() * b * lam,
-            request_map: mb.transpose() * s2,
-            reference_term: -(b.transpose() * settings.reference) * lam,
-            request_map_u: m.transpose() * s2,
-            reference_term_u: settings.reference * lam,
+            request_map: m.transpose() * s2,
+            reference_term: settings.reference * lam,
         }
     }
 
-    /// `q_w` for a request.
+    /// `q = −Mᵀ S² v − λ u_ref` for a request `v` (already within reach).
     pub fn linear_term(&self, request: &Vector4<T>) -> Vector4<T> {
-        self.reference_term - self.request_map * request
-    }
-
-    /// `q_u = −Mᵀ S² v − λ u_ref`, thrust space.
-    pub fn linear_term_in_thrusts(&self, request: &Vector4<T>) -> Vector4<T> {
-        -(self.request_map_u * request) - self.reference_term_u
+        -(self.request_map * request) - self.reference_term
     }
 
     /// The objective's value at `u`, without its constant term.
     pub fn value(&self, request: &Vector4<T>, u: &Vector4<T>) -> T {
-        (u.transpose() * self.hessian * u)[0] * c(0.5) + self.linear_term_in_thrusts(request).dot(u)
+        (u.transpose() * self.hessian * u)[0] * c(0.5) + self.linear_term(request).dot(u)
     }
 
-    /// KKT residuals of `(u, μ)` for `request` (multipliers in constraint order).
+    /// KKT residuals of `(u, μ)` for `request` (within reach) under the rows of one call
+    /// (multipliers in constraint order; disabled rows must have `μ = 0`).
     pub fn kkt_residuals(
         &self,
         problem: &AllocationProblem<T>,
+        call: &CallBounds<T>,
         request: &Vector4<T>,
         u: &Vector4<T>,
         multipliers: &[T; 12],
     ) -> KktResiduals<T> {
-        let mut grad = self.hessian * u + self.linear_term_in_thrusts(request);
+        let q = self.linear_term(request);
+        let mut grad = self.hessian * u + q;
         for (k, mu) in multipliers.iter().enumerate() {
             grad -= problem.rows[k].transpose() * *mu;
         }
-        let slacks = problem.slacks(u);
-        let scale =
-            T::one() + self.linear_term_in_thrusts(request).amax() + (self.hessian * u).amax();
+        let slacks = problem.call_slacks(u, call);
+        let scale = T::one() + q.amax() + (self.hessian * u).amax();
         let mut r = KktResiduals {
             stationarity: grad.amax() / scale,
             primal: T::zero(),
@@ -180,6 +168,10 @@ impl<T: Real> QpObjective<T> {
             complementarity: T::zero(),
         };
         for k in 0..12 {
+            if !call.enabled.contains(k) {
+                r.dual = r.dual.max(multipliers[k].abs());
+                continue;
+            }
             r.primal = r.primal.max(-slacks[k]);
             r.dual = r.dual.max(-multipliers[k]);
             r.complementarity = r.complementarity.max((multipliers[k] * slacks[k]).abs());

@@ -5,10 +5,10 @@ use std::process::ExitCode;
 
 use std::io::{BufRead, Write};
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use hinged_quad::allocation::{
-    ActiveSetAllocator, Allocation, AllocationProblem, AllocationSettings, Allocator,
-    ClarabelAllocator, HierarchicalAllocator, PseudoinverseAllocator, QpSettings,
+    method, Allocation, AllocationProblem, AllocationSettings, Allocator, AnyAllocator, ArmSet,
+    Method, QpSettings,
 };
 use hinged_quad::analysis::{analyze, plot::feasible_sets_svg};
 use hinged_quad::scalar::{to_f64, Real};
@@ -88,8 +88,9 @@ enum Command {
     /// Allocate thrusts for requests read as JSON lines on stdin
     /// (`{"f_sigma": N, "tau": [x, y, z]}`), one JSON line out per request.
     Allocate {
-        /// The allocator.
-        #[arg(long, value_enum)]
+        /// The allocator: pinv, hierarchical, qp-active-set, qp-active-set-f32 (the f32 solver
+        /// behind the f64 interface), qp-clarabel.
+        #[arg(long, value_parser = parse_method)]
         method: Method,
         /// The configuration.
         #[arg(long, value_parser = parse_configuration)]
@@ -115,17 +116,8 @@ enum Command {
     },
 }
 
-/// Allocation methods of `allocate`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum Method {
-    /// Pseudoinverse with clipping.
-    Pinv,
-    /// The paper's hierarchical clamp, generalised.
-    Hierarchical,
-    /// The QP solved by Clarabel (f64 only).
-    QpClarabel,
-    /// The QP solved by the no_std active-set solver.
-    QpActiveSet,
+fn parse_method(s: &str) -> Result<Method, String> {
+    Method::parse(s).map_err(|e| format!("{s:?}: {e}"))
 }
 
 fn parse_configuration(s: &str) -> Result<Configuration, String> {
@@ -351,34 +343,45 @@ fn parse_request(line: &str) -> Result<Vector4<f64>, String> {
     Ok(out)
 }
 
+fn arms(set: ArmSet) -> Vec<usize> {
+    set.iter().map(|i| i + 1).collect()
+}
+
 fn answer<T: Real>(a: &Allocation<T>) -> serde_json::Value {
     let v = |x: &Vector4<T>| (0..4).map(|k| to_f64(x[k])).collect::<Vec<f64>>();
     serde_json::json!({
         "thrusts": v(&a.thrusts),
         "achieved": v(&a.achieved),
-        "status": a.status.label(),
+        "shortfall": v(&a.shortfall),
+        "status": a.status.to_string(),
+        "termination": a.termination.label(),
         "iterations": a.iterations,
         "active": a.active.iter().map(hinged_quad::allocation::ConstraintSet::name).collect::<Vec<_>>(),
         "margin_relaxed": a.margin_relaxed,
-        "folding_violated": a.folding_violated,
-        "clipped": a.clipped,
+        "holding_shortfall_nm": to_f64(a.holding_shortfall),
+        "folding_violated": arms(a.folding_violated),
+        "clipped": arms(a.clipped),
     })
 }
 
-/// Answers every stdin line; returns whether every line was well formed.
+/// Answers every stdin line; returns whether every line was well formed. A line that is not
+/// UTF-8 is a malformed line like any other (answered with an error, the rest goes on).
 fn serve<T: Real>(alloc: &mut dyn Allocator<T>) -> Result<bool, ExitCode> {
     let stdin = std::io::stdin();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     let mut all_ok = true;
-    for (n, line) in stdin.lock().lines().enumerate() {
-        let line = line.map_err(|e| {
+    for (n, bytes) in stdin.lock().split(b'\n').enumerate() {
+        let bytes = bytes.map_err(|e| {
             eprintln!("error: reading stdin: {e}");
             ExitCode::from(EXIT_IO)
         })?;
-        if line.trim().is_empty() {
+        let parsed = std::str::from_utf8(&bytes)
+            .map_err(|e| format!("not UTF-8 ({e})"))
+            .map(|line| line.trim_end_matches('\r').to_string());
+        if parsed.as_ref().is_ok_and(|l| l.trim().is_empty()) {
             continue;
         }
-        let reply = match parse_request(&line) {
+        let reply = match parsed.and_then(|line| parse_request(&line)) {
             Ok(v) => answer(&alloc.allocate(&v.map(|x| hinged_quad::scalar::c::<T>(x)))),
             Err(e) => {
                 all_ok = false;
@@ -412,60 +415,56 @@ fn qp_settings<T: Real>(o: &AllocateOptions) -> QpSettings<T> {
     qp
 }
 
-fn build_and_serve<T: Real>(
-    model: &VehicleModel<T>,
-    o: &AllocateOptions,
-) -> Result<bool, ExitCode> {
-    let misuse = |e: hinged_quad::allocation::AllocationError| {
-        eprintln!("error: {e}");
-        ExitCode::from(EXIT_BAD_VEHICLE)
-    };
-    let settings = AllocationSettings {
-        idle_margin: hinged_quad::scalar::c::<T>(o.idle_margin),
-        folding_margin: hinged_quad::scalar::c::<T>(o.margin),
-    };
-    let problem = AllocationProblem::new(model, o.configuration, &settings).map_err(misuse)?;
-    if problem.margin_relaxed {
-        eprintln!(
-            "warning: the margins cannot be met at zero torque in {}; relaxed to 0",
-            o.configuration
-        );
-    }
-    let qp = qp_settings::<T>(o);
-    match o.method {
-        Method::Pinv => serve(&mut PseudoinverseAllocator::new(problem)),
-        Method::Hierarchical => serve(&mut HierarchicalAllocator::new(problem)),
-        Method::QpActiveSet => serve(&mut ActiveSetAllocator::new(problem, qp).map_err(misuse)?),
-        Method::QpClarabel => unreachable!("handled by the f64 path"),
-    }
-}
-
 fn allocate_command(v: &Vehicle, o: &AllocateOptions, single: bool) -> Result<(), ExitCode> {
     let bad = |e: hinged_quad::ModelError| {
         eprintln!("error: invalid vehicle: {e}");
         ExitCode::from(EXIT_BAD_VEHICLE)
     };
-    let ok = if o.method == Method::QpClarabel {
-        if single {
-            eprintln!("error: --f32 is not available with qp-clarabel (Clarabel computes in f64)");
-            return Err(ExitCode::from(EXIT_BAD_VEHICLE));
+    let misuse = |e: hinged_quad::allocation::AllocationError| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_BAD_VEHICLE)
+    };
+    let warn_relaxed = |relaxed: bool| {
+        if relaxed {
+            eprintln!(
+                "warning: the margins cannot be met at zero torque in {}; relaxed to 0",
+                o.configuration
+            );
         }
+    };
+    let ok = if single {
+        if matches!(o.method, Method::QpClarabel | Method::QpActiveSetF32) {
+            eprintln!(
+                "error: --f32 is not available with {} (use qp-active-set --f32, or qp-active-set-f32)",
+                o.method
+            );
+            return Err(ExitCode::from(EXIT_USAGE));
+        }
+        let model = VehicleModel::<f32>::new(v.params.cast()).map_err(bad)?;
+        let settings = AllocationSettings {
+            idle_margin: o.idle_margin as f32,
+            folding_margin: o.margin as f32,
+        };
+        let problem = AllocationProblem::new(&model, o.configuration, &settings).map_err(misuse)?;
+        warn_relaxed(problem.margin_relaxed);
+        let mut a = AnyAllocator::new(o.method, problem, qp_settings::<f32>(o)).map_err(misuse)?;
+        serve(&mut a)?
+    } else {
         let model = v.model().map_err(bad)?;
         let settings = AllocationSettings {
             idle_margin: o.idle_margin,
             folding_margin: o.margin,
         };
-        let misuse = |e: hinged_quad::allocation::AllocationError| {
-            eprintln!("error: {e}");
-            ExitCode::from(EXIT_BAD_VEHICLE)
-        };
-        let problem = AllocationProblem::new(&model, o.configuration, &settings).map_err(misuse)?;
-        serve(&mut ClarabelAllocator::new(problem, qp_settings(o)).map_err(misuse)?)?
-    } else if single {
-        let model = VehicleModel::<f32>::new(v.params.cast()).map_err(bad)?;
-        build_and_serve(&model, o)?
-    } else {
-        build_and_serve(&v.model().map_err(bad)?, o)?
+        let mut a = method::boxed(
+            o.method,
+            &model,
+            o.configuration,
+            &settings,
+            qp_settings::<f64>(o),
+        )
+        .map_err(misuse)?;
+        warn_relaxed(a.problem().margin_relaxed);
+        serve(&mut *a)?
     };
     if ok {
         Ok(())
@@ -488,7 +487,7 @@ fn compare(
     plots: bool,
     settings: &hinged_quad::comparison::RunSettings,
 ) -> Result<(), ExitCode> {
-    use hinged_quad::comparison::{self, report, AllocatorKind, ComparisonVehicle};
+    use hinged_quad::comparison::{self, report, ComparisonVehicle, Flyer};
     use hinged_quad::scenario::Scenario;
     use std::io::IsTerminal;
 
@@ -509,13 +508,13 @@ fn compare(
     }
     let mut allocators = Vec::new();
     for a in allocator_args {
-        let k = AllocatorKind::parse(a).map_err(|e| misuse(format!("--allocator: {e}")))?;
+        let k = Flyer::parse(a).map_err(|e| misuse(format!("--allocator: {e}")))?;
         if !allocators.contains(&k) {
             allocators.push(k);
         }
     }
     if allocators.is_empty() {
-        allocators = AllocatorKind::ALL.to_vec();
+        allocators = Flyer::ALL.to_vec();
     }
     if jobs == Some(0) {
         return Err(misuse("--jobs = 0: need at least one".into()));

@@ -538,8 +538,8 @@ pub fn sweep_svg(runs: &[&RunResult]) -> String {
     let mut hinge_series = Vec::new();
     let mut folding_series = Vec::new();
     let mut labels: Vec<String> = Vec::new();
-    for kind in super::AllocatorKind::ALL {
-        for r in runs.iter().filter(|r| r.spec.allocator == kind) {
+    for kind in super::Flyer::ALL {
+        for r in runs.iter().filter(|r| r.spec.flyer == kind) {
             if !labels.contains(&r.summary.label()) {
                 labels.push(r.summary.label());
             }

@@ -19,7 +19,7 @@ use crate::allocation::{AllocationProblem, AllocationSettings};
 use crate::configuration::Configuration;
 use crate::model::VehicleModel;
 
-use super::{plots, AllocatorKind, RunResult, RunSummary};
+use super::{plots, Flyer, RunResult, RunSummary};
 
 /// File stem of a run.
 pub fn run_stem(r: &RunResult) -> String {
@@ -71,7 +71,7 @@ beta1_deg,beta2_deg,beta3_deg,beta4_deg,mode,status,tracked\n",
         // The status label lists axes with commas: joined with `+` to keep one CSV field.
         let status = p
             .status
-            .map_or("none".to_string(), |s| s.label())
+            .map_or("none".to_string(), |s| s.to_string())
             .replace(',', "+");
         let _ = writeln!(s, ",{},{status},{}", p.mode, p.tracked as u8);
     }
@@ -116,7 +116,7 @@ pub fn summary_markdown_table(summaries: &[&RunSummary]) -> String {
 /// Per allocator, the largest swept `ω` up to which every figure eight was tracked.
 pub fn sweep_limits(summaries: &[&RunSummary]) -> Vec<(String, Option<f64>, Option<f64>)> {
     let mut labels: Vec<String> = Vec::new();
-    for kind in AllocatorKind::ALL {
+    for kind in Flyer::ALL {
         for r in summaries.iter().filter(|r| r.allocator == kind.name()) {
             if !labels.contains(&r.label()) {
                 labels.push(r.label());

@@ -1,0 +1,478 @@
+//! A dual active-set method (Goldfarb & Idnani, *Math. Programming* 27, 1983) for a strictly
+//! convex QP already written in coordinates where its Hessian is the identity:
+//!
+//! ```text
+//! minimise ½ ‖z‖² + fᵀ z   subject to   â_k · z ≥ b̂_k   (k enabled),   ‖â_k‖ = 1.
+//! ```
+//!
+//! `N` variables, `M` rows; `no_std`, no heap, fixed-size arrays, generic over `f32`/`f64`.
+//! The allocators bring their QPs into this form once, when they are built: with
+//! `H = L Lᵀ` and `z = Lᵀ u` the objective `½ uᵀ H u + qᵀ u` becomes `½ ‖z‖² + (L⁻¹q)ᵀ z`
+//! and each row `a_k u ≥ b_k` becomes `(L⁻¹ a_k / ‖L⁻¹ a_k‖) · z ≥ b_k / ‖L⁻¹ a_k‖`, so
+//! slacks are distances.
+//!
+//! **Iteration.** The iterate is always *dual* feasible: `z` minimises the objective on the
+//! working set `W` (its rows held as equalities) with multipliers `λ_W ≥ 0`. Start from the
+//! unconstrained minimiser `z = −f`, `W = ∅` (or a warm working set, below). Repeatedly take
+//! the most violated enabled row `k` (`s_k = â_k·z − b̂_k < −tol`; none: optimal, stop). With
+//! `M_W = Â_W Â_Wᵀ` (the rows' Gram matrix), `r = M_W⁻¹ Â_W â_k` and the primal direction
+//! `d = â_k − Â_Wᵀ r` (the part of `â_k` orthogonal to `W`'s rows), move `z ← z + t d`,
+//! `λ_W ← λ_W − t r`, `λ_k ← λ_k + t` with the largest `t` that keeps `λ ≥ 0` and does not
+//! overshoot `s_k = 0`: the *full step* `t₁ = −s_k / (â_k·d)`, `â_k·d = 1 − (Â_W â_k)·r`,
+//! adds `k` to `W`; a shorter *partial step* `t₂ = min_{r_j > 0} λ_j / r_j` drops that `j`
+//! and the step toward `k` continues. No full and no partial step (`d = 0` and `r ⪯ 0`): the
+//! rows are infeasible.
+//!
+//! **Cost.** `M_W` is kept as `L D Lᵀ` (unit lower `L`, diagonal `D`, at most `N × N`):
+//! adding a row appends one row of `L` and one entry of `D` (`O(|W|²)`, no square root);
+//! dropping one refactorises the at most `N − 1` remaining rows. The Gram entries are dot
+//! products of the scaled rows, formed when needed. Nothing is refined or polished.
+//!
+//! **Termination (no cycling).** A full step has `t₁ > 0` (`s_k < −tol`) and raises the dual
+//! objective by `½ t₁ (−s_k) > 0`; a partial step never lowers it and removes a row from
+//! `W`, so at most `|W| ≤ N` partial steps separate two full steps. After a full step `z`
+//! is the minimiser on the new `W`, and the dual objective is then the minimum over that
+//! working set alone: a working set seen after one full step has a strictly smaller value
+//! than any later one, so none repeats, and the number of iterations is finite (at most the
+//! number of independent subsets of the rows times `N + 1`). The tests run the solver with
+//! a limit of 65 535 iterations on every request class and find it far below.
+//!
+//! **Warm start.** A previous working set is a valid start when the equality-constrained
+//! minimiser on it is dual feasible for the new `f`: one solve of `M_W λ = b̂_W + Â_W f`. If
+//! some `λ_j < 0` the solver starts cold, so a warm call never costs more than one solve more
+//! than a cold one. A strictly convex QP has one minimiser: warm and cold starts return the
+//! same point (to rounding), whatever the previous request was.
+
+use crate::scalar::{c, Real};
+
+/// How a solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum DualOutcome {
+    /// Every enabled row holds to the tolerance.
+    Optimal,
+    /// The enabled rows admit no point at all.
+    Infeasible,
+    /// The iteration limit was reached (`z` is dual but not primal feasible).
+    IterationLimit,
+}
+
+/// The working set: row indices, their multipliers, and `L D Lᵀ` of their Gram matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct WorkingSet<T, const N: usize> {
+    idx: [u8; N],
+    len: usize,
+    lambda: [T; N],
+    l: [[T; N]; N],
+    d: [T; N],
+}
+
+impl<T: Real, const N: usize> WorkingSet<T, N> {
+    /// The empty working set.
+    pub fn empty() -> Self {
+        WorkingSet {
+            idx: [0; N],
+            len: 0,
+            lambda: [T::zero(); N],
+            l: [[T::zero(); N]; N],
+            d: [T::zero(); N],
+        }
+    }
+
+    /// Number of rows in the set.
+    #[cfg(test)]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// The rows in insertion order.
+    pub fn indices(&self) -> &[u8] {
+        &self.idx[..self.len.min(N)]
+    }
+
+    fn contains(&self, k: usize) -> bool {
+        self.indices().iter().any(|i| *i as usize == k)
+    }
+}
+
+/// The scaled rows of one QP.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct DualQp<T, const N: usize, const M: usize> {
+    /// `â_k`: unit rows (a zero row is never violated and never enters `W`).
+    pub rows: [[T; N]; M],
+}
+
+fn dot<T: Real, const N: usize>(a: &[T; N], b: &[T; N]) -> T {
+    let mut s = T::zero();
+    for j in 0..N {
+        s += a[j] * b[j];
+    }
+    s
+}
+
+impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
+    fn gram(&self, i: usize, j: usize) -> T {
+        match (self.rows.get(i), self.rows.get(j)) {
+            (Some(a), Some(b)) => dot(a, b),
+            _ => T::zero(),
+        }
+    }
+
+    fn row(&self, k: usize) -> [T; N] {
+        self.rows.get(k).copied().unwrap_or([T::zero(); N])
+    }
+
+    /// `L D Lᵀ` of the Gram matrix of `ws`'s rows from scratch; `false` (and the set cut at
+    /// the first dependent row) when a pivot is not positive.
+    fn factorise(&self, ws: &mut WorkingSet<T, N>, tiny: T) -> bool {
+        let n = ws.len.min(N);
+        for i in 0..n {
+            let ii = ws.idx[i] as usize;
+            for j in 0..i {
+                let mut s = self.gram(ii, ws.idx[j] as usize);
+                for p in 0..j {
+                    s -= ws.l[i][p] * ws.l[j][p] * ws.d[p];
+                }
+                ws.l[i][j] = if ws.d[j] > T::zero() {
+                    s / ws.d[j]
+                } else {
+                    T::zero()
+                };
+            }
+            let mut di = self.gram(ii, ii);
+            for p in 0..i {
+                di -= ws.l[i][p] * ws.l[i][p] * ws.d[p];
+            }
+            if !(di > tiny) {
+                ws.len = i;
+                return false;
+            }
+            ws.d[i] = di;
+            ws.l[i][i] = T::one();
+        }
+        true
+    }
+
+    /// Solves `M_W x = g` with the factors (`x` and `g` in working-set order).
+    fn solve(ws: &WorkingSet<T, N>, g: &[T; N]) -> [T; N] {
+        let n = ws.len.min(N);
+        let mut x = *g;
+        for i in 0..n {
+            for p in 0..i {
+                let lp = ws.l[i][p];
+                x[i] -= lp * x[p];
+            }
+        }
+        for i in 0..n {
+            x[i] = if ws.d[i] > T::zero() {
+                x[i] / ws.d[i]
+            } else {
+                T::zero()
+            };
+        }
+        for i in (0..n).rev() {
+            for p in i + 1..n {
+                let lp = ws.l[p][i];
+                x[i] -= lp * x[p];
+            }
+        }
+        x
+    }
+
+    /// Removes the row at position `pos` and refactorises.
+    fn drop_at(&self, ws: &mut WorkingSet<T, N>, pos: usize, tiny: T) {
+        let n = ws.len.min(N);
+        if pos >= n {
+            return;
+        }
+        for j in pos..n - 1 {
+            ws.idx[j] = ws.idx[j + 1];
+            ws.lambda[j] = ws.lambda[j + 1];
+        }
+        ws.len = n - 1;
+        ws.lambda[n - 1] = T::zero();
+        self.factorise(ws, tiny);
+    }
+
+    /// `z = −f + Â_Wᵀ λ_W`.
+    fn point(&self, f: &[T; N], ws: &WorkingSet<T, N>) -> [T; N] {
+        let mut z = [T::zero(); N];
+        for j in 0..N {
+            z[j] = -f[j];
+        }
+        for (pos, k) in ws.indices().iter().enumerate() {
+            let a = self.row(*k as usize);
+            for j in 0..N {
+                z[j] += ws.lambda[pos] * a[j];
+            }
+        }
+        z
+    }
+
+    /// Tries the warm working set `ws` for the new `f`: keeps it (and returns its point) when
+    /// its rows are enabled, independent and its multipliers non-negative.
+    fn warm(
+        &self,
+        f: &[T; N],
+        b: &[T; M],
+        enabled: u32,
+        ws: &mut WorkingSet<T, N>,
+        tiny: T,
+        tol: T,
+    ) -> Option<[T; N]> {
+        let n = ws.len.min(N);
+        if n == 0 {
+            return None;
+        }
+        if ws.indices().iter().any(|k| enabled & (1 << *k) == 0) || !self.factorise(ws, tiny) {
+            return None;
+        }
+        let mut rhs = [T::zero(); N];
+        for (pos, k) in ws.indices().iter().enumerate() {
+            let k = *k as usize;
+            rhs[pos] = b.get(k).copied().unwrap_or_else(T::zero) + dot(&self.row(k), f);
+        }
+        let lambda = Self::solve(ws, &rhs);
+        if lambda[..n].iter().any(|l| !(*l >= -tol)) {
+            return None;
+        }
+        for pos in 0..n {
+            ws.lambda[pos] = lambda[pos].max(T::zero());
+        }
+        Some(self.point(f, ws))
+    }
+
+    /// Solves the QP; `ws` holds the warm start on entry (empty: cold) and the final working
+    /// set on exit. `enabled` has bit `k` set for every row that applies. Returns the point,
+    /// the outcome and the number of iterations (each one solve with the factors).
+    pub fn solve_qp(
+        &self,
+        f: &[T; N],
+        b: &[T; M],
+        enabled: u32,
+        ws: &mut WorkingSet<T, N>,
+        max_iterations: u16,
+    ) -> ([T; N], DualOutcome, u16) {
+        let eps = T::default_epsilon();
+        let scale = f
+            .iter()
+            .chain(b.iter())
+            .fold(T::one(), |m, x| m.max(x.abs()));
+        // Violation tolerance (a distance: the rows are unit vectors), dependence threshold on
+        // â_k·d ∈ [0, 1] (the squared sine between â_k and the span of W), pivot threshold.
+        let tol = eps * c(64.0) * scale;
+        let dependent = eps * c(256.0);
+        let tiny = eps * c(16.0);
+        let mut iterations: u16 = 1;
+        let mut z = match self.warm(f, b, enabled, ws, tiny, tol) {
+            Some(z) => z,
+            None => {
+                *ws = WorkingSet::empty();
+                let mut z = [T::zero(); N];
+                for j in 0..N {
+                    z[j] = -f[j];
+                }
+                iterations = 0;
+                z
+            }
+        };
+        loop {
+            // The most violated enabled row outside W (ties: lowest index).
+            let mut add: Option<(usize, T)> = None;
+            for k in 0..M {
+                if enabled & (1 << k) == 0 || ws.contains(k) {
+                    continue;
+                }
+                let s = dot(&self.rows[k], &z) - b[k];
+                if s < -tol && add.is_none_or(|(_, worst)| s < worst) {
+                    add = Some((k, s));
+                }
+            }
+            let Some((k, mut slack)) = add else {
+                return (z, DualOutcome::Optimal, iterations);
+            };
+            let a_k = self.rows[k];
+            let mut lambda_k = T::zero();
+            // Step toward row k until it is added (full step) or proven infeasible.
+            loop {
+                if iterations >= max_iterations {
+                    return (z, DualOutcome::IterationLimit, iterations);
+                }
+                iterations += 1;
+                let n = ws.len.min(N);
+                let mut g = [T::zero(); N];
+                for pos in 0..n {
+                    g[pos] = self.gram(ws.idx[pos] as usize, k);
+                }
+                let r = Self::solve(ws, &g);
+                let mut along = T::one();
+                for pos in 0..n {
+                    along -= g[pos] * r[pos];
+                }
+                let full = if along > dependent {
+                    Some(-slack / along)
+                } else {
+                    None
+                };
+                let mut partial: Option<(usize, T)> = None;
+                for pos in 0..n {
+                    if r[pos] > tiny {
+                        let t = ws.lambda[pos] / r[pos];
+                        if partial.is_none_or(|(_, best)| t < best) {
+                            partial = Some((pos, t));
+                        }
+                    }
+                }
+                let (t, drop) = match (full, partial) {
+                    (None, None) => return (z, DualOutcome::Infeasible, iterations),
+                    (Some(t1), Some((pos, t2))) if t2 < t1 => (t2, Some(pos)),
+                    (Some(t1), _) => (t1, None),
+                    (None, Some((pos, t2))) => (t2, Some(pos)),
+                };
+                if full.is_some() {
+                    // d = â_k − Â_Wᵀ r.
+                    let mut d = a_k;
+                    for pos in 0..n {
+                        let a = self.row(ws.idx[pos] as usize);
+                        for j in 0..N {
+                            d[j] -= r[pos] * a[j];
+                        }
+                    }
+                    for j in 0..N {
+                        z[j] += t * d[j];
+                    }
+                    slack += t * along;
+                }
+                for pos in 0..n {
+                    ws.lambda[pos] = (ws.lambda[pos] - t * r[pos]).max(T::zero());
+                }
+                lambda_k += t;
+                match drop {
+                    Some(pos) => {
+                        ws.lambda[pos] = T::zero();
+                        self.drop_at(ws, pos, tiny);
+                    }
+                    None => {
+                        // Append k: one new row of L and one entry of D.
+                        if n < N {
+                            let y = {
+                                let mut y = g;
+                                for i in 0..n {
+                                    for p in 0..i {
+                                        let lp = ws.l[i][p];
+                                        y[i] -= lp * y[p];
+                                    }
+                                }
+                                y
+                            };
+                            let mut dk = self.gram(k, k);
+                            for p in 0..n {
+                                let l = if ws.d[p] > T::zero() {
+                                    y[p] / ws.d[p]
+                                } else {
+                                    T::zero()
+                                };
+                                ws.l[n][p] = l;
+                                dk -= l * y[p];
+                            }
+                            ws.l[n][n] = T::one();
+                            ws.d[n] = dk.max(tiny);
+                            ws.idx[n] = k as u8;
+                            ws.lambda[n] = lambda_k;
+                            ws.len = n + 1;
+                        }
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The multipliers of `ws`, by row (zero outside the working set).
+    pub fn multipliers(ws: &WorkingSet<T, N>) -> [T; M] {
+        let mut out = [T::zero(); M];
+        for (pos, k) in ws.indices().iter().enumerate() {
+            if let Some(slot) = out.get_mut(*k as usize) {
+                *slot = ws.lambda[pos];
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit2(x: f64, y: f64) -> [f64; 2] {
+        let n = (x * x + y * y).sqrt();
+        [x / n, y / n]
+    }
+
+    #[test]
+    fn the_projection_onto_a_half_plane_is_one_full_step() {
+        // min ½‖z − (2, 0)‖² s.t. −z_x ≥ −1: z* = (1, 0), λ = 1.
+        let qp = DualQp::<f64, 2, 1> {
+            rows: [[-1.0, 0.0]],
+        };
+        let mut ws = WorkingSet::empty();
+        let (z, out, it) = qp.solve_qp(&[-2.0, 0.0], &[-1.0], 0b1, &mut ws, 10);
+        assert_eq!(out, DualOutcome::Optimal);
+        assert_eq!((z[0], z[1]), (1.0, 0.0));
+        assert_eq!(it, 1);
+        assert_eq!(DualQp::<f64, 2, 1>::multipliers(&ws), [1.0]);
+    }
+
+    #[test]
+    fn a_corner_is_reached_and_a_redundant_row_dropped_by_a_partial_step() {
+        // min ½‖z − (3, 3)‖² s.t. z_x ≤ 1, z_y ≤ 1, z_x + z_y ≤ 1.5 (scaled).
+        let r3 = unit2(-1.0, -1.0);
+        let qp = DualQp::<f64, 2, 3> {
+            rows: [[-1.0, 0.0], [0.0, -1.0], r3],
+        };
+        let b = [-1.0, -1.0, -1.5 / 2f64.sqrt()];
+        let mut ws = WorkingSet::empty();
+        let (z, out, _) = qp.solve_qp(&[-3.0, -3.0], &b, 0b111, &mut ws, 20);
+        assert_eq!(out, DualOutcome::Optimal);
+        assert!((z[0] - 0.75).abs() < 1e-12 && (z[1] - 0.75).abs() < 1e-12, "{z:?}");
+        assert_eq!(ws.indices(), &[2]);
+    }
+
+    #[test]
+    fn contradictory_rows_are_infeasible() {
+        // z_x ≥ 1 and z_x ≤ 0.
+        let qp = DualQp::<f64, 2, 2> {
+            rows: [[1.0, 0.0], [-1.0, 0.0]],
+        };
+        let mut ws = WorkingSet::empty();
+        let (_, out, _) = qp.solve_qp(&[0.0, 0.0], &[1.0, 0.0], 0b11, &mut ws, 20);
+        assert_eq!(out, DualOutcome::Infeasible);
+    }
+
+    #[test]
+    fn a_warm_start_that_stays_optimal_costs_one_solve_and_a_stale_one_is_dropped() {
+        let qp = DualQp::<f64, 2, 2> {
+            rows: [[-1.0, 0.0], [0.0, -1.0]],
+        };
+        let b = [-1.0, -1.0];
+        let mut ws = WorkingSet::empty();
+        qp.solve_qp(&[-3.0, -3.0], &b, 0b11, &mut ws, 20);
+        assert_eq!(ws.len(), 2);
+        let (z, out, it) = qp.solve_qp(&[-2.0, -4.0], &b, 0b11, &mut ws, 20);
+        assert_eq!((out, it), (DualOutcome::Optimal, 1));
+        assert_eq!((z[0], z[1]), (1.0, 1.0));
+        // Now the unconstrained minimiser is feasible: the stale set is refused.
+        let (z, _, it) = qp.solve_qp(&[0.5, 0.5], &b, 0b11, &mut ws, 20);
+        assert_eq!((z[0], z[1], it), (-0.5, -0.5, 0));
+        assert_eq!(ws.len(), 0);
+    }
+
+    #[test]
+    fn disabled_rows_are_ignored() {
+        let qp = DualQp::<f64, 2, 1> {
+            rows: [[-1.0, 0.0]],
+        };
+        let mut ws = WorkingSet::empty();
+        let (z, out, _) = qp.solve_qp(&[-2.0, 0.0], &[-1.0], 0, &mut ws, 10);
+        assert_eq!((z[0], out), (2.0, DualOutcome::Optimal));
+    }
+}
