@@ -15,7 +15,7 @@
 use nalgebra::Vector4;
 use proptest::prelude::*;
 
-use crate::allocation::{Allocation, AllocationProblem};
+use crate::allocation::{Allocation, AllocationProblem, FoldingOffsets};
 use crate::scalar::{to_f64, Real};
 use crate::{Configuration, VehicleModel, VehicleParams};
 
@@ -191,44 +191,73 @@ impl RequestGenerator {
     }
 }
 
-/// Thrusts hold their per-propeller bounds exactly.
+/// The returned thrusts hold their per-propeller bounds exactly, and the method's own output
+/// before the final projection ([`Allocation::raw_thrusts`]) holds them to `raw_tol` (N), so
+/// that a wrong method cannot hide behind the projection. (The pseudoinverse clips by
+/// design: check it with an infinite `raw_tol`.)
 pub fn check_thrust_bounds<T: Real>(
     problem: &AllocationProblem<T>,
     a: &Allocation<T>,
+    raw_tol: f64,
 ) -> Result<(), String> {
     for i in 0..4 {
+        let (lo, hi) = (problem.bounds.lower[i], problem.bounds.upper[i]);
         let u = a.thrusts[i];
-        if !(u >= problem.bounds.lower[i] && u <= problem.bounds.upper[i]) {
+        if !(u >= lo && u <= hi) {
             return Err(format!(
                 "thrust {} = {} outside [{}, {}]",
                 i + 1,
                 to_f64(u),
-                to_f64(problem.bounds.lower[i]),
-                to_f64(problem.bounds.upper[i])
+                to_f64(lo),
+                to_f64(hi)
+            ));
+        }
+        let raw = to_f64(a.raw_thrusts[i]);
+        if !(raw >= to_f64(lo) - raw_tol && raw <= to_f64(hi) + raw_tol) {
+            return Err(format!(
+                "the method's thrust {} = {raw} is outside [{}, {}] by more than {raw_tol:e} before the final projection",
+                i + 1,
+                to_f64(lo),
+                to_f64(hi)
             ));
         }
     }
     Ok(())
 }
 
-/// Folding bounds `G u ⪰ δ` hold to `tol` (N m).
+/// The folding bounds of the call, `G_i u ≥ c_i + δ` for the held arms, hold to `tol` (N m)
+/// on the method's raw output (before the final projection onto the box, which can only
+/// move it by the raw tolerance of [`check_thrust_bounds`]).
+pub fn check_folding_bounds_with<T: Real>(
+    problem: &AllocationProblem<T>,
+    offsets: &FoldingOffsets<T>,
+    a: &Allocation<T>,
+    tol: f64,
+) -> Result<(), String> {
+    let call = problem.call_bounds(offsets);
+    let g = problem.folding * a.raw_thrusts;
+    for i in call.enabled.folding().iter() {
+        let s = to_f64(g[i] - call.rhs[8 + i]);
+        if !(s >= -tol) {
+            return Err(format!(
+                "folding bound of arm {} violated by {:e} N m (G u = {}, needed {})",
+                i + 1,
+                -s,
+                to_f64(g[i]),
+                to_f64(call.rhs[8 + i])
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The paper's folding bounds `G u ⪰ δ` hold to `tol` (N m) on the raw output.
 pub fn check_folding_bounds<T: Real>(
     problem: &AllocationProblem<T>,
     a: &Allocation<T>,
     tol: f64,
 ) -> Result<(), String> {
-    let g = problem.folding * a.thrusts;
-    for i in 0..4 {
-        let s = to_f64(g[i] - problem.folding_margin);
-        if !(s >= -tol) {
-            return Err(format!(
-                "folding bound of arm {} violated by {:e} N m",
-                i + 1,
-                -s
-            ));
-        }
-    }
-    Ok(())
+    check_folding_bounds_with(problem, &FoldingOffsets::none(), a, tol)
 }
 
 /// Every output number is finite.
@@ -236,8 +265,10 @@ pub fn check_finite<T: Real>(a: &Allocation<T>) -> Result<(), String> {
     let all = a
         .thrusts
         .iter()
+        .chain(a.raw_thrusts.iter())
         .chain(a.achieved.iter())
-        .chain(a.shortfall.iter());
+        .chain(a.shortfall.iter())
+        .chain(core::iter::once(&a.holding_shortfall));
     if all.map(|x| to_f64(*x)).all(f64::is_finite) {
         Ok(())
     } else {

@@ -538,12 +538,13 @@ mod tests {
     fn principal_moments_of_a_rotated_diagonal_inertia_are_its_diagonal() {
         let r = nalgebra::Rotation3::from_euler_angles(0.3, -0.7, 1.1).into_inner();
         let d = Matrix3::from_diagonal(&Vector3::new(2.0e-3, 5.0e-3, 3.0e-3));
-        let (lo, mid, hi) = principal_moments(&(r * d * r.transpose()));
+        let (lo, mid, hi): (f64, f64, f64) = principal_moments(&(r * d * r.transpose()));
         assert!((lo - 2.0e-3).abs() < 1e-15 && (mid - 3.0e-3).abs() < 1e-15);
         assert!((hi - 5.0e-3).abs() < 1e-15);
         // A diagonal matrix (p = 0 branch for equal entries) and an indefinite one.
         assert_eq!(principal_moments(&Matrix3::<f64>::identity()), (1.0, 1.0, 1.0));
-        let (lo, _, _) = principal_moments(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0));
+        let (lo, _, _): (f64, f64, f64) =
+            principal_moments(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0));
         assert!((lo + 1.0).abs() < 1e-12);
     }
 

@@ -1,16 +1,19 @@
-//! Differential test: the no_std active-set solver against Clarabel on the same QP, and the
-//! f32 active set against the f64 one, on requests inside the feasible set, on its faces and
-//! vertices, far outside it, and near the degenerate vertex `u = 0`
+//! Differential test: the `no_std` dual active-set solver against Clarabel (an interior-point
+//! solver, independent code) on the same QP, warm against cold starts, and the `f32` solver
+//! against the `f64` one, on requests inside the feasible set, on its faces and vertices, far
+//! outside it, and near the degenerate vertex `u = 0`
 //! ([`hinged_quad::testing::RequestGenerator`]).
 //!
-//! The active set's objective is never worse than Clarabel's, its KKT residuals stay below
-//! 1e-9, and every thrust agrees with Clarabel's to 1e-6 f_max — except where Clarabel
-//! provably stopped short: its objective is strictly above the active set's (by at most 1e-9
-//! relative) so the gap lies along a direction of tiny curvature, as happens near the
-//! degenerate vertex `u = 0` and along the four-arms null direction whose curvature is only
-//! λ. Those cases are counted and printed (the active set is then the better solution).
+//! Asserted over **every** case: the active set ends optimal in `f64`; its raw output keeps
+//! the box and the folding bounds to `1e-9 f_max`; warm and cold starts agree to
+//! `1e-9 f_max`; its relative KKT residual stays below `1e-9`; its objective is never above
+//! Clarabel's (to 1e-11 relative: the cost of solving the folding rows slightly tightened); it needs at most [`MAX_ITERATIONS`] solves; the `f32` solver agrees with the
+//! `f64` one to [`F32_AGREEMENT`]. Agreement with Clarabel is asserted to
+//! [`CLARABEL_AGREEMENT`]; the only exception allowed is a case where the active set's
+//! objective is strictly lower *and* Clarabel's own KKT residual exceeds `1e-9` (Clarabel
+//! stopped short); such cases are counted, printed, and capped at [`EXCEPTION_CAP`] f_max.
 //! The default run uses 4 000 requests per configuration; the full run (10⁵ per
-//! configuration, the acceptance size) is
+//! configuration) has its output committed in `tests/logs/allocation_differential.log`:
 //!
 //! ```sh
 //! cargo test --release --test allocation_differential -- --ignored --nocapture
@@ -18,25 +21,33 @@
 
 use hinged_quad::allocation::{
     ActiveSetAllocator, AllocationProblem, AllocationSettings, Allocator, ClarabelAllocator,
-    QpSettings,
+    FoldingOffsets, QpSettings, Termination,
 };
 use hinged_quad::testing::{check_folding_bounds, check_thrust_bounds, RequestGenerator};
 use hinged_quad::{Configuration, VehicleModel, VehicleParams};
-use nalgebra::Vector4;
 
-#[derive(Default)]
+/// Most solves any call may need (warm or cold, f64 or f32).
+const MAX_ITERATIONS: u16 = 10;
+/// `|u_as − u_clarabel| / f_max` asserted on every case but the exceptions.
+const CLARABEL_AGREEMENT: f64 = 1e-6;
+/// The largest difference an exception may have, f_max.
+const EXCEPTION_CAP: f64 = 1e-3;
+/// `|u_f32 − u_f64| / f_max` asserted on every case.
+const F32_AGREEMENT: f64 = 5e-4;
+
+#[derive(Default, Debug)]
 struct Stats {
     max_diff: f64,
+    max_warm_cold: f64,
     max_diff_f32: f64,
     max_kkt: f64,
     max_iterations: u16,
-    max_iterations_cold: u16,
     max_iterations_f32: u16,
-    reference_inexact: usize,
-    worst: Option<Vector4<f64>>,
+    exceptions: usize,
+    max_exception: f64,
 }
 
-fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>, strict: bool) -> Stats {
+fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stats {
     let model = VehicleModel::<f64>::experimental();
     let model32 = VehicleModel::<f32>::new(VehicleParams::experimental()).unwrap();
     let problem = AllocationProblem::new(&model, cfg, &AllocationSettings::default()).unwrap();
@@ -52,6 +63,8 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>, strict:
     let mut warm32 = ActiveSetAllocator::new(problem32, qp32).unwrap();
     let mut clarabel = ClarabelAllocator::new(problem, qp).unwrap();
     let f_max = model.params.propeller.thrust_max;
+    let tol = 1e-9 * f_max;
+    let call = problem.call_bounds(&FoldingOffsets::none());
     let mut gen = RequestGenerator::new(seed);
     let mut s = Stats::default();
     for _ in 0..cases {
@@ -61,118 +74,76 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>, strict:
         let ac = cold.allocate(&v);
         let b = clarabel.allocate(&v);
         let a32 = warm32.allocate(&v.cast::<f32>());
-        assert!(
-            !a.iteration_limit && !ac.iteration_limit,
-            "{cfg}: iteration limit at {v}"
-        );
         for out in [&a, &ac] {
-            check_thrust_bounds(&problem, out).unwrap();
-            check_folding_bounds(&problem, out, 1e-9).unwrap();
+            assert_eq!(out.termination, Termination::Optimal, "{cfg} {kind:?} at {v}");
+            check_thrust_bounds(&problem, out, tol).unwrap();
+            check_folding_bounds(&problem, out, tol).unwrap();
         }
-        check_thrust_bounds(&problem32, &a32).unwrap();
-        check_folding_bounds(&problem32, &a32, 1e-4).unwrap();
+        assert_eq!(b.termination, Termination::Optimal, "Clarabel, {cfg} at {v}");
+        s.max_warm_cold = s.max_warm_cold.max((a.thrusts - ac.thrusts).amax() / f_max);
         let obj = warm.objective();
+        let r = problem.within_reach(&v);
         let kkt = obj
-            .kkt_residuals(&problem, &v, &a.thrusts, warm.multipliers())
-            .max();
-        let kkt_cold = obj
-            .kkt_residuals(&problem, &v, &ac.thrusts, cold.multipliers())
-            .max();
-        s.max_kkt = s.max_kkt.max(kkt).max(kkt_cold);
-        // The active set is never worse than the reference.
-        let (fa, fb) = (obj.value(&v, &a.thrusts), obj.value(&v, &b.thrusts));
-        let ftol = 1e-12 * (1.0 + fb.abs());
+            .kkt_residuals(&problem, &call, &r, &a.thrusts, warm.multipliers())
+            .max()
+            .max(
+                obj.kkt_residuals(&problem, &call, &r, &ac.thrusts, cold.multipliers())
+                    .max(),
+            );
+        s.max_kkt = s.max_kkt.max(kkt);
+        let (fa, fb) = (obj.value(&r, &a.thrusts), obj.value(&r, &b.thrusts));
+        // The active set solves the folding rows tightened by 16 ε times the problem's scale
+        // (so that rounding cannot break them): that may cost 1e-11 of the objective.
         assert!(
-            fa <= fb + ftol,
-            "{cfg} {kind:?}: objective {fa:e} worse than Clarabel's {fb:e} at {v}"
+            fa <= fb + 1e-11 * (1.0 + fb.abs()),
+            "{cfg} {kind:?}: objective {fa:e} above Clarabel's {fb:e} at {v}"
         );
-        for out in [&a, &ac] {
-            let d = (out.thrusts - b.thrusts).amax() / f_max;
-            if d <= 1e-6 || !strict {
-                s.max_diff = s.max_diff.max(d);
-                continue;
-            }
-            // Disagreement is accepted only where Clarabel stopped short along a direction
-            // of tiny curvature: its objective is strictly worse (not equal) and it reports
-            // something other than a clean solve, or its point is a degenerate vertex, or it
-            // sits measurably above the active set's objective.
-            let solved = matches!(
-                clarabel.last_status(),
-                Some(clarabel::solver::SolverStatus::Solved)
-            );
+        let d = (a.thrusts - b.thrusts).amax() / f_max;
+        if d <= CLARABEL_AGREEMENT {
+            s.max_diff = s.max_diff.max(d);
+        } else {
             let reference_kkt = obj
-                .kkt_residuals(&problem, &v, &b.thrusts, clarabel.multipliers())
+                .kkt_residuals(&problem, &call, &r, &b.thrusts, clarabel.multipliers())
                 .max();
-            let objective_gap = fb - obj.value(&v, &out.thrusts);
-            let flat = objective_gap > 0.0 && objective_gap <= 1e-9 * (1.0 + fb.abs());
             assert!(
-                flat || !solved || reference_kkt > 1e-9,
-                "{cfg} {kind:?}: thrusts differ by {d:e} f_max at {v} (objective gap {objective_gap:e})"
+                fa < fb && reference_kkt > 1e-9 && d <= EXCEPTION_CAP,
+                "{cfg} {kind:?}: thrusts differ from Clarabel's by {d:e} f_max at {v} \
+                 (objectives {fa:e} vs {fb:e}, Clarabel's KKT residual {reference_kkt:e})"
             );
-            s.reference_inexact += 1;
-            if s.worst.is_none() {
-                s.worst = Some(v);
-            }
+            s.exceptions += 1;
+            s.max_exception = s.max_exception.max(d);
         }
-        let d32 = (a32.thrusts.cast::<f64>() - a.thrusts).amax() / f_max;
-        s.max_diff_f32 = s.max_diff_f32.max(d32);
-        s.max_iterations = s.max_iterations.max(a.iterations);
+        s.max_diff_f32 = s
+            .max_diff_f32
+            .max((a32.thrusts.cast::<f64>() - a.thrusts).amax() / f_max);
+        s.max_iterations = s.max_iterations.max(a.iterations).max(ac.iterations);
         s.max_iterations_f32 = s.max_iterations_f32.max(a32.iterations);
-        s.max_iterations_cold = s.max_iterations_cold.max(ac.iterations);
     }
     s
 }
 
-fn report(label: &str, cases: usize, s: &Stats) {
-    println!(
-        "{label:<40} {cases} requests: max |u_as - u_clarabel|/f_max {:.2e}, f32 vs f64 {:.2e}, \
-         KKT {:.2e}, iterations warm {} cold {} f32 {}, Clarabel short along a flat direction {}",
-        s.max_diff,
-        s.max_diff_f32,
-        s.max_kkt,
-        s.max_iterations,
-        s.max_iterations_cold,
-        s.max_iterations_f32,
-        s.reference_inexact
-    );
-}
-
-/// The strict criteria: KKT, f32 agreement, and at most 1 % of comparisons where Clarabel
-/// stopped short along a flat direction.
-fn assert_strict(label: &str, cases: usize, s: &Stats) {
-    assert!(s.max_kkt <= 1e-9, "{label}: KKT residual {:e}", s.max_kkt);
-    assert!(
-        s.max_diff_f32 <= 1e-3,
-        "{label}: f32 vs f64 {:e}",
-        s.max_diff_f32
-    );
-    assert!(
-        s.reference_inexact * 100 <= cases,
-        "{label}: {} flat cases",
-        s.reference_inexact
-    );
-}
-
 fn check(cases: usize) {
     for (k, cfg) in Configuration::ALL.into_iter().enumerate() {
-        let seed = 0x5eed_0000 + k as u64;
-        let invertible = cfg.requires_invertible_mixer();
-        let s = run(cfg, cases, seed, QpSettings::default(), invertible);
-        report(cfg.name(), cases, &s);
-        if invertible {
-            assert_strict(cfg.name(), cases, &s);
-        } else {
-            // With four arms folded the collective direction has curvature λ = 1e-9 only:
-            // the minimiser is not determined to 1e-6 f_max by any tolerance-based solver (nor
-            // in f32), so at the default λ only optimality (KKT, objective no worse than
-            // Clarabel's) is required, and agreement is checked strictly at λ = 1e-4, the
-            // value `QpSettings::recommended` uses there.
-            assert!(s.max_kkt <= 1e-9, "{cfg}: KKT residual {:e}", s.max_kkt);
-            let s = run(cfg, cases, seed, QpSettings::recommended(cfg), true);
-            let label = "four_arms_folded (recommended lambda)";
-            report(label, cases, &s);
-            assert_strict(label, cases, &s);
-        }
+        let s = run(cfg, cases, 0x5eed_0000 + k as u64, QpSettings::recommended(cfg));
+        println!(
+            "{:<28} {cases} requests: max |u_as - u_clarabel|/f_max {:.2e} ({} exceptions, largest {:.2e}), \
+             warm vs cold {:.2e}, f32 vs f64 {:.2e}, KKT {:.2e}, iterations f64 {} f32 {}",
+            cfg.name(),
+            s.max_diff,
+            s.exceptions,
+            s.max_exception,
+            s.max_warm_cold,
+            s.max_diff_f32,
+            s.max_kkt,
+            s.max_iterations,
+            s.max_iterations_f32
+        );
+        assert!(s.max_kkt <= 1e-9, "{cfg}: KKT residual {:e}", s.max_kkt);
+        assert!(s.max_warm_cold <= 1e-9, "{cfg}: warm vs cold {:e}", s.max_warm_cold);
+        assert!(s.max_diff_f32 <= F32_AGREEMENT, "{cfg}: f32 vs f64 {:e}", s.max_diff_f32);
+        assert!(s.max_iterations <= MAX_ITERATIONS, "{cfg}: {} solves", s.max_iterations);
+        assert!(s.max_iterations_f32 <= MAX_ITERATIONS, "{cfg}: f32 {} solves", s.max_iterations_f32);
+        assert!(s.exceptions * 1000 <= cases, "{cfg}: {} exceptions", s.exceptions);
     }
 }
 
@@ -182,7 +153,7 @@ fn active_set_agrees_with_clarabel_on_4000_requests_per_configuration() {
 }
 
 #[test]
-#[ignore = "full acceptance run: 10^5 requests per configuration (a few minutes in release)"]
+#[ignore = "full acceptance run: 10^5 requests per configuration (minutes in release)"]
 fn active_set_agrees_with_clarabel_on_100000_requests_per_configuration() {
     check(100_000);
 }

@@ -2,12 +2,17 @@
 //! [`dual_active_set`](super::dual_active_set): `#![no_std]`, no heap, fixed-size algebra,
 //! generic over `f32`/`f64`, with a fixed iteration limit.
 //!
-//! **Set-up** (once, when the allocator is built). `H = Mᵀ S² M + λ I = L Lᵀ` (Cholesky);
-//! in `z = Lᵀ u` the QP is `min ½ ‖z‖² + fᵀ z` with `f = L⁻¹ q = P v + f_ref`,
-//! `P = −L⁻¹ Mᵀ S²`, `f_ref = −λ L⁻¹ u_ref`, and each of the twelve rows becomes the unit
-//! row `â_k = L⁻¹ a_k / n_k`, `n_k = ‖L⁻¹ a_k‖`, with right-hand side `b_k / n_k`. Thrusts are
-//! `u = L⁻ᵀ z`, multipliers `μ_k = λ_k / n_k` (thrust space, for
-//! [`QpObjective::kkt_residuals`]).
+//! **Set-up** (once, when the allocator is built), in the problem's coordinates `u = B w`
+//! ([`AllocationProblem`]), where the Hessian `H_w = (MB)ᵀ S² (MB) + λ BᵀB` is `S² + λ BᵀB`
+//! wherever `M` is invertible (nearly diagonal: well conditioned in `f32` as in `f64`) and
+//! block diagonal with four arms folded (the collective direction, curved by `λ` alone, is
+//! orthogonal to the torque columns). `H_w = L Lᵀ` (Cholesky); in `z = Lᵀ w` the QP is
+//! `min ½ ‖z‖² + fᵀ z` with `f = L⁻¹ q_w = P v + f_ref`, `P = −L⁻¹ (MB)ᵀ S²`,
+//! `f_ref = −λ L⁻¹ Bᵀ u_ref`, and each of the twelve rows becomes the unit row
+//! `â_k = L⁻¹ (a_k B)ᵀ / n_k`, `n_k = ‖L⁻¹ (a_k B)ᵀ‖`, with right-hand side `b_k / n_k`.
+//! Thrusts are `u = B L⁻ᵀ z`, multipliers `μ_k = λ_k / n_k` (thrust space, for
+//! [`QpObjective::kkt_residuals`]). (Factoring the thrust-space Hessian `Mᵀ S² M + λ I`
+//! instead squares the condition number of `S M`: in `f32` that costs three digits.)
 //!
 //! **Per call.** The request is limited to the box's reach (so no request, however large,
 //! can overflow or leave a working set that misleads the next call), `f` is formed, the
@@ -53,11 +58,11 @@ pub struct ActiveSetAllocator<T> {
     qp: DualQp<T, 4, 12>,
     /// `1 / n_k`.
     inverse_norm: [T; 12],
-    /// `P = −L⁻¹ Mᵀ S²`.
+    /// `P = −L⁻¹ (MB)ᵀ S²`.
     request_map: Matrix4<T>,
-    /// `f_ref = −λ L⁻¹ u_ref`.
+    /// `f_ref = −λ L⁻¹ Bᵀ u_ref`.
     reference_term: Vector4<T>,
-    /// `L⁻ᵀ` (thrusts from `z`).
+    /// `B L⁻ᵀ` (thrusts from `z`).
     from_scaled: Matrix4<T>,
     /// The margin LP for unreachable folding bounds.
     margin: HoldingMargin<T>,
@@ -71,7 +76,6 @@ pub struct ActiveSetAllocator<T> {
 /// nalgebra's) so that the set-up has no panic path.
 fn cholesky<T: Real>(h: &Matrix4<T>) -> Option<Matrix4<T>> {
     let mut l = Matrix4::zeros();
-    let scale = h.diagonal().amax();
     for i in 0..4 {
         for j in 0..=i {
             let mut s = h[(i, j)];
@@ -79,7 +83,9 @@ fn cholesky<T: Real>(h: &Matrix4<T>) -> Option<Matrix4<T>> {
                 s -= l[(i, p)] * l[(j, p)];
             }
             if i == j {
-                if !(s > scale * T::default_epsilon() * c(16.0)) {
+                // Each pivot relative to its own diagonal entry: the scales of the
+                // coordinates differ by orders of magnitude (λ against S²).
+                if !(s > h[(i, i)] * T::default_epsilon() * c(16.0)) {
                     return None;
                 }
                 l[(i, i)] = s.sqrt();
@@ -114,12 +120,15 @@ impl<T: Real> ActiveSetAllocator<T> {
     ) -> Result<Self, AllocationError> {
         settings.validate()?;
         let objective = QpObjective::new(&problem, &settings);
-        let l = cholesky(&objective.hessian).ok_or(AllocationError::SingularObjective)?;
+        let s2 = Matrix4::from_diagonal(&settings.weights.component_mul(&settings.weights));
+        let (b, mb, lam) = (problem.basis, problem.mixer_basis, settings.regularization);
+        let hessian_w = mb.transpose() * s2 * mb + b.transpose() * b * lam;
+        let l = cholesky(&hessian_w).ok_or(AllocationError::SingularObjective)?;
         let l_inv = lower_inverse(&l);
         let mut rows = [[T::zero(); 4]; 12];
         let mut inverse_norm = [T::one(); 12];
         for k in 0..12 {
-            let scaled = l_inv * problem.rows[k].transpose();
+            let scaled = l_inv * problem.rows_in_coordinates[k].transpose();
             let n = scaled.norm();
             if n > T::zero() {
                 inverse_norm[k] = T::one() / n;
@@ -131,9 +140,9 @@ impl<T: Real> ActiveSetAllocator<T> {
             }
         }
         let check = |m: &Matrix4<T>| m.iter().all(|x| x.is_finite());
-        let request_map = -(l_inv * objective.request_map);
-        let reference_term = -(l_inv * objective.reference_term);
-        let from_scaled = l_inv.transpose();
+        let request_map = -(l_inv * mb.transpose() * s2);
+        let reference_term = -(l_inv * b.transpose() * settings.reference * lam);
+        let from_scaled = b * l_inv.transpose();
         if !(check(&request_map) && check(&from_scaled) && reference_term.iter().all(|x| x.is_finite()))
         {
             return Err(AllocationError::SingularObjective);
@@ -182,16 +191,12 @@ impl<T: Real> ActiveSetAllocator<T> {
         self.working = WorkingSet::empty();
     }
 
-    /// The scaled right-hand sides of one call, the folding rows tightened by the solver's
-    /// tolerance, and the enabled rows as a bit mask.
-    fn scaled_bounds(&self, call: &CallBounds<T>, tighten: T) -> ([T; 12], u32) {
+    /// The scaled right-hand sides of one call and the enabled rows as a bit mask.
+    fn scaled_bounds(&self, call: &CallBounds<T>) -> ([T; 12], u32) {
         let mut b = [T::zero(); 12];
         let mut enabled = 0u32;
         for k in 0..12 {
             b[k] = call.rhs[k] * self.inverse_norm[k];
-            if k >= 8 {
-                b[k] += tighten;
-            }
             if call.enabled.contains(k) {
                 enabled |= 1 << k;
             }
@@ -225,9 +230,7 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
         let f = self.request_map * v + self.reference_term;
         let f_arr = [f[0], f[1], f[2], f[3]];
         let call = p.call_bounds(offsets);
-        let scale = f.amax().max(T::one());
-        let tighten = T::default_epsilon() * c(16.0) * scale;
-        let (b, enabled) = self.scaled_bounds(&call, tighten);
+        let (b, enabled) = self.scaled_bounds(&call);
         let (z, outcome, iterations) = self.qp.solve_qp(
             &f_arr,
             &b,

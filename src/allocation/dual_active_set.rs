@@ -23,10 +23,15 @@
 //! and the step toward `k` continues. No full and no partial step (`d = 0` and `r ⪯ 0`): the
 //! rows are infeasible.
 //!
-//! **Cost.** `M_W` is kept as `L D Lᵀ` (unit lower `L`, diagonal `D`, at most `N × N`):
-//! adding a row appends one row of `L` and one entry of `D` (`O(|W|²)`, no square root);
-//! dropping one refactorises the at most `N − 1` remaining rows. The Gram entries are dot
-//! products of the scaled rows, formed when needed. Nothing is refined or polished.
+//! **Factors.** The working set's rows are kept as `Â_Wᵀ = Q R` (orthonormal `Q`,
+//! upper-triangular `R`, at most `N × N`), as Goldfarb and Idnani do: `d` is the residual of
+//! projecting `â_k` on `Q` (Gram–Schmidt with one reorthogonalisation), `r = R⁻¹ Qᵀ â_k`,
+//! and adding a row appends `d / ‖d‖` to `Q` and one column to `R` (`O(N |W|)`, one square
+//! root); dropping one refactorises the at most `N − 1` others. Working with the Gram matrix
+//! `M_W = R ᵀR` instead (an `L D Lᵀ` without square roots) squares the condition number of
+//! nearly parallel rows — measured here, it cost the `f32` solver an order of magnitude of
+//! accuracy with four arms folded, where the box rows are nearly parallel in the QP's metric.
+//! Nothing is refined or polished.
 //!
 //! **Termination (no cycling).** A full step has `t₁ > 0` (`s_k < −tol`) and raises the dual
 //! objective by `½ t₁ (−s_k) > 0`; a partial step never lowers it and removes a row from
@@ -56,14 +61,17 @@ pub(crate) enum DualOutcome {
     IterationLimit,
 }
 
-/// The working set: row indices, their multipliers, and `L D Lᵀ` of their Gram matrix.
+/// The working set: row indices, their multipliers, and the QR factors of their rows,
+/// `Â_Wᵀ = Q R` (orthonormal columns `q_i`, upper-triangular `R`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct WorkingSet<T, const N: usize> {
     idx: [u8; N],
     len: usize,
     lambda: [T; N],
-    l: [[T; N]; N],
-    d: [T; N],
+    /// `q_i`, `i < len`.
+    q: [[T; N]; N],
+    /// `R[i][j]`, `i ≤ j < len`: row `W_j = Σ_i R[i][j] q_i`.
+    r: [[T; N]; N],
 }
 
 impl<T: Real, const N: usize> WorkingSet<T, N> {
@@ -73,8 +81,8 @@ impl<T: Real, const N: usize> WorkingSet<T, N> {
             idx: [0; N],
             len: 0,
             lambda: [T::zero(); N],
-            l: [[T::zero(); N]; N],
-            d: [T::zero(); N],
+            q: [[T::zero(); N]; N],
+            r: [[T::zero(); N]; N],
         }
     }
 
@@ -91,6 +99,70 @@ impl<T: Real, const N: usize> WorkingSet<T, N> {
 
     fn contains(&self, k: usize) -> bool {
         self.indices().iter().any(|i| *i as usize == k)
+    }
+
+    /// `h = Qᵀ a` and `d = a − Q h`, the part of `a` orthogonal to the set's rows, by
+    /// Gram–Schmidt with one reorthogonalisation ("twice is enough").
+    fn project(&self, a: &[T; N]) -> ([T; N], [T; N]) {
+        let n = self.len.min(N);
+        let mut h = [T::zero(); N];
+        let mut d = *a;
+        for _ in 0..2 {
+            for i in 0..n {
+                let c = dot(&self.q[i], &d);
+                h[i] += c;
+                for j in 0..N {
+                    d[j] -= c * self.q[i][j];
+                }
+            }
+        }
+        (h, d)
+    }
+
+    /// Appends row `k` with its projection `(h, d)` and `ρ = ‖d‖ > 0`.
+    fn append(&mut self, k: usize, h: &[T; N], d: &[T; N], rho: T, lambda: T) {
+        let n = self.len;
+        if n >= N {
+            return;
+        }
+        for j in 0..N {
+            self.q[n][j] = d[j] / rho;
+        }
+        for i in 0..n {
+            self.r[i][n] = h[i];
+        }
+        self.r[n][n] = rho;
+        self.idx[n] = k as u8;
+        self.lambda[n] = lambda;
+        self.len = n + 1;
+    }
+
+    /// `x` with `R x = h` (back substitution on the leading block).
+    fn solve_r(&self, h: &[T; N]) -> [T; N] {
+        let n = self.len.min(N);
+        let mut x = *h;
+        for i in (0..n).rev() {
+            for j in i + 1..n {
+                let rij = self.r[i][j];
+                x[i] -= rij * x[j];
+            }
+            x[i] = x[i] / self.r[i][i];
+        }
+        x
+    }
+
+    /// `y` with `Rᵀ y = b` (forward substitution on the leading block).
+    fn solve_rt(&self, b: &[T; N]) -> [T; N] {
+        let n = self.len.min(N);
+        let mut y = *b;
+        for i in 0..n {
+            for j in 0..i {
+                let rji = self.r[j][i];
+                y[i] -= rji * y[j];
+            }
+            y[i] = y[i] / self.r[i][i];
+        }
+        y
     }
 }
 
@@ -110,76 +182,29 @@ fn dot<T: Real, const N: usize>(a: &[T; N], b: &[T; N]) -> T {
 }
 
 impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
-    fn gram(&self, i: usize, j: usize) -> T {
-        match (self.rows.get(i), self.rows.get(j)) {
-            (Some(a), Some(b)) => dot(a, b),
-            _ => T::zero(),
-        }
-    }
-
     fn row(&self, k: usize) -> [T; N] {
         self.rows.get(k).copied().unwrap_or([T::zero(); N])
     }
 
-    /// `L D Lᵀ` of the Gram matrix of `ws`'s rows from scratch; `false` (and the set cut at
-    /// the first dependent row) when a pivot is not positive.
-    fn factorise(&self, ws: &mut WorkingSet<T, N>, tiny: T) -> bool {
+    /// The QR factors of `ws`'s rows from scratch (multipliers kept); `false` (and the set cut
+    /// at the first dependent row) when a row lies in the span of the previous ones.
+    fn factorise(&self, ws: &mut WorkingSet<T, N>, dependent: T) -> bool {
         let n = ws.len.min(N);
-        for i in 0..n {
-            let ii = ws.idx[i] as usize;
-            for j in 0..i {
-                let mut s = self.gram(ii, ws.idx[j] as usize);
-                for p in 0..j {
-                    s -= ws.l[i][p] * ws.l[j][p] * ws.d[p];
-                }
-                ws.l[i][j] = if ws.d[j] > T::zero() {
-                    s / ws.d[j]
-                } else {
-                    T::zero()
-                };
-            }
-            let mut di = self.gram(ii, ii);
-            for p in 0..i {
-                di -= ws.l[i][p] * ws.l[i][p] * ws.d[p];
-            }
-            if !(di > tiny) {
-                ws.len = i;
+        let (idx, lambda) = (ws.idx, ws.lambda);
+        ws.len = 0;
+        for pos in 0..n {
+            let (h, d) = ws.project(&self.row(idx[pos] as usize));
+            let rho = dot(&d, &d).sqrt();
+            if !(rho > dependent) {
                 return false;
             }
-            ws.d[i] = di;
-            ws.l[i][i] = T::one();
+            ws.append(idx[pos] as usize, &h, &d, rho, lambda[pos]);
         }
         true
     }
 
-    /// Solves `M_W x = g` with the factors (`x` and `g` in working-set order).
-    fn solve(ws: &WorkingSet<T, N>, g: &[T; N]) -> [T; N] {
-        let n = ws.len.min(N);
-        let mut x = *g;
-        for i in 0..n {
-            for p in 0..i {
-                let lp = ws.l[i][p];
-                x[i] -= lp * x[p];
-            }
-        }
-        for i in 0..n {
-            x[i] = if ws.d[i] > T::zero() {
-                x[i] / ws.d[i]
-            } else {
-                T::zero()
-            };
-        }
-        for i in (0..n).rev() {
-            for p in i + 1..n {
-                let lp = ws.l[p][i];
-                x[i] -= lp * x[p];
-            }
-        }
-        x
-    }
-
-    /// Removes the row at position `pos` and refactorises.
-    fn drop_at(&self, ws: &mut WorkingSet<T, N>, pos: usize, tiny: T) {
+    /// Removes the row at position `pos` and refactorises the others.
+    fn drop_at(&self, ws: &mut WorkingSet<T, N>, pos: usize, dependent: T) {
         let n = ws.len.min(N);
         if pos >= n {
             return;
@@ -190,22 +215,36 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         }
         ws.len = n - 1;
         ws.lambda[n - 1] = T::zero();
-        self.factorise(ws, tiny);
+        self.factorise(ws, dependent);
     }
 
-    /// `z = −f + Â_Wᵀ λ_W`.
-    fn point(&self, f: &[T; N], ws: &WorkingSet<T, N>) -> [T; N] {
+    /// The minimiser on the working set, `z = −(I − QQᵀ) f + Q R⁻ᵀ b̂_W`, and its multipliers
+    /// `λ = R⁻¹ (R⁻ᵀ b̂_W + Qᵀ f)` (from `Â_W z = b̂_W`, `z = −f + Â_Wᵀ λ`, `Â_Wᵀ = QR`).
+    fn equality_minimiser(
+        &self,
+        f: &[T; N],
+        b: &[T; M],
+        ws: &WorkingSet<T, N>,
+    ) -> ([T; N], [T; N]) {
+        let n = ws.len.min(N);
+        let mut bw = [T::zero(); N];
+        for (pos, k) in ws.indices().iter().enumerate() {
+            bw[pos] = b.get(*k as usize).copied().unwrap_or_else(T::zero);
+        }
+        let y = ws.solve_rt(&bw);
+        let (qf, rest) = ws.project(f);
         let mut z = [T::zero(); N];
         for j in 0..N {
-            z[j] = -f[j];
+            z[j] = -rest[j];
         }
-        for (pos, k) in ws.indices().iter().enumerate() {
-            let a = self.row(*k as usize);
+        let mut c = [T::zero(); N];
+        for i in 0..n {
+            c[i] = y[i] + qf[i];
             for j in 0..N {
-                z[j] += ws.lambda[pos] * a[j];
+                z[j] += y[i] * ws.q[i][j];
             }
         }
-        z
+        (z, ws.solve_r(&c))
     }
 
     /// Tries the warm working set `ws` for the new `f`: keeps it (and returns its point) when
@@ -216,34 +255,30 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         b: &[T; M],
         enabled: u32,
         ws: &mut WorkingSet<T, N>,
-        tiny: T,
+        dependent: T,
         tol: T,
     ) -> Option<[T; N]> {
         let n = ws.len.min(N);
         if n == 0 {
             return None;
         }
-        if ws.indices().iter().any(|k| enabled & (1 << *k) == 0) || !self.factorise(ws, tiny) {
+        if ws.indices().iter().any(|k| enabled & (1 << *k) == 0) || !self.factorise(ws, dependent)
+        {
             return None;
         }
-        let mut rhs = [T::zero(); N];
-        for (pos, k) in ws.indices().iter().enumerate() {
-            let k = *k as usize;
-            rhs[pos] = b.get(k).copied().unwrap_or_else(T::zero) + dot(&self.row(k), f);
-        }
-        let lambda = Self::solve(ws, &rhs);
+        let (z, lambda) = self.equality_minimiser(f, b, ws);
         if lambda[..n].iter().any(|l| !(*l >= -tol)) {
             return None;
         }
         for pos in 0..n {
             ws.lambda[pos] = lambda[pos].max(T::zero());
         }
-        Some(self.point(f, ws))
+        Some(z)
     }
 
     /// Solves the QP; `ws` holds the warm start on entry (empty: cold) and the final working
     /// set on exit. `enabled` has bit `k` set for every row that applies. Returns the point,
-    /// the outcome and the number of iterations (each one solve with the factors).
+    /// the outcome and the number of iterations (each one step with the factors).
     pub fn solve_qp(
         &self,
         f: &[T; N],
@@ -257,13 +292,13 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
             .iter()
             .chain(b.iter())
             .fold(T::one(), |m, x| m.max(x.abs()));
-        // Violation tolerance (a distance: the rows are unit vectors), dependence threshold on
-        // â_k·d ∈ [0, 1] (the squared sine between â_k and the span of W), pivot threshold.
+        // Violation tolerance (a distance: the rows are unit vectors); dependence threshold on
+        // ‖d‖ (the sine between â_k and the span of W: below it, â_k is in that span to
+        // rounding).
         let tol = eps * c(64.0) * scale;
-        let dependent = eps * c(256.0);
-        let tiny = eps * c(16.0);
+        let dependent = eps * c(32.0);
         let mut iterations: u16 = 1;
-        let mut z = match self.warm(f, b, enabled, ws, tiny, tol) {
+        let mut z = match self.warm(f, b, enabled, ws, dependent, tol) {
             Some(z) => z,
             None => {
                 *ws = WorkingSet::empty();
@@ -299,23 +334,20 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
                 }
                 iterations += 1;
                 let n = ws.len.min(N);
-                let mut g = [T::zero(); N];
-                for pos in 0..n {
-                    g[pos] = self.gram(ws.idx[pos] as usize, k);
-                }
-                let r = Self::solve(ws, &g);
-                let mut along = T::one();
-                for pos in 0..n {
-                    along -= g[pos] * r[pos];
-                }
-                let full = if along > dependent {
+                // h = Qᵀ â_k, d = â_k − Q h; the dual direction r = R⁻¹ h (M_W r = Â_W â_k).
+                let (h, d) = ws.project(&a_k);
+                let along = dot(&d, &d);
+                let rho = along.sqrt();
+                let r = ws.solve_r(&h);
+                let full = if rho > dependent {
                     Some(-slack / along)
                 } else {
                     None
                 };
+                let r_scale = (0..n).fold(T::one(), |m, pos| m.max(r[pos].abs()));
                 let mut partial: Option<(usize, T)> = None;
                 for pos in 0..n {
-                    if r[pos] > tiny {
+                    if r[pos] > eps * c(16.0) * r_scale {
                         let t = ws.lambda[pos] / r[pos];
                         if partial.is_none_or(|(_, best)| t < best) {
                             partial = Some((pos, t));
@@ -329,14 +361,6 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
                     (None, Some((pos, t2))) => (t2, Some(pos)),
                 };
                 if full.is_some() {
-                    // d = â_k − Â_Wᵀ r.
-                    let mut d = a_k;
-                    for pos in 0..n {
-                        let a = self.row(ws.idx[pos] as usize);
-                        for j in 0..N {
-                            d[j] -= r[pos] * a[j];
-                        }
-                    }
                     for j in 0..N {
                         z[j] += t * d[j];
                     }
@@ -349,37 +373,10 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
                 match drop {
                     Some(pos) => {
                         ws.lambda[pos] = T::zero();
-                        self.drop_at(ws, pos, tiny);
+                        self.drop_at(ws, pos, dependent);
                     }
                     None => {
-                        // Append k: one new row of L and one entry of D.
-                        if n < N {
-                            let y = {
-                                let mut y = g;
-                                for i in 0..n {
-                                    for p in 0..i {
-                                        let lp = ws.l[i][p];
-                                        y[i] -= lp * y[p];
-                                    }
-                                }
-                                y
-                            };
-                            let mut dk = self.gram(k, k);
-                            for p in 0..n {
-                                let l = if ws.d[p] > T::zero() {
-                                    y[p] / ws.d[p]
-                                } else {
-                                    T::zero()
-                                };
-                                ws.l[n][p] = l;
-                                dk -= l * y[p];
-                            }
-                            ws.l[n][n] = T::one();
-                            ws.d[n] = dk.max(tiny);
-                            ws.idx[n] = k as u8;
-                            ws.lambda[n] = lambda_k;
-                            ws.len = n + 1;
-                        }
+                        ws.append(k, &h, &d, rho, lambda_k);
                         break;
                     }
                 }

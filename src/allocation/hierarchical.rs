@@ -258,7 +258,7 @@ mod tests {
         assert_eq!(step, ClampStep::YawThenThrust);
         assert!((out.achieved[0] - 0.624 * 9.81).abs() < 1e-9, "thrust kept");
         assert!((out.achieved[3] - 0.0675).abs() < 1e-3, "{}", out.achieved);
-        assert!(out.folding_violated == 0);
+        assert!(out.folding_violated.is_empty());
     }
 
     #[test]
