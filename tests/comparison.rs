@@ -3,8 +3,9 @@
 //! report's files.
 
 use hinged_quad::comparison::{
-    report, run, AllocatorKind, ComparisonVehicle, RunResult, RunSettings, RunSpec,
+    report, run, ComparisonVehicle, Flyer, RunResult, RunSettings, RunSpec,
 };
+use hinged_quad::allocation::Method;
 use hinged_quad::scenario::Scenario;
 
 const EIGHT_FAST: Scenario = Scenario::FigureEight {
@@ -12,10 +13,10 @@ const EIGHT_FAST: Scenario = Scenario::FigureEight {
     cycles: 2,
 };
 
-fn fly(scenario: Scenario, allocator: AllocatorKind, folding_margin: f64) -> RunResult {
+fn fly(scenario: Scenario, flyer: Flyer, folding_margin: f64) -> RunResult {
     let spec = RunSpec {
         scenario,
-        allocator,
+        flyer,
         folding_margin,
     };
     run(
@@ -46,7 +47,7 @@ fn largest_position_gap(a: &RunResult, b: &RunResult) -> f64 {
 /// degrees: the small-ω, a = z_B f_Σ/m model leaves out terms the simulator keeps.
 #[test]
 fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_not() {
-    let pinv = fly(EIGHT_FAST, AllocatorKind::Pseudoinverse, 0.0);
+    let pinv = fly(EIGHT_FAST, Flyer::Hinged(Method::Pseudoinverse), 0.0);
     assert!(pinv.summary.folding_bound_active_fraction > 0.05);
     assert!(pinv.summary.unintended_hinge_events > 0);
     assert!(
@@ -55,7 +56,7 @@ fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_
         pinv.summary
     );
 
-    for kind in [AllocatorKind::Hierarchical, AllocatorKind::QpActiveSet] {
+    for kind in [Flyer::Hinged(Method::Hierarchical), Flyer::Hinged(Method::QpActiveSet)] {
         let margin = fly(EIGHT_FAST, kind, 0.005);
         assert!(margin.summary.folding_bound_active_fraction > 0.05);
         assert_eq!(
@@ -75,12 +76,12 @@ fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_
         );
     }
 
-    let conventional = fly(EIGHT_FAST, AllocatorKind::Conventional, 0.0);
+    let conventional = fly(EIGHT_FAST, Flyer::Conventional, 0.0);
     assert_eq!(conventional.summary.folding_bound_active_fraction, 0.0);
     assert_eq!(conventional.summary.unintended_hinge_events, 0);
     assert!(conventional.samples.iter().all(|s| s.hinge_deg == [0.0; 4]));
     // Tracking: the same as the hinged vehicle's to a few centimetres (sec:figEight).
-    let hinged = fly(EIGHT_FAST, AllocatorKind::QpActiveSet, 0.005);
+    let hinged = fly(EIGHT_FAST, Flyer::Hinged(Method::QpActiveSet), 0.005);
     let d =
         (conventional.summary.position_error_mean_m - hinged.summary.position_error_mean_m).abs();
     assert!(d < 0.03, "mean position errors differ by {d} m");
@@ -90,8 +91,8 @@ fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_
 /// Differential: the active set and Clarabel solve the same QP, so they fly the same flight.
 #[test]
 fn the_active_set_and_clarabel_fly_the_same_figure_eight() {
-    let a = fly(EIGHT_FAST, AllocatorKind::QpActiveSet, 0.0);
-    let b = fly(EIGHT_FAST, AllocatorKind::QpClarabel, 0.0);
+    let a = fly(EIGHT_FAST, Flyer::Hinged(Method::QpActiveSet), 0.0);
+    let b = fly(EIGHT_FAST, Flyer::Hinged(Method::QpClarabel), 0.0);
     let worst = largest_position_gap(&a, &b);
     assert!(worst < 1e-3, "trajectories differ by {worst} m");
     assert!(a.summary.allocation_time_median_us < b.summary.allocation_time_median_us);
@@ -100,8 +101,8 @@ fn the_active_set_and_clarabel_fly_the_same_figure_eight() {
 /// The flight code's arithmetic: the f32 active set flies the f64 flight to a millimetre.
 #[test]
 fn the_f32_active_set_flies_the_f64_figure_eight() {
-    let a = fly(EIGHT_FAST, AllocatorKind::QpActiveSet, 0.005);
-    let b = fly(EIGHT_FAST, AllocatorKind::QpActiveSetF32, 0.005);
+    let a = fly(EIGHT_FAST, Flyer::Hinged(Method::QpActiveSet), 0.005);
+    let b = fly(EIGHT_FAST, Flyer::Hinged(Method::QpActiveSetF32), 0.005);
     let worst = largest_position_gap(&a, &b);
     assert!(worst < 1e-3, "f32 and f64 flights differ by {worst} m");
     assert_eq!(b.summary.unintended_hinge_events, 0);
@@ -109,7 +110,7 @@ fn the_f32_active_set_flies_the_f64_figure_eight() {
 
 #[test]
 fn the_tunnel_folds_two_arms_flies_and_unfolds_without_unintended_hinge_motion() {
-    let r = fly(Scenario::Tunnel, AllocatorKind::QpActiveSet, 0.0);
+    let r = fly(Scenario::Tunnel, Flyer::Hinged(Method::QpActiveSet), 0.0);
     let names: Vec<_> = r.summary.transitions.iter().map(|t| t.name).collect();
     assert_eq!(names, ["fold_two_arms", "unfold_two_arms"]);
     let fold = r.summary.transitions[0]
@@ -144,7 +145,7 @@ fn the_tunnel_folds_two_arms_flies_and_unfolds_without_unintended_hinge_motion()
 
 #[test]
 fn the_gap_folds_all_four_arms_falls_unfolds_and_stops() {
-    let r = fly(Scenario::VerticalGap, AllocatorKind::QpActiveSet, 0.0);
+    let r = fly(Scenario::VerticalGap, Flyer::Hinged(Method::QpActiveSet), 0.0);
     let t = &r.summary.transitions;
     assert_eq!(t.len(), 2);
     let fold = t[0].arms_settled_after_s.expect("folded");
@@ -181,7 +182,7 @@ fn the_gap_folds_all_four_arms_falls_unfolds_and_stops() {
 
 #[test]
 fn the_payload_is_carried_with_two_arms_folded() {
-    let r = fly(Scenario::Payload, AllocatorKind::Hierarchical, 0.0);
+    let r = fly(Scenario::Payload, Flyer::Hinged(Method::Hierarchical), 0.0);
     assert!(r
         .samples
         .iter()
@@ -193,8 +194,8 @@ fn the_payload_is_carried_with_two_arms_folded() {
 #[test]
 fn the_report_holds_the_summary_keys_a_csv_per_run_and_readable_figures() {
     let runs = vec![
-        fly(EIGHT_FAST, AllocatorKind::Hierarchical, 0.0),
-        fly(EIGHT_FAST, AllocatorKind::Pseudoinverse, 0.0),
+        fly(EIGHT_FAST, Flyer::Hinged(Method::Hierarchical), 0.0),
+        fly(EIGHT_FAST, Flyer::Hinged(Method::Pseudoinverse), 0.0),
     ];
     let dir = std::env::temp_dir().join(format!("hinged-quad-report-{}", std::process::id()));
     let v = ComparisonVehicle::experimental();
@@ -247,7 +248,7 @@ fn a_vehicle_without_payload_cannot_fly_the_payload_scenario() {
     let cv = ComparisonVehicle::new(&v).expect("valid vehicle");
     let spec = RunSpec {
         scenario: Scenario::Payload,
-        allocator: AllocatorKind::QpActiveSet,
+        flyer: Flyer::Hinged(Method::QpActiveSet),
         folding_margin: 0.0,
     };
     let err = run(&cv, &spec, &RunSettings::default()).unwrap_err();
@@ -258,96 +259,51 @@ fn a_vehicle_without_payload_cannot_fly_the_payload_scenario() {
 fn the_plan_flies_every_allocator_that_applies_and_the_margins_once_more() {
     let plan = hinged_quad::comparison::plan(
         &[EIGHT_FAST, Scenario::Tunnel],
-        &AllocatorKind::ALL,
+        &Flyer::ALL,
         &[0.0, 0.005],
     );
     // Eight: 6 allocators + 2 with δ; tunnel: 5 (no conventional) + 2 with δ.
     assert_eq!(plan.len(), 8 + 7);
     assert!(!plan
         .iter()
-        .any(|r| r.scenario == Scenario::Tunnel && r.allocator == AllocatorKind::Conventional));
+        .any(|r| r.scenario == Scenario::Tunnel && r.flyer == Flyer::Conventional));
     assert_eq!(plan.iter().filter(|r| r.folding_margin > 0.0).count(), 4);
     assert_eq!(
-        AllocatorKind::parse("qp-active-set").unwrap(),
-        AllocatorKind::QpActiveSet
+        Flyer::parse("qp-active-set").unwrap(),
+        Flyer::Hinged(Method::QpActiveSet)
     );
-    assert!(AllocatorKind::parse("lp")
+    assert!(Flyer::parse("lp")
         .unwrap_err()
         .contains("unknown allocator `lp`"));
 }
 
-/// Differential: the harness's controller is the library's. Without the yaw feed-forward the
-/// harness with the active set must fly exactly what `FlightState::control` (the typed
-/// states' cascade) flies in the same simulator from the same start.
+/// The yaw feed-forward comes from the library's setpoint: switching it off in the run
+/// settings changes the flight (the LQR then lags the turning heading).
 #[test]
-fn the_harness_flies_what_the_typed_states_fly() {
-    use hinged_quad::allocation::{AllocationProblem, AllocationSettings};
-    use hinged_quad::simulation::{SimState, Simulator};
-    use hinged_quad::states::{FlightContext, FlightState};
-    use hinged_quad::Configuration;
-    use nalgebra::{UnitQuaternion, Vector3};
-
+fn the_yaw_feedforward_of_the_setpoint_changes_the_flight() {
     let scenario = Scenario::FigureEight {
         omega: 2.75,
         cycles: 1,
     };
-    let settings = RunSettings {
-        yaw_feedforward: false,
-        ..RunSettings::default()
-    };
     let vehicle = ComparisonVehicle::experimental();
     let spec = RunSpec {
         scenario,
-        allocator: AllocatorKind::QpActiveSet,
+        flyer: Flyer::Hinged(Method::QpActiveSet),
         folding_margin: 0.0,
     };
-    let harness = run(&vehicle, &spec, &settings).unwrap();
-
-    let hover = AllocationProblem::new(
-        &vehicle.model,
-        Configuration::Unfolded,
-        &AllocationSettings::default(),
-    )
-    .unwrap()
-    .safe_thrusts;
-    let r0 = scenario.reference(0.0);
-    let mut s0 = SimState::at_rest(
-        Vector3::zeros(),
-        hinged_quad::FoldPattern::UNFOLDED,
-        hover.into(),
-    );
-    s0.attitude = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), r0.yaw);
-    s0.position = r0.position_e - s0.attitude * vehicle.plant.vehicle_com(&s0.hinge_angle);
-    s0.velocity = r0.velocity_e;
-    let mut sim = Simulator::new(vehicle.plant.clone(), settings.simulator, s0);
-    let mut flight = FlightState::start(FlightContext::<f64>::experimental());
-    let h = settings.simulator.step;
-    let mut typed = Vec::new();
-    for k in 0..=((scenario.duration() / h).round() as usize) {
-        let t = k as f64 * h;
-        let vs = sim.vehicle_state();
-        if k % 10 == 0 {
-            typed.push((t, vs.position_e));
-        }
-        let out = flight.control(&vs, &scenario.reference(t));
-        sim.step(&out.thrusts.into());
-    }
-    let worst = |r: &RunResult| {
-        assert_eq!(r.samples.len(), typed.len());
-        r.samples
-            .iter()
-            .zip(&typed)
-            .map(|(s, (t, p))| {
-                assert!((s.time - t).abs() < 1e-9);
-                (s.position - p).norm()
-            })
-            .fold(0.0, f64::max)
+    let off = RunSettings {
+        yaw_feedforward: false,
+        ..RunSettings::default()
     };
-    let d = worst(&harness);
-    assert!(d < 1e-9, "the two controllers' flights differ by {d} m");
-    // The comparison can tell them apart: with the yaw feed-forward the flight differs.
-    let with_feedforward = run(&vehicle, &spec, &RunSettings::default()).unwrap();
-    assert!(worst(&with_feedforward) > 1e-3);
+    let without = run(&vehicle, &spec, &off).unwrap();
+    let with = run(&vehicle, &spec, &RunSettings::default()).unwrap();
+    assert!(largest_position_gap(&with, &without) > 1e-3);
+    assert!(
+        with.summary.yaw_error_mean_deg * 2.0 < without.summary.yaw_error_mean_deg,
+        "{} vs {}",
+        with.summary.yaw_error_mean_deg,
+        without.summary.yaw_error_mean_deg
+    );
 }
 
 /// Bad input gets an error naming the setting, and no run starts (a NaN ω would otherwise
@@ -357,7 +313,7 @@ fn bad_settings_and_scenarios_are_refused_by_name() {
     let v = ComparisonVehicle::experimental();
     let spec = |scenario| RunSpec {
         scenario,
-        allocator: AllocatorKind::Hierarchical,
+        flyer: Flyer::Hinged(Method::Hierarchical),
         folding_margin: 0.0,
     };
     for (scenario, field) in [

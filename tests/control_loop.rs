@@ -5,28 +5,30 @@
 //! arms folded the attitude loop levels the vehicle. (The full five-body simulator is another
 //! issue; a rigid body is what the controller's model assumes.)
 
+use hinged_quad::allocation::ActiveSetAllocator;
 use hinged_quad::control::{yaw_of, PositionSetpoint, VehicleState};
 use hinged_quad::scalar::{c, Real};
 use hinged_quad::states::{FlightContext, FlightState};
 use hinged_quad::Configuration;
 use nalgebra::{UnitQuaternion, Vector3};
 
+type Flight<'c, T> = FlightState<'c, T, ActiveSetAllocator<T>>;
+
 /// Integrates the rigid body for `seconds` under the flight state's commands (1 kHz control,
 /// semi-implicit Euler at 1 ms).
-fn fly<T: Real>(
-    mut st: FlightState<T>,
+fn fly<'c, T: Real>(
+    mut st: Flight<'c, T>,
     mut s: VehicleState<T>,
     sp: &PositionSetpoint<T>,
     seconds: f64,
-) -> (FlightState<T>, VehicleState<T>) {
+) -> (Flight<'c, T>, VehicleState<T>) {
     let dt = 1e-3;
     let cfg = st.configuration().unwrap();
-    let ctx = FlightContext::<T>::experimental();
-    let m = ctx.model.configuration(cfg).unwrap();
+    let m = *st.context().model().configuration(cfg).unwrap();
     let mass = m.geometry.total_mass;
     let j = m.vehicle_inertia;
     let j_inv = j.try_inverse().unwrap();
-    let g = ctx.model.params.gravity;
+    let g = st.context().model().params.gravity;
     for _ in 0..(seconds / dt) as usize {
         let out = st.control(&s, sp);
         let wrench = m.mixer.matrix * out.thrusts;
@@ -59,19 +61,16 @@ fn start<T: Real>(offset: f64, yaw: f64) -> VehicleState<T> {
 }
 
 fn setpoint<T: Real>() -> PositionSetpoint<T> {
-    PositionSetpoint {
-        position_e: Vector3::zeros(),
-        velocity_e: Vector3::zeros(),
-        acceleration_e: Vector3::zeros(),
-        yaw: T::zero(),
-    }
+    PositionSetpoint::hold(Vector3::zeros(), T::zero())
 }
 
 fn recovers<T: Real>(cfg: Configuration) {
-    let mut st = FlightState::start(FlightContext::<T>::experimental());
-    if cfg != Configuration::Unfolded {
-        st = st.fold_two_arms(cfg, T::zero(), T::zero()).unwrap();
-    }
+    let mut ctx = FlightContext::<T, _>::experimental();
+    let h: T = c(core::f64::consts::FRAC_PI_2);
+    // The configuration as a restarting controller would resume it from its hinge angles.
+    let angles = cfg.fold_pattern().0.map(|f| if f { h } else { T::zero() });
+    let st = ctx.resume(angles, cfg.holds_payload()).unwrap();
+    assert_eq!(st.configuration(), Some(cfg));
     let (_, s) = fly(st, start(0.5, 0.3), &setpoint(), 8.0);
     let pos = hinged_quad::scalar::to_f64(s.position_e.norm());
     let vel = hinged_quad::scalar::to_f64(s.velocity_e.norm());
@@ -90,7 +89,7 @@ fn unfolded_recovers_from_an_offset_in_f64_and_f32() {
 }
 
 #[test]
-fn two_arms_folded_recovers_from_an_offset() {
+fn two_arms_folded_recovers_from_an_offset_and_the_payload_too() {
     recovers::<f64>(Configuration::TwoArmsFolded24);
     recovers::<f64>(Configuration::TwoArmsFolded13);
     recovers::<f32>(Configuration::TwoArmsFolded24Payload);
@@ -98,17 +97,17 @@ fn two_arms_folded_recovers_from_an_offset() {
 
 #[test]
 fn four_arms_folded_attitude_control_levels_the_vehicle() {
-    let st = FlightState::start(FlightContext::<f64>::experimental())
+    let mut ctx = FlightContext::<f64, _>::experimental();
+    let mut st = FlightState::start(&mut ctx)
         .begin_fold_four()
         .unwrap()
         .complete()
         .unwrap();
     let mut s = start::<f64>(0.0, 0.0);
-    let mut st = st;
     // Attitude only: integrate rotation (the vehicle falls; position is not controlled).
-    let ctx = FlightContext::<f64>::experimental();
-    let m = ctx
-        .model
+    let m = *st
+        .context()
+        .model()
         .configuration(Configuration::FourArmsFolded)
         .unwrap();
     let j = m.vehicle_inertia;

@@ -204,6 +204,50 @@ impl<T: Real> ActiveSetAllocator<T> {
         (b, enabled)
     }
 
+    /// The accuracy an optimal answer is held to: every row `a_k u ≥ b_k` within
+    /// `16 ε^{2/3} (1 + ‖u‖∞) ‖a_k‖₁`, i.e. the thrust box within 5.8e-10 (1 + ‖u‖∞) N in
+    /// `f64` and 3.9e-4 (1 + ‖u‖∞) N in `f32`, the folding rows within that times `‖G_i‖₁`
+    /// (≈ 0.05 m on the experimental vehicle: 1.7e-4 N m in `f32` at full thrust). The
+    /// exponent and factor are set by the worst conditioning the solver meets: with four arms
+    /// folded the collective coordinate's curvature `λ` is far below the torques' `S²`, and
+    /// in `f32` the answers there are good to ≈ 2e-3 N (measured in the differential test);
+    /// elsewhere they are far better. Beyond it the answer is treated as inaccurate and pulled
+    /// back into the feasible set ([`Termination::Inaccurate`]), so every answer keeps every
+    /// row to this tolerance.
+    pub fn accuracy(&self, u: &Vector4<T>) -> T {
+        let eps = T::default_epsilon();
+        (eps * eps).cbrt() * c(16.0) * (T::one() + u.amax())
+    }
+
+    /// Whether `u` meets every row of `call` to [`ActiveSetAllocator::accuracy`].
+    fn accurate(&self, u: &Vector4<T>, call: &CallBounds<T>) -> bool {
+        let tol = self.accuracy(u);
+        let slacks = self.problem.call_slacks(u, call);
+        (0..12).all(|k| {
+            let weight = self.problem.rows[k].iter().fold(T::zero(), |s, x| s + x.abs());
+            slacks[k] >= -tol * weight
+        })
+    }
+
+    /// `target` pulled back along the segment from a feasible point as far as it stays
+    /// feasible (`termination`), or the margin LP's point when no feasible point exists.
+    fn pull_back(
+        &self,
+        call: &CallBounds<T>,
+        target: &Vector4<T>,
+        termination: Termination,
+    ) -> (Vector4<T>, Termination) {
+        let p = &self.problem;
+        let (start, feasible) = self.feasible_point(call);
+        if !feasible {
+            return (start, Termination::MarginsUnreachable);
+        }
+        let t = p
+            .segment_interval(call, &start, &(target - start))
+            .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
+        (start + (target - start) * t, termination)
+    }
+
     /// A point that meets the call's rows: the safe thrusts if they do, else the margin LP's.
     fn feasible_point(&self, call: &CallBounds<T>) -> (Vector4<T>, bool) {
         let p = &self.problem;
@@ -241,11 +285,17 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
         let zv = Vector4::new(z[0], z[1], z[2], z[3]);
         let (u, termination) = match outcome {
             DualOutcome::Optimal => {
-                let lambda = DualQp::<T, 4, 12>::multipliers(&self.working);
-                for k in 0..12 {
-                    self.multipliers[k] = lambda[k] * self.inverse_norm[k];
+                let u = self.from_scaled * zv;
+                if self.accurate(&u, &call) {
+                    let lambda = DualQp::<T, 4, 12>::multipliers(&self.working);
+                    for k in 0..12 {
+                        self.multipliers[k] = lambda[k] * self.inverse_norm[k];
+                    }
+                    (u, Termination::Optimal)
+                } else {
+                    self.working = WorkingSet::empty();
+                    self.pull_back(&call, &u, Termination::Inaccurate)
                 }
-                (self.from_scaled * zv, Termination::Optimal)
             }
             DualOutcome::Infeasible => {
                 self.working = WorkingSet::empty();
@@ -255,18 +305,11 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
             DualOutcome::IterationLimit => {
                 self.working = WorkingSet::empty();
                 let target = self.from_scaled * zv;
-                let (start, feasible) = self.feasible_point(&call);
-                if feasible {
-                    let t = p
-                        .segment_interval(&call, &start, &(target - start))
-                        .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
-                    (start + (target - start) * t, Termination::IterationLimit)
-                } else {
-                    (start, Termination::MarginsUnreachable)
-                }
+                self.pull_back(&call, &target, Termination::IterationLimit)
             }
         };
-        p.finish(request, u, &call, iterations, termination)
+        self.problem
+            .finish(request, u, &call, iterations, termination)
     }
 }
 

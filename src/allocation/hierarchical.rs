@@ -105,7 +105,7 @@ impl<T: Real> HierarchicalAllocator<T> {
         let call = p.call_bounds(offsets);
         let r = p.within_reach(request);
         let direct = p.basis * r;
-        if p.is_feasible_for(&direct, &call, repair_tolerance(&direct)) {
+        if p.is_feasible_for(&direct, &call, self.repair_tolerance(&direct)) {
             return (self.finish(request, &direct, &call), ClampStep::Exact);
         }
         let tol = T::default_epsilon() * c(16.0);
@@ -185,6 +185,12 @@ impl<T: Real> HierarchicalAllocator<T> {
         clip_all(poly, scratch, planes);
     }
 
+    /// The violation the clamp accepts before it repairs: the polygons' own clipping
+    /// tolerance, `16 ε (1 + span + ‖u‖∞)`.
+    fn repair_tolerance(&self, u: &Vector4<T>) -> T {
+        T::default_epsilon() * c(16.0) * (T::one() + self.span + u.amax())
+    }
+
     fn finish(&mut self, request: &Vector4<T>, u: &Vector4<T>, call: &CallBounds<T>) -> Allocation<T> {
         let p = &self.problem;
         // Rounding (in f32 mostly) can leave the chosen point slightly outside a bound. Pull
@@ -192,7 +198,7 @@ impl<T: Real> HierarchicalAllocator<T> {
         // depend on the polygon's.
         let raw = *u;
         let clamped = p.bounds.clamp(u);
-        let tol = repair_tolerance(&clamped);
+        let tol = self.repair_tolerance(&clamped);
         let repaired = if p.is_feasible_for(&clamped, call, tol) {
             clamped
         } else {
@@ -212,11 +218,6 @@ impl<T: Real> HierarchicalAllocator<T> {
         out.raw_thrusts = raw;
         out
     }
-}
-
-/// The violation the clamp accepts before it repairs: `16 ε (1 + ‖u‖∞)`.
-fn repair_tolerance<T: Real>(u: &Vector4<T>) -> T {
-    T::default_epsilon() * c(16.0) * (T::one() + u.amax())
 }
 
 impl<T: Real> Allocator<T> for HierarchicalAllocator<T> {

@@ -213,6 +213,11 @@ pub enum Termination {
     /// maximise the smallest holding margin `min_i (G_i u − c_i)` instead, and
     /// [`Allocation::holding_shortfall`] says by how much it stays below `δ`.
     MarginsUnreachable,
+    /// The solver ended optimal in its own arithmetic but its thrusts broke a bound beyond the
+    /// stated tolerance (a problem too ill-conditioned for the scalar type, such as a tiny
+    /// `λ` in `f32` with four arms folded): they were pulled back into the feasible set, as at
+    /// the iteration limit.
+    Inaccurate,
     /// An external solver failed (Clarabel reported neither a solution nor infeasibility);
     /// the hierarchical clamp's thrusts were returned.
     SolverFailed,
@@ -222,13 +227,14 @@ pub enum Termination {
 
 impl Termination {
     /// Short label for reports: `closed_form`, `optimal`, `iteration_limit`,
-    /// `margins_unreachable`, `solver_failed`, `not_run`.
+    /// `margins_unreachable`, `inaccurate`, `solver_failed`, `not_run`.
     pub const fn label(self) -> &'static str {
         match self {
             Termination::ClosedForm => "closed_form",
             Termination::Optimal => "optimal",
             Termination::IterationLimit => "iteration_limit",
             Termination::MarginsUnreachable => "margins_unreachable",
+            Termination::Inaccurate => "inaccurate",
             Termination::SolverFailed => "solver_failed",
             Termination::NotRun => "not_run",
         }
