@@ -874,9 +874,10 @@ impl<'c, T: Real, A: Allocator<T>, P: TwoArmsPair> Sustained<'c, T, A, P> {
 }
 
 impl<'c, T: Real, A: Allocator<T>> Sustained<'c, T, A, FourArms> {
-    /// Attitude control only (no thrust along `z_B`): toward a level attitude at the
-    /// setpoint's heading, with the collective of the four-arms fold command (`Σ u = 4 f`).
-    pub fn control(
+    /// Attitude control only — there is no thrust along `z_B`, so no position control (the
+    /// setpoint's position is ignored): toward a level attitude at the setpoint's heading,
+    /// with the collective of the four-arms fold command (`Σ u = 4 f`).
+    pub fn hold_level(
         &mut self,
         state: &VehicleState<T>,
         setpoint: &PositionSetpoint<T>,
@@ -1456,7 +1457,7 @@ impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
             Inner::TwoArms24(s) => s.control(state, setpoint),
             Inner::TwoArms13(s) => s.control(state, setpoint),
             Inner::TwoArms24Payload(s) => s.control(state, setpoint),
-            Inner::FourArms(s) => s.control(state, setpoint),
+            Inner::FourArms(s) => s.hold_level(state, setpoint),
             Inner::FoldingTwoArms24(t) => t.control(state, setpoint),
             Inner::FoldingTwoArms13(t) => t.control(state, setpoint),
             Inner::UnfoldingTwoArms24(t) => t.control(state, setpoint),

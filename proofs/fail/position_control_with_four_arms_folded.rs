@@ -1,21 +1,12 @@
-// Four arms folded: no thrust along z_B, so no position control (attitude only).
+// With four arms folded there is no thrust along z_B: no position control (`control` needs
+// a `Hovering` configuration), only `hold_level`.
 use hinged_quad::control::{PositionSetpoint, VehicleState};
-use hinged_quad::states::{FlightContext, Sustained};
-use nalgebra::{UnitQuaternion, Vector3};
+use hinged_quad::states::FlightContext;
 
-fn main() {
-    let mut four = Sustained::start(FlightContext::<f64>::experimental()).begin_fold_four().complete();
-    let state = VehicleState {
-        position_e: Vector3::zeros(),
-        velocity_e: Vector3::zeros(),
-        attitude: UnitQuaternion::identity(),
-        angular_velocity_b: Vector3::zeros(),
-    };
-    let setpoint = PositionSetpoint {
-        position_e: Vector3::zeros(),
-        velocity_e: Vector3::zeros(),
-        acceleration_e: Vector3::zeros(),
-        yaw: 0.0,
-    };
-    let _ = four.control(&state, &setpoint);
+fn fly(state: &VehicleState<f64>, setpoint: &PositionSetpoint<f64>) {
+    let mut ctx = FlightContext::<f64, _>::experimental();
+    let mut four = ctx.start().begin_fold_four().complete();
+    let _ = four.control(state, setpoint);
 }
+
+fn main() {}

@@ -1,9 +1,9 @@
-// Transitions take the old state by value: it is gone afterwards.
-use hinged_quad::states::{FlightContext, Sustained, TwoArms24};
-use nalgebra::Vector4;
+// A transition consumes the state it starts from.
+use hinged_quad::states::{FlightContext, TwoArms24};
 
 fn main() {
-    let mut unfolded = Sustained::start(FlightContext::<f64>::experimental());
-    let _two = unfolded.fold_two_arms::<TwoArms24>(0.0, 0.0);
-    let _ = unfolded.allocate(&Vector4::new(6.0, 0.0, 0.0, 0.0));
+    let mut ctx = FlightContext::<f64, _>::experimental();
+    let unfolded = ctx.start();
+    let _folding = unfolded.fold_two_arms::<TwoArms24>(0.0, 0.0);
+    let _ = unfolded.begin_fold_four();
 }

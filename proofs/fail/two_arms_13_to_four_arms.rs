@@ -1,0 +1,8 @@
+// Nor from the mirror pair, arms 1 and 3 folded.
+use hinged_quad::states::{FlightContext, TwoArms13};
+
+fn main() {
+    let mut ctx = FlightContext::<f64, _>::experimental();
+    let two = ctx.start().fold_two_arms::<TwoArms13>(0.0, 0.0).complete();
+    let _ = two.begin_fold_four();
+}

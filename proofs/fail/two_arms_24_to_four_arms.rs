@@ -1,0 +1,8 @@
+// Folding all four arms starts only from unfolded: not from arms 2 and 4 folded.
+use hinged_quad::states::{FlightContext, TwoArms24};
+
+fn main() {
+    let mut ctx = FlightContext::<f64, _>::experimental();
+    let two = ctx.start().fold_two_arms::<TwoArms24>(0.0, 0.0).complete();
+    let _ = two.begin_fold_four();
+}

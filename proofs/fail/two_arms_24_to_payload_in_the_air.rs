@@ -1,0 +1,8 @@
+// The payload is grasped on the ground: arms 2 and 4 folded in the air cannot take it.
+use hinged_quad::states::{FlightContext, TwoArms24};
+
+fn main() {
+    let mut ctx = FlightContext::<f64, _>::experimental();
+    let two = ctx.start().fold_two_arms::<TwoArms24>(0.0, 0.0).complete();
+    let _ = two.grasp();
+}
