@@ -6,7 +6,8 @@
 
 use std::time::Instant;
 
-use hinged_quad::comparison::{self, AllocatorKind, ComparisonVehicle, RunSettings, RunSpec};
+use hinged_quad::allocation::Method;
+use hinged_quad::comparison::{self, ComparisonVehicle, Flyer, RunSettings, RunSpec};
 use hinged_quad::configuration::FoldPattern;
 use hinged_quad::scenario::Scenario;
 use hinged_quad::simulation::{MultibodyModel, SimState, Simulator, SimulatorSettings};
@@ -84,27 +85,27 @@ fn main() {
                 omega: 2.75,
                 cycles,
             },
-            AllocatorKind::QpActiveSet,
+            Flyer::Hinged(Method::QpActiveSet),
         ),
         (
             Scenario::FigureEight {
                 omega: 2.75,
                 cycles,
             },
-            AllocatorKind::Hierarchical,
+            Flyer::Hinged(Method::Hierarchical),
         ),
         (
             Scenario::FigureEight {
                 omega: 2.75,
                 cycles,
             },
-            AllocatorKind::QpClarabel,
+            Flyer::Hinged(Method::QpClarabel),
         ),
-        (Scenario::Tunnel, AllocatorKind::QpActiveSet),
+        (Scenario::Tunnel, Flyer::Hinged(Method::QpActiveSet)),
     ] {
         let spec = RunSpec {
             scenario,
-            allocator,
+            flyer: allocator,
             folding_margin: 0.0,
         };
         let mut walls = Vec::new();
@@ -126,7 +127,7 @@ fn main() {
         );
     }
     if !quick {
-        let plan = comparison::plan(&Scenario::default_set(), &AllocatorKind::ALL, &[0.005]);
+        let plan = comparison::plan(&Scenario::default_set(), &Flyer::ALL, &[0.005]);
         let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
         let t = Instant::now();
         let results = comparison::run_all(&vehicle, &plan, &settings, jobs, &|_, _, _| {});

@@ -328,7 +328,14 @@ mod tests {
         assert!((z_b - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-12, "{z_b}");
         assert!((rate - Vector3::new(0.0, 2.0, 0.0)).norm() < 1e-12);
         assert!((torque - Vector3::new(0.0, 6.0, 0.0)).norm() < 1e-12);
-        assert!(sp.is_finite() && !PositionSetpoint { yaw: f64::NAN, ..sp }.is_finite());
+        assert!(
+            sp.is_finite()
+                && !PositionSetpoint {
+                    yaw: f64::NAN,
+                    ..sp
+                }
+                .is_finite()
+        );
     }
 
     #[test]

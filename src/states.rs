@@ -199,7 +199,10 @@ impl<T: Real> TransitionSettings<T> {
         positive("transitions.fold_two_timeout", self.fold_two_timeout)?;
         positive("transitions.unfold_two_timeout", self.unfold_two_timeout)?;
         positive("transitions.grasp_duration", self.grasp_duration)?;
-        positive("transitions.grasp_unfold_duration", self.grasp_unfold_duration)
+        positive(
+            "transitions.grasp_unfold_duration",
+            self.grasp_unfold_duration,
+        )
     }
 }
 
@@ -823,8 +826,14 @@ impl<'c, T: Real, A: Allocator<T>, C: SustainedConfiguration> Sustained<'c, T, A
         if let Some(fault) = check_inputs(state, setpoint) {
             return self.ctx.fault(C::CONFIGURATION, fault);
         }
-        self.ctx
-            .attitude_step(C::CONFIGURATION, ArmSet::ALL, state, desired, first, setpoint)
+        self.ctx.attitude_step(
+            C::CONFIGURATION,
+            ArmSet::ALL,
+            state,
+            desired,
+            first,
+            setpoint,
+        )
     }
 }
 
@@ -838,8 +847,13 @@ impl<'c, T: Real, A: Allocator<T>, C: Hovering> Sustained<'c, T, A, C> {
         state: &VehicleState<T>,
         setpoint: &PositionSetpoint<T>,
     ) -> ControlOutput<T> {
-        self.ctx
-            .cascade(C::CONFIGURATION, ArmSet::ALL, self.yaw_offset, state, setpoint)
+        self.ctx.cascade(
+            C::CONFIGURATION,
+            ArmSet::ALL,
+            self.yaw_offset,
+            state,
+            setpoint,
+        )
     }
 }
 
@@ -868,7 +882,11 @@ impl<'c, T: Real, A: Allocator<T>> Sustained<'c, T, A, Unfolded> {
 impl<'c, T: Real, A: Allocator<T>, P: TwoArmsPair> Sustained<'c, T, A, P> {
     /// Starts unfolding the folded pair (dropping the payload, if held): the unfolded
     /// cascade flies at once, the yaw target re-based on the current yaw.
-    pub fn unfold_two_arms(self, current_yaw: T, setpoint_yaw: T) -> Changing<'c, T, A, P, Unfolded> {
+    pub fn unfold_two_arms(
+        self,
+        current_yaw: T,
+        setpoint_yaw: T,
+    ) -> Changing<'c, T, A, P, Unfolded> {
         Changing::begin(self.ctx, rebased(current_yaw, setpoint_yaw))
     }
 }
@@ -1065,8 +1083,9 @@ impl<'c, T: Real, A: Allocator<T>> Changing<'c, T, A, Unfolded, FourArms> {
     /// The only command while all four arms fold: the same constant reverse thrust on every
     /// propeller (there is no allocator while the arms move).
     pub fn command(&self) -> ControlOutput<T> {
-        self.ctx
-            .constant(Vector4::repeat(self.ctx.settings.transitions.fold_four_thrust))
+        self.ctx.constant(Vector4::repeat(
+            self.ctx.settings.transitions.fold_four_thrust,
+        ))
     }
 }
 
@@ -1074,8 +1093,9 @@ impl<'c, T: Real, A: Allocator<T>> Changing<'c, T, A, FourArms, Unfolded> {
     /// The only command while all four arms unfold: the same constant forward thrust on
     /// every propeller.
     pub fn command(&self) -> ControlOutput<T> {
-        self.ctx
-            .constant(Vector4::repeat(self.ctx.settings.transitions.unfold_four_thrust))
+        self.ctx.constant(Vector4::repeat(
+            self.ctx.settings.transitions.unfold_four_thrust,
+        ))
     }
 }
 
@@ -1507,7 +1527,10 @@ mod tests {
         let mut ctx = FlightContext::<f64, _>::experimental();
         let s = ctx.start();
         let folding = s.fold_two_arms::<TwoArms24>(0.3, 0.0);
-        assert_eq!(folding.staying_arms(), ArmSet::from_flags([true, false, true, false]));
+        assert_eq!(
+            folding.staying_arms(),
+            ArmSet::from_flags([true, false, true, false])
+        );
         let two = folding.complete();
         assert!((two.yaw_offset() - 0.3).abs() < 1e-12);
         let s = two.unfold_two_arms(0.0, 0.0).complete();
@@ -1525,7 +1548,10 @@ mod tests {
         assert_eq!(four.configuration(), Configuration::FourArmsFolded);
         let unfolding = four.begin_unfold_four();
         assert_eq!(unfolding.command().thrusts, Vector4::repeat(1.0));
-        assert_eq!(unfolding.complete().configuration(), Configuration::Unfolded);
+        assert_eq!(
+            unfolding.complete().configuration(),
+            Configuration::Unfolded
+        );
     }
 
     #[test]
@@ -1534,16 +1560,25 @@ mod tests {
         let landed = ctx.start().land();
         assert_eq!(landed.command().thrusts, Vector4::zeros());
         let grasping = landed.grasp().unwrap();
-        assert_eq!(grasping.command().thrusts, Vector4::new(0.0, -2.0, 0.0, -2.0));
+        assert_eq!(
+            grasping.command().thrusts,
+            Vector4::new(0.0, -2.0, 0.0, -2.0)
+        );
         let grasping = match grasping.advance(1.5) {
             Progress::Running(g) => g,
             Progress::Done(_) => panic!("two phases of 1 s"),
         };
-        assert_eq!(grasping.command().thrusts, Vector4::new(1.0, -2.0, 1.0, -2.0));
+        assert_eq!(
+            grasping.command().thrusts,
+            Vector4::new(1.0, -2.0, 1.0, -2.0)
+        );
         let Progress::Done(holding) = grasping.advance(0.5) else {
             panic!("done after 2 s")
         };
-        assert_eq!(holding.configuration(), Configuration::TwoArmsFolded24Payload);
+        assert_eq!(
+            holding.configuration(),
+            Configuration::TwoArmsFolded24Payload
+        );
         let dropped = holding.unfold_two_arms(0.0, 0.0).complete();
         assert_eq!(dropped.configuration(), Configuration::Unfolded);
     }
@@ -1558,7 +1593,10 @@ mod tests {
         let st = st.complete().unwrap();
         let err = st.begin_fold_four().unwrap_err();
         assert_eq!(err.requested, "begin_fold_four");
-        assert_eq!(err.to_string(), "begin_fold_four is not a transition of two_arms_folded_13");
+        assert_eq!(
+            err.to_string(),
+            "begin_fold_four is not a transition of two_arms_folded_13"
+        );
         let st = err
             .state
             .unfold_two_arms(0.0, 0.0)
@@ -1592,7 +1630,10 @@ mod tests {
             ctx.resume([0.0, h, 0.0, h], true).unwrap().kind(),
             StateKind::TwoArms24Payload
         );
-        assert_eq!(ctx.resume([h; 4], false).unwrap().kind(), StateKind::FourArms);
+        assert_eq!(
+            ctx.resume([h; 4], false).unwrap().kind(),
+            StateKind::FourArms
+        );
         assert!(matches!(
             ctx.resume([0.0, 0.7, 0.0, 0.0], false),
             Err(ResumeError::ArmBetweenStops { arm: 1, .. })
@@ -1620,14 +1661,20 @@ mod tests {
         assert!((out.thrusts - Vector4::repeat(0.624 * 9.81 / 4.0)).amax() < 1e-12);
         let (state, mut sp) = hover();
         sp.yaw_rate = f64::INFINITY;
-        assert_eq!(s.control(&state, &sp).fault, Some(ControlFault::NonFiniteSetpoint));
+        assert_eq!(
+            s.control(&state, &sp).fault,
+            Some(ControlFault::NonFiniteSetpoint)
+        );
     }
 
     #[test]
     fn states_are_small_tokens_and_the_context_is_owned_once() {
         // A reference, the yaw offset and a clock: transitions move a few words, never the
         // allocators (tests/state_sizes.rs pins the f32 sizes on the target type).
-        assert!(core::mem::size_of::<Sustained<'static, f32, ActiveSetAllocator<f32>, Unfolded>>() <= 16);
+        assert!(
+            core::mem::size_of::<Sustained<'static, f32, ActiveSetAllocator<f32>, Unfolded>>()
+                <= 16
+        );
         assert!(core::mem::size_of::<FlightState<'static, f32, ActiveSetAllocator<f32>>>() <= 24);
     }
 

@@ -153,7 +153,11 @@ pub(crate) fn in_range<T: Real>(
 }
 
 /// `Ok` when `x` is finite and `|x| ≤ limit`.
-pub(crate) fn at_most<T: Real>(field: &'static str, x: T, limit: f64) -> Result<(), ParameterError> {
+pub(crate) fn at_most<T: Real>(
+    field: &'static str,
+    x: T,
+    limit: f64,
+) -> Result<(), ParameterError> {
     finite(field, x)?;
     if to_f64(x).abs() <= limit {
         Ok(())
@@ -182,7 +186,10 @@ mod tests {
 
     #[test]
     fn each_check_names_the_field_and_the_value() {
-        assert_eq!(positive("a", -1.0f64).unwrap_err().problem, Problem::NotPositive);
+        assert_eq!(
+            positive("a", -1.0f64).unwrap_err().problem,
+            Problem::NotPositive
+        );
         assert_eq!(finite("b", f64::NAN).unwrap_err().field, "b");
         assert_eq!(non_negative("c", -0.5f32).unwrap_err().value, -0.5);
         assert!(matches!(

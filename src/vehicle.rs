@@ -542,7 +542,10 @@ mod tests {
         assert!((lo - 2.0e-3).abs() < 1e-15 && (mid - 3.0e-3).abs() < 1e-15);
         assert!((hi - 5.0e-3).abs() < 1e-15);
         // A diagonal matrix (p = 0 branch for equal entries) and an indefinite one.
-        assert_eq!(principal_moments(&Matrix3::<f64>::identity()), (1.0, 1.0, 1.0));
+        assert_eq!(
+            principal_moments(&Matrix3::<f64>::identity()),
+            (1.0, 1.0, 1.0)
+        );
         let (lo, _, _): (f64, f64, f64) =
             principal_moments(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0));
         assert!((lo + 1.0).abs() < 1e-12);

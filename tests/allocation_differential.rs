@@ -75,11 +75,19 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
         let b = clarabel.allocate(&v);
         let a32 = warm32.allocate(&v.cast::<f32>());
         for out in [&a, &ac] {
-            assert_eq!(out.termination, Termination::Optimal, "{cfg} {kind:?} at {v}");
+            assert_eq!(
+                out.termination,
+                Termination::Optimal,
+                "{cfg} {kind:?} at {v}"
+            );
             check_thrust_bounds(&problem, out, tol).unwrap();
             check_folding_bounds(&problem, out, tol).unwrap();
         }
-        assert_eq!(b.termination, Termination::Optimal, "Clarabel, {cfg} at {v}");
+        assert_eq!(
+            b.termination,
+            Termination::Optimal,
+            "Clarabel, {cfg} at {v}"
+        );
         s.max_warm_cold = s.max_warm_cold.max((a.thrusts - ac.thrusts).amax() / f_max);
         let obj = warm.objective();
         let r = problem.within_reach(&v);
@@ -124,7 +132,12 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
 
 fn check(cases: usize) {
     for (k, cfg) in Configuration::ALL.into_iter().enumerate() {
-        let s = run(cfg, cases, 0x5eed_0000 + k as u64, QpSettings::recommended(cfg));
+        let s = run(
+            cfg,
+            cases,
+            0x5eed_0000 + k as u64,
+            QpSettings::recommended(cfg),
+        );
         println!(
             "{:<28} {cases} requests: max |u_as - u_clarabel|/f_max {:.2e} ({} exceptions, largest {:.2e}), \
              warm vs cold {:.2e}, f32 vs f64 {:.2e}, KKT {:.2e}, iterations f64 {} f32 {}",
@@ -139,11 +152,31 @@ fn check(cases: usize) {
             s.max_iterations_f32
         );
         assert!(s.max_kkt <= 1e-9, "{cfg}: KKT residual {:e}", s.max_kkt);
-        assert!(s.max_warm_cold <= 1e-9, "{cfg}: warm vs cold {:e}", s.max_warm_cold);
-        assert!(s.max_diff_f32 <= F32_AGREEMENT, "{cfg}: f32 vs f64 {:e}", s.max_diff_f32);
-        assert!(s.max_iterations <= MAX_ITERATIONS, "{cfg}: {} solves", s.max_iterations);
-        assert!(s.max_iterations_f32 <= MAX_ITERATIONS, "{cfg}: f32 {} solves", s.max_iterations_f32);
-        assert!(s.exceptions * 1000 <= cases, "{cfg}: {} exceptions", s.exceptions);
+        assert!(
+            s.max_warm_cold <= 1e-9,
+            "{cfg}: warm vs cold {:e}",
+            s.max_warm_cold
+        );
+        assert!(
+            s.max_diff_f32 <= F32_AGREEMENT,
+            "{cfg}: f32 vs f64 {:e}",
+            s.max_diff_f32
+        );
+        assert!(
+            s.max_iterations <= MAX_ITERATIONS,
+            "{cfg}: {} solves",
+            s.max_iterations
+        );
+        assert!(
+            s.max_iterations_f32 <= MAX_ITERATIONS,
+            "{cfg}: f32 {} solves",
+            s.max_iterations_f32
+        );
+        assert!(
+            s.exceptions * 1000 <= cases,
+            "{cfg}: {} exceptions",
+            s.exceptions
+        );
     }
 }
 

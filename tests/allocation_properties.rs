@@ -299,7 +299,10 @@ fn with_four_arms_folded_and_no_active_bound_the_qp_is_the_pseudoinverse() {
     let p = problem(cfg);
     let tau = Vector4::new(-4.0, 0.02, -0.03, 0.01);
     let pinv = PseudoinverseAllocator::new(p).allocate(&tau);
-    assert!(pinv.clipped.is_empty() && pinv.folding_violated.is_empty(), "{pinv:?}");
+    assert!(
+        pinv.clipped.is_empty() && pinv.folding_violated.is_empty(),
+        "{pinv:?}"
+    );
     let settings = QpSettings {
         reference: Vector4::repeat(-1.0),
         ..QpSettings::default()
@@ -373,7 +376,10 @@ fn warm_start_confirms_an_unchanged_active_set_in_one_iteration() {
     let warm = a.allocate(&rolled);
     a.reset();
     let cold = a.allocate(&rolled);
-    assert!(warm.iterations <= cold.iterations + 1, "{warm:?} vs {cold:?}");
+    assert!(
+        warm.iterations <= cold.iterations + 1,
+        "{warm:?} vs {cold:?}"
+    );
     assert!((warm.thrusts - cold.thrusts).amax() < 1e-12);
     assert_eq!(a.working_set().len(), 1);
 }

@@ -2,10 +2,10 @@
 //! QP solvers flying the same flight, the transitions of the tunnel and the gap, and the
 //! report's files.
 
+use hinged_quad::allocation::Method;
 use hinged_quad::comparison::{
     report, run, ComparisonVehicle, Flyer, RunResult, RunSettings, RunSpec,
 };
-use hinged_quad::allocation::Method;
 use hinged_quad::scenario::Scenario;
 
 const EIGHT_FAST: Scenario = Scenario::FigureEight {
@@ -56,7 +56,10 @@ fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_
         pinv.summary
     );
 
-    for kind in [Flyer::Hinged(Method::Hierarchical), Flyer::Hinged(Method::QpActiveSet)] {
+    for kind in [
+        Flyer::Hinged(Method::Hierarchical),
+        Flyer::Hinged(Method::QpActiveSet),
+    ] {
         let margin = fly(EIGHT_FAST, kind, 0.005);
         assert!(margin.summary.folding_bound_active_fraction > 0.05);
         assert_eq!(
@@ -145,7 +148,11 @@ fn the_tunnel_folds_two_arms_flies_and_unfolds_without_unintended_hinge_motion()
 
 #[test]
 fn the_gap_folds_all_four_arms_falls_unfolds_and_stops() {
-    let r = fly(Scenario::VerticalGap, Flyer::Hinged(Method::QpActiveSet), 0.0);
+    let r = fly(
+        Scenario::VerticalGap,
+        Flyer::Hinged(Method::QpActiveSet),
+        0.0,
+    );
     let t = &r.summary.transitions;
     assert_eq!(t.len(), 2);
     let fold = t[0].arms_settled_after_s.expect("folded");
@@ -257,11 +264,8 @@ fn a_vehicle_without_payload_cannot_fly_the_payload_scenario() {
 
 #[test]
 fn the_plan_flies_every_allocator_that_applies_and_the_margins_once_more() {
-    let plan = hinged_quad::comparison::plan(
-        &[EIGHT_FAST, Scenario::Tunnel],
-        &Flyer::ALL,
-        &[0.0, 0.005],
-    );
+    let plan =
+        hinged_quad::comparison::plan(&[EIGHT_FAST, Scenario::Tunnel], &Flyer::ALL, &[0.0, 0.005]);
     // Eight: 6 allocators + 2 with δ; tunnel: 5 (no conventional) + 2 with δ.
     assert_eq!(plan.len(), 8 + 7);
     assert!(!plan

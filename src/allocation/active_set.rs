@@ -143,7 +143,9 @@ impl<T: Real> ActiveSetAllocator<T> {
         let request_map = -(l_inv * mb.transpose() * s2);
         let reference_term = -(l_inv * b.transpose() * settings.reference * lam);
         let from_scaled = b * l_inv.transpose();
-        if !(check(&request_map) && check(&from_scaled) && reference_term.iter().all(|x| x.is_finite()))
+        if !(check(&request_map)
+            && check(&from_scaled)
+            && reference_term.iter().all(|x| x.is_finite()))
         {
             return Err(AllocationError::SingularObjective);
         }
@@ -224,7 +226,9 @@ impl<T: Real> ActiveSetAllocator<T> {
         let tol = self.accuracy(u);
         let slacks = self.problem.call_slacks(u, call);
         (0..12).all(|k| {
-            let weight = self.problem.rows[k].iter().fold(T::zero(), |s, x| s + x.abs());
+            let weight = self.problem.rows[k]
+                .iter()
+                .fold(T::zero(), |s, x| s + x.abs());
             slacks[k] >= -tol * weight
         })
     }
@@ -264,7 +268,11 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
         &self.problem
     }
 
-    fn allocate_with(&mut self, request: &Vector4<T>, offsets: &FoldingOffsets<T>) -> Allocation<T> {
+    fn allocate_with(
+        &mut self,
+        request: &Vector4<T>,
+        offsets: &FoldingOffsets<T>,
+    ) -> Allocation<T> {
         self.multipliers = [T::zero(); 12];
         if !is_finite_request(request) || !offsets.is_finite() {
             return self.problem.non_finite();

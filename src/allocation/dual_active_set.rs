@@ -146,7 +146,7 @@ impl<T: Real, const N: usize> WorkingSet<T, N> {
                 let rij = self.r[i][j];
                 x[i] -= rij * x[j];
             }
-            x[i] = x[i] / self.r[i][i];
+            x[i] /= self.r[i][i];
         }
         x
     }
@@ -160,7 +160,7 @@ impl<T: Real, const N: usize> WorkingSet<T, N> {
                 let rji = self.r[j][i];
                 y[i] -= rji * y[j];
             }
-            y[i] = y[i] / self.r[i][i];
+            y[i] /= self.r[i][i];
         }
         y
     }
@@ -262,8 +262,7 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         if n == 0 {
             return None;
         }
-        if ws.indices().iter().any(|k| enabled & (1 << *k) == 0) || !self.factorise(ws, dependent)
-        {
+        if ws.indices().iter().any(|k| enabled & (1 << *k) == 0) || !self.factorise(ws, dependent) {
             return None;
         }
         let (z, lambda) = self.equality_minimiser(f, b, ws);
@@ -430,7 +429,10 @@ mod tests {
         let mut ws = WorkingSet::empty();
         let (z, out, _) = qp.solve_qp(&[-3.0, -3.0], &b, 0b111, &mut ws, 20);
         assert_eq!(out, DualOutcome::Optimal);
-        assert!((z[0] - 0.75).abs() < 1e-12 && (z[1] - 0.75).abs() < 1e-12, "{z:?}");
+        assert!(
+            (z[0] - 0.75).abs() < 1e-12 && (z[1] - 0.75).abs() < 1e-12,
+            "{z:?}"
+        );
         assert_eq!(ws.indices(), &[2]);
     }
 

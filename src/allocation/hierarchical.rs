@@ -127,7 +127,14 @@ impl<T: Real> HierarchicalAllocator<T> {
         }
         // Step 3: polygon in (f, ρ), w = (f, ρ r_x, ρ r_y, 0).
         let roll_pitch = Vector4::new(T::zero(), r[1], r[2], T::zero());
-        self.polygon(&mut q, &mut scratch, &call, &Vector4::zeros(), &roll_pitch, tol);
+        self.polygon(
+            &mut q,
+            &mut scratch,
+            &call,
+            &Vector4::zeros(),
+            &roll_pitch,
+            tol,
+        );
         if q.is_empty() {
             // With c = 0 the zero-torque safe point lies in this polygon; only offsets can
             // empty it.
@@ -191,7 +198,12 @@ impl<T: Real> HierarchicalAllocator<T> {
         T::default_epsilon() * c(16.0) * (T::one() + self.span + u.amax())
     }
 
-    fn finish(&mut self, request: &Vector4<T>, u: &Vector4<T>, call: &CallBounds<T>) -> Allocation<T> {
+    fn finish(
+        &mut self,
+        request: &Vector4<T>,
+        u: &Vector4<T>,
+        call: &CallBounds<T>,
+    ) -> Allocation<T> {
         let p = &self.problem;
         // Rounding (in f32 mostly) can leave the chosen point slightly outside a bound. Pull
         // it toward a feasible point just far enough: a 1-D reduction whose accuracy does not
@@ -225,7 +237,11 @@ impl<T: Real> Allocator<T> for HierarchicalAllocator<T> {
         &self.problem
     }
 
-    fn allocate_with(&mut self, request: &Vector4<T>, offsets: &FoldingOffsets<T>) -> Allocation<T> {
+    fn allocate_with(
+        &mut self,
+        request: &Vector4<T>,
+        offsets: &FoldingOffsets<T>,
+    ) -> Allocation<T> {
         self.allocate_step(request, offsets).0
     }
 }

@@ -49,7 +49,9 @@ impl<T: Real> HoldingMargin<T> {
     pub fn new(problem: &AllocationProblem<T>) -> Self {
         let b = &problem.bounds;
         let thrust_scale = (0..4)
-            .fold(T::zero(), |m, i| m.max(b.lower[i].abs()).max(b.upper[i].abs()))
+            .fold(T::zero(), |m, i| {
+                m.max(b.lower[i].abs()).max(b.upper[i].abs())
+            })
             .max(c(1e-6));
         let g = &problem.folding;
         let margin_scale = (0..4)
@@ -139,8 +141,12 @@ mod tests {
     #[test]
     fn with_offsets_beyond_reach_every_arm_gets_the_largest_common_margin() {
         let model = VehicleModel::<f64>::experimental();
-        let p = AllocationProblem::new(&model, Configuration::Unfolded, &AllocationSettings::default())
-            .unwrap();
+        let p = AllocationProblem::new(
+            &model,
+            Configuration::Unfolded,
+            &AllocationSettings::default(),
+        )
+        .unwrap();
         let lp = HoldingMargin::new(&p);
         // Unfolded, G u is largest at full thrust on every propeller (eq:cf: c_f f_Σ per arm
         // with the four rows equal); ask for more than that.

@@ -123,9 +123,7 @@ impl<T: Real> AnyAllocator<T> {
                 AnyAllocator::Pseudoinverse(PseudoinverseAllocator::new(problem))
             }
             Method::Hierarchical => AnyAllocator::Hierarchical(HierarchicalAllocator::new(problem)),
-            Method::QpActiveSet => {
-                AnyAllocator::QpActiveSet(ActiveSetAllocator::new(problem, qp)?)
-            }
+            Method::QpActiveSet => AnyAllocator::QpActiveSet(ActiveSetAllocator::new(problem, qp)?),
             Method::QpActiveSetF32 | Method::QpClarabel => {
                 return Err(AllocationError::SolverSetup)
             }
@@ -142,7 +140,11 @@ impl<T: Real> Allocator<T> for AnyAllocator<T> {
         }
     }
 
-    fn allocate_with(&mut self, request: &Vector4<T>, offsets: &FoldingOffsets<T>) -> Allocation<T> {
+    fn allocate_with(
+        &mut self,
+        request: &Vector4<T>,
+        offsets: &FoldingOffsets<T>,
+    ) -> Allocation<T> {
         match self {
             AnyAllocator::Pseudoinverse(a) => a.allocate_with(request, offsets),
             AnyAllocator::Hierarchical(a) => a.allocate_with(request, offsets),
@@ -199,7 +201,9 @@ impl<A: Allocator<f32>> Allocator<f64> for SinglePrecision<A> {
             offsets: offsets.offsets.map(|x| x as f32),
             held: offsets.held,
         };
-        let a = self.inner.allocate_with(&request.map(|x| x as f32), &narrow);
+        let a = self
+            .inner
+            .allocate_with(&request.map(|x| x as f32), &narrow);
         let wide = |v: Vector4<f32>| v.map(f64::from);
         Allocation {
             thrusts: wide(a.thrusts),

@@ -59,7 +59,9 @@ impl ArmSet {
 
     /// The arms whose flags are set.
     pub const fn from_flags(flags: [bool; 4]) -> Self {
-        ArmSet(flags[0] as u8 | (flags[1] as u8) << 1 | (flags[2] as u8) << 2 | (flags[3] as u8) << 3)
+        ArmSet(
+            flags[0] as u8 | (flags[1] as u8) << 1 | (flags[2] as u8) << 2 | (flags[3] as u8) << 3,
+        )
     }
     /// Whether arm `i` (0-based) is in the set.
     pub const fn contains(self, i: usize) -> bool {

@@ -664,10 +664,19 @@ mod tests {
     fn the_reach_of_the_unfolded_yaw_is_four_propellers_at_full_thrust_times_kappa() {
         // Unfolded, B⁻¹ = M: R_3 = Σ_j |M_3j| f_max = 4 κ⁺ f_max (eq:unfoldedMmixer).
         let p = problem(Configuration::Unfolded);
-        assert!((p.reach[3] - 4.0 * 0.0172 * 7.8).abs() < 1e-12, "{}", p.reach);
+        assert!(
+            (p.reach[3] - 4.0 * 0.0172 * 7.8).abs() < 1e-12,
+            "{}",
+            p.reach
+        );
         assert!((p.reach[0] - 4.0 * 7.8).abs() < 1e-12);
         // Beyond reach: clamped, roll and pitch scaled together.
-        let r = p.within_reach(&Vector4::new(1e300, 3.0 * p.reach[1], -1.5 * p.reach[1], -1e9));
+        let r = p.within_reach(&Vector4::new(
+            1e300,
+            3.0 * p.reach[1],
+            -1.5 * p.reach[1],
+            -1e9,
+        ));
         assert_eq!(r[0], p.reach[0]);
         assert_eq!(r[3], -p.reach[3]);
         assert!((r[1] / r[2] + 2.0).abs() < 1e-12 && r[1].abs() <= p.reach[1] * (1.0 + 1e-15));

@@ -29,7 +29,11 @@ impl<T: Real> Allocator<T> for PseudoinverseAllocator<T> {
         &self.problem
     }
 
-    fn allocate_with(&mut self, request: &Vector4<T>, offsets: &FoldingOffsets<T>) -> Allocation<T> {
+    fn allocate_with(
+        &mut self,
+        request: &Vector4<T>,
+        offsets: &FoldingOffsets<T>,
+    ) -> Allocation<T> {
         let p = &self.problem;
         if !is_finite_request(request) || !offsets.is_finite() {
             return p.non_finite();

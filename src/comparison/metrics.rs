@@ -128,7 +128,12 @@ impl BoundActivity {
     /// Share per constraint, by name.
     pub fn per_constraint(&self) -> BTreeMap<&'static str, f64> {
         (0..ConstraintSet::COUNT)
-            .map(|k| (ConstraintSet::name(k), self.fraction(self.per_constraint[k])))
+            .map(|k| {
+                (
+                    ConstraintSet::name(k),
+                    self.fraction(self.per_constraint[k]),
+                )
+            })
             .collect()
     }
 
@@ -171,7 +176,10 @@ impl UnintendedHingeMotion {
 
     /// Adds a step.
     pub fn observe(&mut self, s: &Step) {
-        let intended = s.state.configuration().map(|c| stop_angles(c.fold_pattern()));
+        let intended = s
+            .state
+            .configuration()
+            .map(|c| stop_angles(c.fold_pattern()));
         let mut any_off = false;
         for i in 0..4 {
             let Some(d) = intended.map(|b| (s.hinge_angles[i] - b[i]).abs()) else {
@@ -254,8 +262,8 @@ impl Transitions {
             }
             (Some(_), Some(_)) => self.track(s),
             (Some((k, target, _)), None) => {
-                let settled = (0..4)
-                    .all(|i| s.resting[i] && (s.hinge_angles[i] - target[i]).abs() < 1e-6);
+                let settled =
+                    (0..4).all(|i| s.resting[i] && (s.hinge_angles[i] - target[i]).abs() < 1e-6);
                 if settled {
                     let r = &mut self.records[k];
                     r.arms_settled_after_s = Some(s.time - r.commanded_at_s);
@@ -339,7 +347,14 @@ mod tests {
         s.allocation = None;
         b.observe(&s);
         assert_eq!(b.steps(), 1);
-        assert_eq!((b.thrust_fraction(), b.folding_fraction(), b.reduced_fraction()), (0.0, 1.0, 1.0));
+        assert_eq!(
+            (
+                b.thrust_fraction(),
+                b.folding_fraction(),
+                b.reduced_fraction()
+            ),
+            (0.0, 1.0, 1.0)
+        );
         let per = b.per_constraint();
         assert_eq!((per["fold1"], per["fold2"], per["fold3"]), (1.0, 1.0, 0.0));
     }
@@ -371,8 +386,16 @@ mod tests {
     fn a_change_is_timed_until_the_arms_settle_and_the_staying_arms_are_watched() {
         let mut tr = Transitions::default();
         tr.observe(&step(1.0, StateKind::Unfolded, [0.0; 4]));
-        tr.observe(&step(1.001, StateKind::UnfoldingTwoArms24, [3.0, 80.0, 0.0, 85.0]));
-        tr.observe(&step(1.2, StateKind::UnfoldingTwoArms24, [1.5, 10.0, 0.5, 0.0]));
+        tr.observe(&step(
+            1.001,
+            StateKind::UnfoldingTwoArms24,
+            [3.0, 80.0, 0.0, 85.0],
+        ));
+        tr.observe(&step(
+            1.2,
+            StateKind::UnfoldingTwoArms24,
+            [1.5, 10.0, 0.5, 0.0],
+        ));
         tr.observe(&step(1.3, StateKind::Unfolded, [0.0; 4]));
         assert_eq!(tr.records.len(), 1);
         let r = &tr.records[0];

@@ -508,9 +508,7 @@ impl Allocator<f64> for Timed {
     ) -> Allocation<f64> {
         let t0 = Instant::now();
         let out = self.inner.allocate_with(request, offsets);
-        self.log
-            .borrow_mut()
-            .push(t0.elapsed().as_secs_f64() * 1e6);
+        self.log.borrow_mut().push(t0.elapsed().as_secs_f64() * 1e6);
         out
     }
 
@@ -615,10 +613,12 @@ pub fn run(
     let mut pilot = Pilot::new(*scenario, settings.yaw_feedforward);
     let mut tracking = Tracking::default();
     let mut bounds = BoundActivity::default();
-    let mut hinges = UnintendedHingeMotion::new(settings.hinge_tolerance_deg, settings.hinge_settle_s);
+    let mut hinges =
+        UnintendedHingeMotion::new(settings.hinge_tolerance_deg, settings.hinge_settle_s);
     let mut transitions = Transitions::default();
     let record_every = ((settings.record_interval / h).round() as usize).max(1);
-    let mut samples = Vec::with_capacity((pilot.end_time() / settings.record_interval) as usize + 2);
+    let mut samples =
+        Vec::with_capacity((pilot.end_time() / settings.record_interval) as usize + 2);
     let mut failure: Option<String> = None;
 
     let mut k = 0usize;
@@ -636,7 +636,9 @@ pub fn run(
         let sp = pilot.setpoint(t, kind);
         let out = flight.control(&vs, &sp);
         let yaw_reference = sp.yaw + flight.yaw_offset();
-        let tracked = kind.configuration().is_some_and(|c| c.requires_invertible_mixer())
+        let tracked = kind
+            .configuration()
+            .is_some_and(|c| c.requires_invertible_mixer())
             && pilot.follows_reference();
         let pos_err = (sp.position_e - vs.position_e).norm();
         let yaw = yaw_of(&vs.attitude);
@@ -701,7 +703,7 @@ pub fn run(
             settings.tracking_failure_m
         ));
     }
-    drop(flight);
+    // The context's allocators hold the other handles to the log.
     drop(ctx);
     let mut times_us = Rc::try_unwrap(times_us)
         .map(RefCell::into_inner)

@@ -85,11 +85,14 @@ impl Pilot {
     ) -> Result<FlightState<'c, f64, A>, (FlightState<'c, f64, A>, IllegalAction)> {
         let illegal = |e: crate::states::IllegalTransition<'c, f64, A>, action| {
             let state = e.state.name();
-            (e.state, IllegalAction {
-                time: t,
-                state,
-                action,
-            })
+            (
+                e.state,
+                IllegalAction {
+                    time: t,
+                    state,
+                    action,
+                },
+            )
         };
         while let Some(&(at, action)) = self.actions.last() {
             if t + 0.5 * h < at {
