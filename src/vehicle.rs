@@ -425,7 +425,8 @@ pub(crate) fn principal_moments<T: Real>(j: &Matrix3<T>) -> (T, T, T) {
     let q = (a + b + cc) / c(3.0);
     let p2 = (a - q) * (a - q) + (b - q) * (b - q) + (cc - q) * (cc - q) + off * c(2.0);
     let p = (p2 / c(6.0)).sqrt();
-    let (mut lo, mut mid, mut hi) = if !(p > T::zero()) {
+    let (mut lo, mut mid, mut hi) = if !(p > T::zero()) || off == T::zero() {
+        // Diagonal (or a multiple of the identity): the eigenvalues are the diagonal, exactly.
         (a, b, cc)
     } else {
         // B = (J − q I) / p; det B / 2 = cos 3φ.

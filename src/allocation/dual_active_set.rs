@@ -122,18 +122,23 @@ impl<T: Real, const N: usize> WorkingSet<T, N> {
     /// Appends row `k` with its projection `(h, d)` and `ρ = ‖d‖ > 0`.
     fn append(&mut self, k: usize, h: &[T; N], d: &[T; N], rho: T, lambda: T) {
         let n = self.len;
-        if n >= N {
+        let (Some(q), Some(idx), Some(l)) = (
+            self.q.get_mut(n),
+            self.idx.get_mut(n),
+            self.lambda.get_mut(n),
+        ) else {
             return;
+        };
+        for (qj, dj) in q.iter_mut().zip(d.iter()) {
+            *qj = *dj / rho;
         }
-        for j in 0..N {
-            self.q[n][j] = d[j] / rho;
+        *idx = k as u8;
+        *l = lambda;
+        for (i, row) in self.r.iter_mut().enumerate().take(n + 1) {
+            if let Some(x) = row.get_mut(n) {
+                *x = if i == n { rho } else { h[i] };
+            }
         }
-        for i in 0..n {
-            self.r[i][n] = h[i];
-        }
-        self.r[n][n] = rho;
-        self.idx[n] = k as u8;
-        self.lambda[n] = lambda;
         self.len = n + 1;
     }
 
@@ -209,12 +214,16 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         if pos >= n {
             return;
         }
-        for j in pos..n - 1 {
-            ws.idx[j] = ws.idx[j + 1];
-            ws.lambda[j] = ws.lambda[j + 1];
+        for j in pos..N.saturating_sub(1) {
+            if j + 1 < n {
+                ws.idx[j] = ws.idx[j + 1];
+                ws.lambda[j] = ws.lambda[j + 1];
+            }
         }
         ws.len = n - 1;
-        ws.lambda[n - 1] = T::zero();
+        if let Some(l) = ws.lambda.get_mut(n - 1) {
+            *l = T::zero();
+        }
         self.factorise(ws, dependent);
     }
 
@@ -266,7 +275,7 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
             return None;
         }
         let (z, lambda) = self.equality_minimiser(f, b, ws);
-        if lambda[..n].iter().any(|l| !(*l >= -tol)) {
+        if lambda.iter().take(n).any(|l| !(*l >= -tol)) {
             return None;
         }
         for pos in 0..n {
@@ -371,7 +380,9 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
                 lambda_k += t;
                 match drop {
                     Some(pos) => {
-                        ws.lambda[pos] = T::zero();
+                        if let Some(l) = ws.lambda.get_mut(pos) {
+                            *l = T::zero();
+                        }
                         self.drop_at(ws, pos, dependent);
                     }
                     None => {

@@ -180,15 +180,20 @@ impl<T: Real> HierarchicalAllocator<T> {
         let p = &self.problem;
         let span = self.span;
         poly.set_rectangle(-span, span, T::zero(), T::one());
-        let planes = call.enabled.iter().map(|k| {
-            let row = p.rows_in_coordinates[k];
-            // dx is the first coordinate axis.
-            let a = row[0];
-            let b = (row * dy)[0];
-            let c0 = (row * base)[0] - call.rhs[k];
-            let scale = T::one() + a.abs() * span + b.abs() + c0.abs();
-            (a, b, c0, tol * scale)
-        });
+        let planes = p
+            .rows_in_coordinates
+            .iter()
+            .zip(call.rhs.iter())
+            .enumerate()
+            .filter(|(k, _)| call.enabled.contains(*k))
+            .map(|(_, (row, rhs))| {
+                // dx is the first coordinate axis.
+                let a = row[0];
+                let b = (row * dy)[0];
+                let c0 = (row * base)[0] - *rhs;
+                let scale = T::one() + a.abs() * span + b.abs() + c0.abs();
+                (a, b, c0, tol * scale)
+            });
         clip_all(poly, scratch, planes);
     }
 

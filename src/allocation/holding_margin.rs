@@ -114,8 +114,10 @@ impl<T: Real> HoldingMargin<T> {
             b[8 + i] = call.rhs[8 + i] / self.margin_scale;
         }
         let mut enabled: u32 = 0xff | 1 << 12;
-        for i in call.enabled.folding().iter() {
-            enabled |= 1 << (8 + i);
+        for i in 0..4 {
+            if call.enabled.contains(8 + i) {
+                enabled |= 1 << (8 + i);
+            }
         }
         for k in 0..13 {
             b[k] = b[k] * self.root_eps * self.inverse_norm[k];

@@ -46,33 +46,40 @@ impl<T: Real> Polygon<T> {
 
     /// The vertices.
     pub fn vertices(&self) -> &[[T; 2]] {
-        &self.pts[..self.len.min(CAPACITY)]
+        self.pts.get(..self.len).unwrap_or(&self.pts)
     }
 
     /// Writes into `out` the part of this polygon with `a x + b y + c ≥ −tol`.
     pub fn clip_into(&self, out: &mut Polygon<T>, a: T, b: T, c: T, tol: T) {
-        out.len = 0;
-        let n = self.len.min(CAPACITY);
         let side = |p: &[T; 2]| a * p[0] + b * p[1] + c + tol;
-        for k in 0..n {
-            let cur = self.pts[k];
-            let next = self.pts[if k + 1 == n { 0 } else { k + 1 }];
-            let (sc, sn) = (side(&cur), side(&next));
-            if sc >= T::zero() && out.len < CAPACITY {
-                out.pts[out.len] = cur;
-                out.len += 1;
+        let vertices = self.vertices();
+        let first = vertices.first().copied();
+        let mut len = 0;
+        let mut push = |p: [T; 2]| {
+            if let Some(slot) = out.pts.get_mut(len) {
+                *slot = p;
+                len += 1;
+            }
+        };
+        for (k, cur) in vertices.iter().enumerate() {
+            let Some(next) = vertices.get(k + 1).copied().or(first) else {
+                break;
+            };
+            let (sc, sn) = (side(cur), side(&next));
+            if sc >= T::zero() {
+                push(*cur);
             }
             // A crossing strictly inside the edge (an endpoint on the line is kept as a vertex).
             let crosses = (sc > T::zero() && sn < T::zero()) || (sc < T::zero() && sn > T::zero());
-            if crosses && out.len < CAPACITY {
+            if crosses {
                 let t = sc / (sc - sn);
-                out.pts[out.len] = [
+                push([
                     cur[0] + t * (next[0] - cur[0]),
                     cur[1] + t * (next[1] - cur[1]),
-                ];
-                out.len += 1;
+                ]);
             }
         }
+        out.len = len;
     }
 
     /// `[min x, max x]` over the polygon (`(0, 0)` when empty).
@@ -86,12 +93,14 @@ impl<T: Real> Polygon<T> {
     /// Largest `y` of the polygon on the vertical line at `x` (which must cross it; else the
     /// `y` of the vertex nearest in `x`).
     pub fn max_y_at(&self, x: T) -> T {
-        let n = self.len.min(CAPACITY);
+        let vertices = self.vertices();
+        let first = vertices.first().copied();
         let mut best: Option<T> = None;
         let mut take = |y: T| best = Some(best.map_or(y, |b: T| b.max(y)));
-        for k in 0..n {
-            let p = self.pts[k];
-            let q = self.pts[if k + 1 == n { 0 } else { k + 1 }];
+        for (k, p) in vertices.iter().copied().enumerate() {
+            let Some(q) = vertices.get(k + 1).copied().or(first) else {
+                break;
+            };
             if p[0] == x {
                 take(p[1]);
             }
@@ -134,13 +143,12 @@ impl<T: Real> Polygon<T> {
     /// Whether `point` lies inside (within `tol` of every edge), for a counter-clockwise
     /// polygon.
     pub fn contains(&self, point: [T; 2], tol: T) -> bool {
-        let n = self.len.min(CAPACITY);
-        if n == 0 {
+        let vertices = self.vertices();
+        let Some(first) = vertices.first() else {
             return false;
-        }
-        (0..n).all(|k| {
-            let a = self.pts[k];
-            let b = self.pts[if k + 1 == n { 0 } else { k + 1 }];
+        };
+        vertices.iter().enumerate().all(|(k, a)| {
+            let b = vertices.get(k + 1).unwrap_or(first);
             let cross = (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]);
             let len = ((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1])).sqrt();
             cross >= -tol * len

@@ -297,7 +297,7 @@ impl<T: Real> AllocationProblem<T> {
             model.params.propeller.thrust_design_reverse * c(4.0)
         };
         let folding = cfg.folding_bounds.thrust_space;
-        let direction = basis.column(0).into_owned();
+        let direction = Vector4::from_fn(|i, _| basis[(i, 0)]);
         let mut problem = AllocationProblem {
             configuration,
             mixer,
@@ -407,18 +407,23 @@ impl<T: Real> AllocationProblem<T> {
 
     /// Slack `a_k · u − b_k` of every constraint without offsets (negative: violated).
     pub fn slacks(&self, u: &Vector4<T>) -> [T; 12] {
-        core::array::from_fn(|k| (self.rows[k] * u)[0] - self.rhs[k])
+        let mut out = [T::zero(); 12];
+        for ((o, row), rhs) in out.iter_mut().zip(self.rows.iter()).zip(self.rhs.iter()) {
+            *o = (row * u)[0] - *rhs;
+        }
+        out
     }
 
     /// Slacks of one call's rows (disabled rows: `+∞`, never violated).
     pub fn call_slacks(&self, u: &Vector4<T>, call: &CallBounds<T>) -> [T; 12] {
-        core::array::from_fn(|k| {
+        let mut out = [c::<T>(f64::INFINITY); 12];
+        let rows = self.rows.iter().zip(call.rhs.iter());
+        for (k, (o, (row, rhs))) in out.iter_mut().zip(rows).enumerate() {
             if call.enabled.contains(k) {
-                (self.rows[k] * u)[0] - call.rhs[k]
-            } else {
-                c(f64::INFINITY)
+                *o = (row * u)[0] - *rhs;
             }
-        })
+        }
+        out
     }
 
     /// The interval `[t_lo, t_hi]` of `t` for which `u₀ + t w` meets every row of `call`
@@ -433,9 +438,12 @@ impl<T: Real> AllocationProblem<T> {
     ) -> Option<(T, T)> {
         let mut lo: T = c(f64::NEG_INFINITY);
         let mut hi: T = c(f64::INFINITY);
-        for k in call.enabled.iter() {
-            let slope = (self.rows[k] * w)[0];
-            let excess = (self.rows[k] * u0)[0] - call.rhs[k];
+        for (k, (row, rhs)) in self.rows.iter().zip(call.rhs.iter()).enumerate() {
+            if !call.enabled.contains(k) {
+                continue;
+            }
+            let slope = (row * w)[0];
+            let excess = (row * u0)[0] - *rhs;
             if slope > T::zero() {
                 lo = lo.max(-excess / slope);
             } else if slope < T::zero() {
@@ -551,12 +559,7 @@ fn null_vector<T: Real>(m: &nalgebra::Matrix3x4<T>) -> Option<Vector4<T>> {
             2 => [0, 1, 3],
             _ => [0, 1, 2],
         };
-        nalgebra::Matrix3::from_columns(&[
-            m.column(cols[0]).into_owned(),
-            m.column(cols[1]).into_owned(),
-            m.column(cols[2]).into_owned(),
-        ])
-        .determinant()
+        nalgebra::Matrix3::from_fn(|i, j| m[(i, cols[j])]).determinant()
     };
     let n = Vector4::new(minor(0), -minor(1), minor(2), -minor(3));
     let norm = n.norm();

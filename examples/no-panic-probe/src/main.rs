@@ -1,0 +1,192 @@
+//! Link-time proof that no panic path is reachable from the flight entry points.
+//!
+//! The panic handler calls `a_panic_path_is_reachable`, a symbol no object defines: if any
+//! code this program can reach could panic (a bounds check, an `unwrap`, an `assert!`, an
+//! arithmetic overflow check), the linker keeps the handler and fails on the undefined
+//! symbol. The program reaches, with inputs the optimiser cannot see through (volatile
+//! reads): the set-up of the model, of every allocator in every configuration and of the
+//! flight context; `allocate` of the pseudoinverse, the hierarchical clamp and the active set
+//! (with and without folding offsets); the control step of the run-time flight state; and
+//! every transition. Built for `thumbv7em-none-eabihf` (Cortex-M4F) by `.ci/run`:
+//!
+//! ```sh
+//! cargo build --release --manifest-path examples/no-panic-probe/Cargo.toml
+//! ```
+#![no_std]
+#![no_main]
+
+use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
+
+use cortex_m_rt::entry;
+use hinged_quad::allocation::{
+    ActiveSetAllocator, AllocationProblem, AllocationSettings, Allocator, AnyAllocator,
+    FoldingOffsets, HierarchicalAllocator, Method, PseudoinverseAllocator, QpSettings,
+};
+use hinged_quad::attitude_gains::AttitudeGains;
+use hinged_quad::control::{PositionSetpoint, VehicleState};
+use hinged_quad::states::{ControllerSettings, FlightContext, FlightState};
+use hinged_quad::{Configuration, VehicleModel, VehicleParams};
+use nalgebra::{UnitQuaternion, Vector3, Vector4};
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    extern "C" {
+        fn a_panic_path_is_reachable() -> !;
+    }
+    // SAFETY: never defined: the program links only if no panic path is reachable.
+    #[cfg(not(feature = "find-panics"))]
+    unsafe {
+        a_panic_path_is_reachable()
+    }
+    #[cfg(feature = "find-panics")]
+    loop {}
+}
+
+/// Inputs the optimiser cannot know (read volatile).
+static mut INPUT: [f32; 16] = [0.0; 16];
+/// Outputs it must compute (written volatile).
+static mut OUTPUT: [f32; 8] = [0.0; 8];
+
+fn input(k: usize) -> f32 {
+    // SAFETY: a plain static read through a raw pointer; single-threaded program.
+    unsafe { read_volatile(addr_of!(INPUT).cast::<f32>().add(k % 16)) }
+}
+
+fn output(k: usize, x: f32) {
+    // SAFETY: as above.
+    unsafe { write_volatile(addr_of_mut!(OUTPUT).cast::<f32>().add(k % 8), x) }
+}
+
+fn request() -> Vector4<f32> {
+    Vector4::new(input(0), input(1), input(2), input(3))
+}
+
+fn offsets() -> FoldingOffsets<f32> {
+    FoldingOffsets::new(Vector4::new(input(4), input(5), input(6), input(7)))
+}
+
+fn state() -> VehicleState<f32> {
+    VehicleState {
+        position_e: Vector3::new(input(8), input(9), input(10)),
+        velocity_e: Vector3::new(input(11), input(12), input(13)),
+        attitude: UnitQuaternion::from_euler_angles(input(14), input(15), input(0)),
+        angular_velocity_b: Vector3::new(input(1), input(2), input(3)),
+    }
+}
+
+fn setpoint() -> PositionSetpoint<f32> {
+    let mut sp = PositionSetpoint::hold(Vector3::new(input(4), input(5), input(6)), input(7));
+    sp.yaw_rate = input(8);
+    sp.yaw_acceleration = input(9);
+    sp
+}
+
+fn report(a: &hinged_quad::allocation::Allocation<f32>) {
+    for i in 0..4 {
+        output(i, a.thrusts[i]);
+    }
+    output(4, f32::from(a.iterations));
+}
+
+fn allocators(model: &VehicleModel<f32>) {
+    let settings = AllocationSettings {
+        idle_margin: input(10),
+        folding_margin: input(11),
+    };
+    for cfg in Configuration::ALL {
+        let Ok(problem) = AllocationProblem::new(model, cfg, &settings) else {
+            continue;
+        };
+        let mut pinv = PseudoinverseAllocator::new(problem);
+        let mut clamp = HierarchicalAllocator::new(problem);
+        report(&pinv.allocate(&request()));
+        report(&clamp.allocate(&request()));
+        report(&clamp.allocate_with(&request(), &offsets()));
+        if let Ok(mut qp) = ActiveSetAllocator::new(problem, QpSettings::recommended(cfg)) {
+            report(&qp.allocate(&request()));
+            report(&qp.allocate_with(&request(), &offsets()));
+        }
+        if let Ok(mut any) =
+            AnyAllocator::new(Method::Hierarchical, problem, QpSettings::recommended(cfg))
+        {
+            report(&any.allocate(&request()));
+        }
+    }
+}
+
+fn fly(model: VehicleModel<f32>) {
+    let gains = Configuration::ALL.map(AttitudeGains::experimental);
+    let settings = ControllerSettings::for_vehicle(&model);
+    let Ok(mut ctx) = FlightContext::new(model, gains, settings, |cfg, m| {
+        ActiveSetAllocator::new(
+            AllocationProblem::new(m, cfg, &AllocationSettings::default())?,
+            QpSettings::recommended(cfg),
+        )
+    }) else {
+        return;
+    };
+    let mut flight = FlightState::start(&mut ctx);
+    for step in 0..64u32 {
+        let out = flight.control(&state(), &setpoint());
+        for i in 0..4 {
+            output(i, out.thrusts[i]);
+        }
+        let pick = (input(12) as u32).wrapping_add(step) % 10;
+        let cfg = if input(13) > 0.0 {
+            Configuration::TwoArmsFolded24
+        } else {
+            Configuration::TwoArmsFolded13
+        };
+        flight = match pick {
+            0 => flight
+                .fold_two_arms(cfg, input(14), input(15))
+                .unwrap_or_else(|e| e.state),
+            1 => flight
+                .unfold_two_arms(input(14), input(15))
+                .unwrap_or_else(|e| e.state),
+            2 => flight.begin_fold_four().unwrap_or_else(|e| e.state),
+            3 => flight.begin_unfold_four().unwrap_or_else(|e| e.state),
+            4 => flight.complete().unwrap_or_else(|e| e.state),
+            5 => flight.land().unwrap_or_else(|e| e.state),
+            6 => flight.take_off().unwrap_or_else(|e| e.state),
+            7 => flight.grasp().unwrap_or_else(|e| e.state),
+            _ => flight.advance(input(0)),
+        };
+    }
+    output(7, flight.yaw_offset());
+}
+
+#[entry]
+fn main() -> ! {
+    let mut params = VehicleParams::<f32>::experimental();
+    params.arm_mass = input(0).max(0.01);
+    if let Ok(model) = VehicleModel::new(params) {
+        allocators(&model);
+        fly(model);
+    }
+    if let Ok(again) = ctx_resume() {
+        output(6, again);
+    }
+    loop {
+        cortex_m_rt_free_spin();
+    }
+}
+
+fn ctx_resume() -> Result<f32, ()> {
+    let Ok(model) = VehicleModel::new(VehicleParams::<f32>::experimental()) else {
+        return Err(());
+    };
+    let gains = Configuration::ALL.map(AttitudeGains::experimental);
+    let mut ctx =
+        FlightContext::with_qp(model, gains, &AllocationSettings::default()).map_err(|_| ())?;
+    let mut flight = ctx
+        .resume([input(0), input(1), input(2), input(3)], input(4) > 0.0)
+        .map_err(|_| ())?;
+    Ok(flight.control(&state(), &setpoint()).thrusts[0])
+}
+
+#[inline(never)]
+fn cortex_m_rt_free_spin() {
+    // SAFETY: a volatile read keeps the loop from being optimised into UB-free nothing.
+    let _ = input(0);
+}
