@@ -16,8 +16,8 @@
 //! [`dual_active_set`](super::dual_active_set) method in five variables. For every `ε` below a
 //! threshold that depends on the LP alone, the regularised solution *is* an LP solution (the
 //! one closest to `ū`; Mangasarian & Meyer, *SIAM J. Control Optim.* 17, 1979);
-//! `ε = √ε_machine` keeps it below that threshold on the experimental vehicle and within
-//! rounding of the scaled problem.
+//! `ε = ε_machine^{1/4}` keeps it below that threshold on the experimental vehicle and the
+//! rounding of the scaled problem small (see [`HoldingMargin::new`]).
 
 use nalgebra::Vector4;
 
@@ -80,7 +80,11 @@ impl<T: Real> HoldingMargin<T> {
                 }
             }
         }
-        let eps = T::default_epsilon().sqrt();
+        // ε = ε_machine^{1/4} (1.2e-4 in f64, 1.9e-2 in f32): the solver starts from
+        // z = −f, of size 1/√ε, and ends near √ε, so rounding costs ε_machine/ε of the scaled
+        // variables; this keeps that below 1e-5 in f32 while ε stays small enough for the
+        // regularised solution to be an LP solution on the experimental vehicle.
+        let eps = T::default_epsilon().sqrt().sqrt();
         let root_eps = eps.sqrt();
         // q = −e_t − ε ū (scaled), f = q / √ε.
         let mut linear = [T::zero(); 5];
@@ -130,7 +134,8 @@ impl<T: Real> HoldingMargin<T> {
             return (problem.safe_thrusts, false);
         }
         let u = Vector4::from_fn(|j, _| z[j] / self.root_eps * fs);
-        (u, true)
+        // The LP's own box rows hold to its tolerance; project the rounding away.
+        (problem.bounds.clamp(&u), true)
     }
 }
 

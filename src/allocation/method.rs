@@ -159,8 +159,10 @@ impl<T: Real> Allocator<T> for AnyAllocator<T> {
     }
 }
 
-/// An `f32` allocator behind the `f64` interface: requests and offsets rounded to `f32`,
-/// answers widened; [`Allocator::problem`] is the `f64` problem of the same configuration.
+/// An `f32` allocator behind the `f64` interface: requests and offsets rounded to `f32`, the
+/// `f32` method's thrusts widened and measured on the `f64` problem of the same configuration
+/// ([`Allocator::problem`]: its box, `G` and `M`), so bound checks see the `f32` thrusts
+/// against the `f64` model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SinglePrecision<A> {
     problem: AllocationProblem<f64>,
@@ -204,21 +206,22 @@ impl<A: Allocator<f32>> Allocator<f64> for SinglePrecision<A> {
         let a = self
             .inner
             .allocate_with(&request.map(|x| x as f32), &narrow);
-        let wide = |v: Vector4<f32>| v.map(f64::from);
-        Allocation {
-            thrusts: wide(a.thrusts),
-            raw_thrusts: wide(a.raw_thrusts),
-            achieved: wide(a.achieved),
-            shortfall: wide(a.shortfall),
-            status: a.status,
-            termination: a.termination,
-            iterations: a.iterations,
-            active: a.active,
-            clipped: a.clipped,
-            folding_violated: a.folding_violated,
-            holding_shortfall: f64::from(a.holding_shortfall),
-            margin_relaxed: a.margin_relaxed,
+        if a.status == super::Status::NonFiniteRequest {
+            return self.problem.non_finite();
         }
+        // The answer measured in f64 on the f64 problem (box, G, M): a thrust the f32 box let
+        // through as 7.8f32 = 7.80000019 is projected onto the f64 box.
+        let call = self.problem.call_bounds(offsets);
+        let mut out = self.problem.finish(
+            request,
+            a.raw_thrusts.map(f64::from),
+            &call,
+            a.iterations,
+            a.termination,
+        );
+        out.clipped = a.clipped;
+        out.margin_relaxed = a.margin_relaxed;
+        out
     }
 
     fn reset(&mut self) {
