@@ -10,50 +10,13 @@ use hinged_quad::allocation::{
     ActiveSetAllocator, AllocationProblem, AllocationSettings, Allocator, ClarabelAllocator,
     HierarchicalAllocator, PseudoinverseAllocator, QpSettings,
 };
-use hinged_quad::testing::{request_for, RequestGenerator, RequestKind};
+use hinged_quad::testing::benchmark_requests;
 use hinged_quad::{Configuration, VehicleModel, VehicleParams};
 use nalgebra::Vector4;
 
-const PER_KIND: usize = 2000;
-
-/// (name, requests): hover (a slow random walk around hover), aggressive (a faster walk
-/// inside the thrust box), saturated (faces and vertices), infeasible (far outside).
+/// The benchmark's request sets of one configuration ([`benchmark_requests`]).
 fn request_sets(p: &AllocationProblem<f64>, weight: f64) -> Vec<(&'static str, Vec<Vector4<f64>>)> {
-    let mut g = RequestGenerator::new(0xbe_5eed);
-    let hover0 = if p.thrust_commanded {
-        Vector4::new(weight, 0.0, 0.0, 0.0)
-    } else {
-        Vector4::zeros()
-    };
-    let walk = |g: &mut RequestGenerator, scale: Vector4<f64>| {
-        let mut v = hover0;
-        (0..PER_KIND)
-            .map(|_| {
-                for k in 0..4 {
-                    v[k] = 0.9 * v[k] + 0.1 * hover0[k] + scale[k] * (g.unit() - 0.5);
-                }
-                v
-            })
-            .collect::<Vec<_>>()
-    };
-    let hover = walk(&mut g, Vector4::new(0.2, 0.01, 0.01, 0.005));
-    let aggressive = walk(&mut g, Vector4::new(2.0, 0.15, 0.15, 0.04));
-    let kind = |g: &mut RequestGenerator, k: RequestKind| {
-        (0..PER_KIND)
-            .map(|_| {
-                let unit: [f64; 9] = std::array::from_fn(|_| g.unit());
-                request_for(p, k, &unit)
-            })
-            .collect::<Vec<_>>()
-    };
-    let saturated = kind(&mut g, RequestKind::Boundary);
-    let infeasible = kind(&mut g, RequestKind::FarOutside);
-    vec![
-        ("hover", hover),
-        ("aggressive", aggressive),
-        ("saturated", saturated),
-        ("infeasible", infeasible),
-    ]
+    benchmark_requests(p, weight, 2000)
 }
 
 struct Timing {
@@ -61,6 +24,8 @@ struct Timing {
     median_ns: f64,
     p99_ns: f64,
     worst_ns: f64,
+    /// Mean cost per call from timing whole passes (no timer inside the loop).
+    mean_ns: f64,
     max_iterations: u16,
     mean_iterations: f64,
 }
@@ -85,6 +50,15 @@ fn time<T: nalgebra::RealField + Copy>(
             sum_it += out.iterations as u64;
         }
     }
+    // The mean: whole passes timed, the best of `repeats` (preemption only adds).
+    let mut mean_ns = f64::INFINITY;
+    for _ in 0..repeats {
+        let t = Instant::now();
+        for v in requests {
+            black_box(alloc.allocate(black_box(v)));
+        }
+        mean_ns = mean_ns.min(t.elapsed().as_nanos() as f64 / requests.len() as f64);
+    }
     ns.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let n = ns.len();
     Timing {
@@ -92,6 +66,7 @@ fn time<T: nalgebra::RealField + Copy>(
         median_ns: ns[n / 2],
         p99_ns: ns[(n * 99) / 100],
         worst_ns: ns[n - 1],
+        mean_ns,
         max_iterations: max_it,
         mean_iterations: sum_it as f64 / n as f64,
     }
@@ -103,8 +78,10 @@ fn main() {
     let repeats = if quick { 1 } else { 5 };
     let model = VehicleModel::<f64>::experimental();
     let model32 = VehicleModel::<f32>::new(VehicleParams::experimental()).unwrap();
-    println!("| configuration | requests | allocator | median µs | p99 µs | worst µs | iterations mean / max |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| configuration | requests | allocator | mean µs | median µs | p99 µs | worst µs | iterations mean / max |");
+    println!("|---|---|---|---|---|---|---|---|");
+    // Pooled over every kind and configuration: (samples, mean per call, max iterations).
+    let mut everything: Vec<(Vec<f64>, f64, usize, u16)> = vec![(Vec::new(), 0.0, 0, 0); 5];
     for cfg in Configuration::ALL {
         let p = AllocationProblem::new(&model, cfg, &AllocationSettings::default()).unwrap();
         let p32 = AllocationProblem::new(&model32, cfg, &AllocationSettings::default()).unwrap();
@@ -142,10 +119,16 @@ fn main() {
                 "Clarabel",
                 time(&mut ClarabelAllocator::new(p, qp).unwrap(), &reqs, 1),
             ));
-            for (alloc, t) in &rows {
+            for (k, (alloc, t)) in rows.iter().enumerate() {
+                let e = &mut everything[k];
+                e.0.extend_from_slice(&t.samples);
+                e.1 += t.mean_ns * reqs.len() as f64;
+                e.2 += reqs.len();
+                e.3 = e.3.max(t.max_iterations);
                 println!(
-                    "| {} | {name} | {alloc} | {:.3} | {:.3} | {:.3} | {:.2} / {} |",
+                    "| {} | {name} | {alloc} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} / {} |",
                     cfg.name(),
+                    t.mean_ns / 1e3,
                     t.median_ns / 1e3,
                     t.p99_ns / 1e3,
                     t.worst_ns / 1e3,
@@ -155,7 +138,7 @@ fn main() {
             }
             let ratio = rows[4].1.median_ns / rows[2].1.median_ns;
             println!(
-                "| {} | {name} | Clarabel / active set f64 | {ratio:.0}× | | | |",
+                "| {} | {name} | Clarabel / active set f64 | | {ratio:.0}× | | | |",
                 cfg.name()
             );
             names = rows.iter().map(|r| r.0).collect();
@@ -171,7 +154,7 @@ fn main() {
             let n = all.len();
             medians.push(all[n / 2]);
             println!(
-                "| {} | **all four** | {} | {:.3} | {:.3} | {:.3} | |",
+                "| {} | **all four** | {} | | {:.3} | {:.3} | {:.3} | |",
                 cfg.name(),
                 names[k],
                 all[n / 2] / 1e3,
@@ -180,9 +163,33 @@ fn main() {
             );
         }
         println!(
-            "| {} | **all four** | Clarabel / active set f64 | {:.0}× | | | |",
+            "| {} | **all four** | Clarabel / active set f64 | | {:.0}× | | | |",
             cfg.name(),
             medians[4] / medians[2]
+        );
+    }
+    println!();
+    println!("Pooled over the four kinds and the five configurations:");
+    println!();
+    println!("| allocator | mean µs | median µs | p99 µs | iterations max |");
+    println!("|---|---|---|---|---|");
+    let names = [
+        "pseudoinverse",
+        "hierarchical",
+        "active set f64",
+        "active set f32",
+        "Clarabel",
+    ];
+    for (k, (all, total, calls, max_it)) in everything.iter_mut().enumerate() {
+        all.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let n = all.len();
+        println!(
+            "| {} | {:.3} | {:.3} | {:.3} | {} |",
+            names[k],
+            *total / *calls as f64 / 1e3,
+            all[n / 2] / 1e3,
+            all[(n * 99) / 100] / 1e3,
+            max_it
         );
     }
 }

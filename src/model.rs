@@ -152,9 +152,15 @@ impl<T: Real> ConfigurationModel<T> {
         // 1e300 kg m², a mass of 1e308 kg): every derived quantity must be finite.
         derived_finite(field::PROPELLER_FROM_ARM_COM, mixer.matrix.iter())?;
         derived_finite(inertia_field, folding_bounds.thrust_space.iter())?;
+        derived_finite(inertia_field, folding_bounds.hinge_torque.iter())?;
         derived_finite(inertia_field, torque_pseudoinverse.iter())?;
+        derived_finite(
+            field::BODY_MASS,
+            [geometry.total_mass * params.gravity].iter(),
+        )?;
         if let Some(inv) = &mixer_inverse {
             derived_finite(field::PROPELLER_FROM_ARM_COM, inv.iter())?;
+            derived_finite(inertia_field, folding_bounds.command_space(inv).iter())?;
         }
         Ok(Some(ConfigurationModel {
             configuration,

@@ -191,6 +191,55 @@ impl RequestGenerator {
     }
 }
 
+/// The benchmark's request sequences of one problem (seed `0xbe5eed`), `per_kind` each:
+/// **hover**, a slow random walk around `(m g, 0, 0, 0)` (consecutive requests close, as in a
+/// control loop, so a warm start works as in flight); **aggressive**, a faster walk reaching
+/// well into the thrust box; **saturated**, thrusts pinned to 1–4 bounds (faces, edges,
+/// vertices) in random order; **infeasible**, thrusts far beyond both bounds in random order.
+/// `weight` is `m g` of the configuration (unused with four arms folded, where the walk is
+/// around zero).
+pub fn benchmark_requests(
+    p: &AllocationProblem<f64>,
+    weight: f64,
+    per_kind: usize,
+) -> Vec<(&'static str, Vec<Vector4<f64>>)> {
+    let mut g = RequestGenerator::new(0xbe_5eed);
+    let hover0 = if p.thrust_commanded {
+        Vector4::new(weight, 0.0, 0.0, 0.0)
+    } else {
+        Vector4::zeros()
+    };
+    let walk = |g: &mut RequestGenerator, scale: Vector4<f64>| {
+        let mut v = hover0;
+        (0..per_kind)
+            .map(|_| {
+                for k in 0..4 {
+                    v[k] = 0.9 * v[k] + 0.1 * hover0[k] + scale[k] * (g.unit() - 0.5);
+                }
+                v
+            })
+            .collect::<Vec<_>>()
+    };
+    let hover = walk(&mut g, Vector4::new(0.2, 0.01, 0.01, 0.005));
+    let aggressive = walk(&mut g, Vector4::new(2.0, 0.15, 0.15, 0.04));
+    let kind = |g: &mut RequestGenerator, k: RequestKind| {
+        (0..per_kind)
+            .map(|_| {
+                let unit: [f64; 9] = core::array::from_fn(|_| g.unit());
+                request_for(p, k, &unit)
+            })
+            .collect::<Vec<_>>()
+    };
+    let saturated = kind(&mut g, RequestKind::Boundary);
+    let infeasible = kind(&mut g, RequestKind::FarOutside);
+    vec![
+        ("hover", hover),
+        ("aggressive", aggressive),
+        ("saturated", saturated),
+        ("infeasible", infeasible),
+    ]
+}
+
 /// The returned thrusts hold their per-propeller bounds exactly, and the method's own output
 /// before the final projection ([`Allocation::raw_thrusts`]) holds them to `raw_tol` (N), so
 /// that a wrong method cannot hide behind the projection. (The pseudoinverse clips by

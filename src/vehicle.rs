@@ -163,6 +163,62 @@ pub mod field {
     pub const UNFOLD_FOUR: &str = "transition_times.unfold_four_arms_s";
 }
 
+/// The number of entries of [`VehicleParams::fields`].
+pub const FIELD_COUNT: usize = 30;
+
+/// The shape of a parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// One number.
+    Scalar,
+    /// Three numbers (a vector; the file writes `[x, y, z]`).
+    Vector3,
+    /// Nine numbers (a 3×3 matrix; the file writes rows, the accessors give columns).
+    Matrix3,
+}
+
+impl Shape {
+    /// How many numbers.
+    pub const fn len(self) -> usize {
+        match self {
+            Shape::Scalar => 1,
+            Shape::Vector3 => 3,
+            Shape::Matrix3 => 9,
+        }
+    }
+
+    /// Never empty.
+    pub const fn is_empty(self) -> bool {
+        false
+    }
+}
+
+/// One parameter of [`VehicleParams`]: its path in the vehicle file, its shape, and accessors
+/// to its numbers (`None` for a payload field of a vehicle without payload).
+#[derive(Clone, Copy)]
+pub struct Field<T> {
+    /// The path in the vehicle file, e.g. `"mass.arm_kg"`.
+    pub path: &'static str,
+    /// Scalar, vector or matrix.
+    pub shape: Shape,
+    /// Whether it belongs to the optional `[payload]` table.
+    pub payload: bool,
+    /// The numbers (matrices in column order).
+    pub get: fn(&VehicleParams<T>) -> Option<&[T]>,
+    /// The numbers, to write.
+    pub get_mut: fn(&mut VehicleParams<T>) -> Option<&mut [T]>,
+}
+
+impl<T> core::fmt::Debug for Field<T> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Field")
+            .field("path", &self.path)
+            .field("shape", &self.shape)
+            .field("payload", &self.payload)
+            .finish()
+    }
+}
+
 /// Sign flips (x, y) that place hinge `i` from hinge 1 (`experimental-vehicle.md`).
 pub(crate) const HINGE_SIGNS: [(f64, f64); 4] =
     [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)];
@@ -283,55 +339,130 @@ impl<T: Real> VehicleParams<T> {
         }
     }
 
-    /// Converts every parameter to another scalar type (e.g. `f64` → `f32` for a target).
+    /// Converts every parameter to another scalar type (e.g. `f64` → `f32` for a target),
+    /// field by field through [`VehicleParams::fields`].
     pub fn cast<U: Real>(&self) -> VehicleParams<U> {
-        let s = |x: T| c::<U>(to_f64(x));
-        let m = |x: &Matrix3<T>| x.map(s);
-        let v = |x: &Vector3<T>| x.map(s);
-        let p = &self.propeller;
-        let a = &self.attitude_costs;
-        VehicleParams {
-            gravity: s(self.gravity),
-            arm_mass: s(self.arm_mass),
-            body_mass: s(self.body_mass),
-            arm_inertia: m(&self.arm_inertia),
-            propeller_from_arm_com: v(&self.propeller_from_arm_com),
-            hinge_from_arm_com: v(&self.hinge_from_arm_com),
-            body_com_from_hinge_1: v(&self.body_com_from_hinge_1),
-            arm_angle: s(self.arm_angle),
-            propeller: PropellerParams {
-                kappa_forward: s(p.kappa_forward),
-                kappa_reverse: s(p.kappa_reverse),
-                thrust_min: s(p.thrust_min),
-                thrust_max: s(p.thrust_max),
-                thrust_design_reverse: s(p.thrust_design_reverse),
-            },
-            inertia: ConfigurationInertias {
-                unfolded: m(&self.inertia.unfolded),
-                two_arms_folded_24: m(&self.inertia.two_arms_folded_24),
-                two_arms_folded_13: m(&self.inertia.two_arms_folded_13),
-                four_arms_folded: m(&self.inertia.four_arms_folded),
-            },
-            payload: self.payload.as_ref().map(|pl| PayloadParams {
-                mass: s(pl.mass),
-                com_from_body_com: v(&pl.com_from_body_com),
-                vehicle_inertia: m(&pl.vehicle_inertia),
-            }),
-            attitude_costs: AttitudeCosts {
-                roll_pitch: s(a.roll_pitch),
-                yaw: s(a.yaw),
-                roll_pitch_rate: s(a.roll_pitch_rate),
-                yaw_rate: s(a.yaw_rate),
-                thrust_forward: s(a.thrust_forward),
-                thrust_reverse: s(a.thrust_reverse),
-            },
-            transition_times: TransitionTimes {
-                fold_two_arms: s(self.transition_times.fold_two_arms),
-                unfold_two_arms: s(self.transition_times.unfold_two_arms),
-                fold_four_arms: s(self.transition_times.fold_four_arms),
-                unfold_four_arms: s(self.transition_times.unfold_four_arms),
-            },
+        let mut out = VehicleParams::<U>::experimental();
+        if self.payload.is_none() {
+            out.payload = None;
         }
+        for (from, to) in Self::fields()
+            .iter()
+            .zip(VehicleParams::<U>::fields().iter())
+        {
+            if let (Some(a), Some(b)) = ((from.get)(self), (to.get_mut)(&mut out)) {
+                for (x, y) in a.iter().zip(b.iter_mut()) {
+                    *y = c(to_f64(*x));
+                }
+            }
+        }
+        out
+    }
+
+    /// Every parameter, as the vehicle file names it, with accessors to its numbers (a scalar,
+    /// the three entries of a vector, the nine of a matrix in column order). The file mapping
+    /// ([`crate::vehicle_file`]) and [`VehicleParams::cast`] both follow this one table.
+    pub fn fields() -> [Field<T>; FIELD_COUNT] {
+        macro_rules! entry {
+            (Scalar, $path:expr, $($f:ident).+) => {
+                Field {
+                    path: $path,
+                    shape: Shape::Scalar,
+                    payload: false,
+                    get: |p| Some(core::slice::from_ref(&p.$($f).+)),
+                    get_mut: |p| Some(core::slice::from_mut(&mut p.$($f).+)),
+                }
+            };
+            ($shape:ident, $path:expr, $($f:ident).+) => {
+                Field {
+                    path: $path,
+                    shape: Shape::$shape,
+                    payload: false,
+                    get: |p| Some(p.$($f).+.as_slice()),
+                    get_mut: |p| Some(p.$($f).+.as_mut_slice()),
+                }
+            };
+        }
+        macro_rules! payload {
+            (Scalar, $path:expr, $f:ident) => {
+                Field {
+                    path: $path,
+                    shape: Shape::Scalar,
+                    payload: true,
+                    get: |p| p.payload.as_ref().map(|pl| core::slice::from_ref(&pl.$f)),
+                    get_mut: |p| {
+                        p.payload
+                            .as_mut()
+                            .map(|pl| core::slice::from_mut(&mut pl.$f))
+                    },
+                }
+            };
+            ($shape:ident, $path:expr, $f:ident) => {
+                Field {
+                    path: $path,
+                    shape: Shape::$shape,
+                    payload: true,
+                    get: |p| p.payload.as_ref().map(|pl| pl.$f.as_slice()),
+                    get_mut: |p| p.payload.as_mut().map(|pl| pl.$f.as_mut_slice()),
+                }
+            };
+        }
+        [
+            entry!(Scalar, field::GRAVITY, gravity),
+            entry!(Scalar, field::ARM_MASS, arm_mass),
+            entry!(Scalar, field::BODY_MASS, body_mass),
+            entry!(Matrix3, field::ARM_INERTIA, arm_inertia),
+            entry!(
+                Vector3,
+                field::PROPELLER_FROM_ARM_COM,
+                propeller_from_arm_com
+            ),
+            entry!(Vector3, field::HINGE_FROM_ARM_COM, hinge_from_arm_com),
+            entry!(Vector3, field::BODY_COM_FROM_HINGE_1, body_com_from_hinge_1),
+            entry!(Scalar, field::ARM_ANGLE, arm_angle),
+            entry!(Scalar, field::KAPPA_FORWARD, propeller.kappa_forward),
+            entry!(Scalar, field::KAPPA_REVERSE, propeller.kappa_reverse),
+            entry!(Scalar, field::THRUST_MIN, propeller.thrust_min),
+            entry!(Scalar, field::THRUST_MAX, propeller.thrust_max),
+            entry!(
+                Scalar,
+                field::THRUST_DESIGN_REVERSE,
+                propeller.thrust_design_reverse
+            ),
+            entry!(Matrix3, field::INERTIA_UNFOLDED, inertia.unfolded),
+            entry!(Matrix3, field::INERTIA_TWO_24, inertia.two_arms_folded_24),
+            entry!(Matrix3, field::INERTIA_TWO_13, inertia.two_arms_folded_13),
+            entry!(Matrix3, field::INERTIA_FOUR, inertia.four_arms_folded),
+            payload!(Scalar, field::PAYLOAD_MASS, mass),
+            payload!(Vector3, field::PAYLOAD_COM, com_from_body_com),
+            payload!(Matrix3, field::PAYLOAD_INERTIA, vehicle_inertia),
+            entry!(Scalar, field::COST_ROLL_PITCH, attitude_costs.roll_pitch),
+            entry!(Scalar, field::COST_YAW, attitude_costs.yaw),
+            entry!(
+                Scalar,
+                field::COST_ROLL_PITCH_RATE,
+                attitude_costs.roll_pitch_rate
+            ),
+            entry!(Scalar, field::COST_YAW_RATE, attitude_costs.yaw_rate),
+            entry!(
+                Scalar,
+                field::COST_THRUST_FORWARD,
+                attitude_costs.thrust_forward
+            ),
+            entry!(
+                Scalar,
+                field::COST_THRUST_REVERSE,
+                attitude_costs.thrust_reverse
+            ),
+            entry!(Scalar, field::FOLD_TWO, transition_times.fold_two_arms),
+            entry!(Scalar, field::UNFOLD_TWO, transition_times.unfold_two_arms),
+            entry!(Scalar, field::FOLD_FOUR, transition_times.fold_four_arms),
+            entry!(
+                Scalar,
+                field::UNFOLD_FOUR,
+                transition_times.unfold_four_arms
+            ),
+        ]
     }
 
     /// Checks every parameter; the first problem found is returned, naming its field.
@@ -550,6 +681,29 @@ mod tests {
         let (lo, _, _): (f64, f64, f64) =
             principal_moments(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0));
         assert!((lo + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_field_table_covers_every_parameter_once() {
+        // Write a distinct number into every field, cast twice: every number survives, so no
+        // parameter is missing from the table (a missing one would keep the template's value).
+        let mut p = VehicleParams::<f64>::experimental();
+        let fields = VehicleParams::<f64>::fields();
+        let mut k = 1.0;
+        for f in &fields {
+            for x in (f.get_mut)(&mut p).unwrap() {
+                *x = k;
+                k += 1.0;
+            }
+        }
+        let back: VehicleParams<f64> = p.cast::<f64>();
+        assert_eq!(back, p);
+        let total: usize = fields.iter().map(|f| f.shape.len()).sum();
+        assert_eq!(k as usize - 1, total);
+        let mut paths: Vec<&str> = fields.iter().map(|f| f.path).collect();
+        paths.sort();
+        paths.dedup();
+        assert_eq!(paths.len(), FIELD_COUNT);
     }
 
     #[test]

@@ -1,20 +1,16 @@
 //! The human-editable vehicle file (TOML) and its loader.
 //!
-//! The file holds exactly the content of [`VehicleParams`] plus a name. Every field is
-//! required (the `[payload]` table is optional as a whole); unknown fields are errors, so a typo
-//! never silently falls back to a default. Field paths in errors are those of the file, e.g.
-//! `mass.arm_kg`. `vehicles/experimental.toml` is the paper's vehicle in this format.
+//! The file holds exactly the content of [`VehicleParams`] plus a name, mapped field by field
+//! through the one table of [`VehicleParams::fields`] (in and out). Every field is required
+//! (the `[payload]` table is optional as a whole); unknown fields are errors, so a typo never
+//! silently falls back to a default, and a vector or matrix of the wrong length is an error
+//! naming it. Field paths in errors are those of the file, e.g. `mass.arm_kg`.
+//! `vehicles/experimental.toml` is the paper's vehicle in this format.
 
 use std::path::Path;
 
-use nalgebra::{Matrix3, Vector3};
-use serde::{Deserialize, Serialize};
-
 use crate::model::{ModelError, VehicleModel};
-use crate::vehicle::{
-    AttitudeCosts, ConfigurationInertias, PayloadParams, PropellerParams, TransitionTimes,
-    VehicleParams,
-};
+use crate::vehicle::{Shape, VehicleParams};
 
 /// A vehicle read from a file: its name and its parameters.
 #[derive(Clone, Debug, PartialEq)]
@@ -72,217 +68,130 @@ impl std::fmt::Display for VehicleFileError {
 
 impl std::error::Error for VehicleFileError {}
 
-type V3 = [f64; 3];
-type M3 = [[f64; 3]; 3];
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileRoot {
-    name: String,
-    gravity_m_s2: f64,
-    mass: FileMass,
-    arm: FileArm,
-    body: FileBody,
-    propeller: FilePropeller,
-    inertia: FileInertia,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    payload: Option<FilePayload>,
-    attitude_costs: FileCosts,
-    transition_times: FileTransitions,
+/// A vehicle from a parsed TOML table, field by field ([`VehicleParams::fields`]): every field
+/// required (the `[payload]` table optional as a whole), every number finite-typed, vectors of
+/// exactly three and matrices of exactly three rows of three, no unknown key.
+fn from_table(table: &toml::Table) -> Result<Vehicle, String> {
+    let name = match table.get("name") {
+        Some(toml::Value::String(s)) => s.clone(),
+        Some(v) => return Err(format!("name = {v}: expected a string")),
+        None => return Err("missing field `name`".into()),
+    };
+    let fields = VehicleParams::<f64>::fields();
+    let mut known = vec!["name"];
+    known.extend(fields.iter().map(|f| f.path));
+    unknown_keys(table, "", &known)?;
+    let mut params = VehicleParams::<f64>::experimental();
+    if table.get("payload").is_none() {
+        params.payload = None;
+    }
+    for f in &fields {
+        let Some(slot) = (f.get_mut)(&mut params) else {
+            continue;
+        };
+        let value = lookup(table, f.path).ok_or_else(|| format!("missing field `{}`", f.path))?;
+        read_numbers(f.path, f.shape, value, slot)?;
+    }
+    Ok(Vehicle { name, params })
 }
 
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileTransitions {
-    fold_two_arms_s: f64,
-    unfold_two_arms_s: f64,
-    fold_four_arms_s: f64,
-    unfold_four_arms_s: f64,
+/// The value at a dotted path (`"mass.arm_kg"`).
+fn lookup<'a>(table: &'a toml::Table, path: &str) -> Option<&'a toml::Value> {
+    let mut parts = path.split('.');
+    let mut value = table.get(parts.next()?)?;
+    for key in parts {
+        value = value.as_table()?.get(key)?;
+    }
+    Some(value)
 }
 
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileMass {
-    arm_kg: f64,
-    body_kg: f64,
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileArm {
-    inertia_kg_m2: M3,
-    propeller_from_arm_com_m: V3,
-    hinge_from_arm_com_m: V3,
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileBody {
-    com_from_hinge_1_m: V3,
-    arm_angle_rad: f64,
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FilePropeller {
-    kappa_forward_m: f64,
-    kappa_reverse_m: f64,
-    thrust_min_n: f64,
-    thrust_max_n: f64,
-    thrust_design_reverse_n: f64,
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileInertia {
-    unfolded_kg_m2: M3,
-    two_arms_folded_24_kg_m2: M3,
-    two_arms_folded_13_kg_m2: M3,
-    four_arms_folded_kg_m2: M3,
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FilePayload {
-    mass_kg: f64,
-    com_from_body_com_m: V3,
-    vehicle_inertia_kg_m2: M3,
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileCosts {
-    roll_pitch_rad2: f64,
-    yaw_rad2: f64,
-    roll_pitch_rate_s2_rad2: f64,
-    yaw_rate_s2_rad2: f64,
-    thrust_forward_n2: f64,
-    thrust_reverse_n2: f64,
-}
-
-fn m3(a: &M3) -> Matrix3<f64> {
-    Matrix3::from_fn(|i, j| a[i][j])
-}
-fn v3(a: &V3) -> Vector3<f64> {
-    Vector3::new(a[0], a[1], a[2])
-}
-fn a3(m: &Matrix3<f64>) -> M3 {
-    [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[(i, j)]))
-}
-fn b3(v: &Vector3<f64>) -> V3 {
-    [v.x, v.y, v.z]
-}
-
-impl From<&FileRoot> for VehicleParams<f64> {
-    fn from(f: &FileRoot) -> Self {
-        VehicleParams {
-            gravity: f.gravity_m_s2,
-            arm_mass: f.mass.arm_kg,
-            body_mass: f.mass.body_kg,
-            arm_inertia: m3(&f.arm.inertia_kg_m2),
-            propeller_from_arm_com: v3(&f.arm.propeller_from_arm_com_m),
-            hinge_from_arm_com: v3(&f.arm.hinge_from_arm_com_m),
-            body_com_from_hinge_1: v3(&f.body.com_from_hinge_1_m),
-            arm_angle: f.body.arm_angle_rad,
-            propeller: PropellerParams {
-                kappa_forward: f.propeller.kappa_forward_m,
-                kappa_reverse: f.propeller.kappa_reverse_m,
-                thrust_min: f.propeller.thrust_min_n,
-                thrust_max: f.propeller.thrust_max_n,
-                thrust_design_reverse: f.propeller.thrust_design_reverse_n,
-            },
-            inertia: ConfigurationInertias {
-                unfolded: m3(&f.inertia.unfolded_kg_m2),
-                two_arms_folded_24: m3(&f.inertia.two_arms_folded_24_kg_m2),
-                two_arms_folded_13: m3(&f.inertia.two_arms_folded_13_kg_m2),
-                four_arms_folded: m3(&f.inertia.four_arms_folded_kg_m2),
-            },
-            payload: f.payload.as_ref().map(|p| PayloadParams {
-                mass: p.mass_kg,
-                com_from_body_com: v3(&p.com_from_body_com_m),
-                vehicle_inertia: m3(&p.vehicle_inertia_kg_m2),
-            }),
-            attitude_costs: AttitudeCosts {
-                roll_pitch: f.attitude_costs.roll_pitch_rad2,
-                yaw: f.attitude_costs.yaw_rad2,
-                roll_pitch_rate: f.attitude_costs.roll_pitch_rate_s2_rad2,
-                yaw_rate: f.attitude_costs.yaw_rate_s2_rad2,
-                thrust_forward: f.attitude_costs.thrust_forward_n2,
-                thrust_reverse: f.attitude_costs.thrust_reverse_n2,
-            },
-            transition_times: TransitionTimes {
-                fold_two_arms: f.transition_times.fold_two_arms_s,
-                unfold_two_arms: f.transition_times.unfold_two_arms_s,
-                fold_four_arms: f.transition_times.fold_four_arms_s,
-                unfold_four_arms: f.transition_times.unfold_four_arms_s,
-            },
+/// Refuses any key (at any depth) that is not a known path or a table on the way to one.
+fn unknown_keys(table: &toml::Table, prefix: &str, known: &[&str]) -> Result<(), String> {
+    for (key, value) in table {
+        let path = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        if known.contains(&path.as_str()) {
+            continue;
         }
+        let is_section = known.iter().any(|k| {
+            k.len() > path.len() && k.starts_with(&path) && k[path.len()..].starts_with('.')
+        });
+        match value {
+            toml::Value::Table(t) if is_section => unknown_keys(t, &path, known)?,
+            _ => return Err(format!("unknown field `{path}`")),
+        }
+    }
+    Ok(())
+}
+
+fn number(path: &str, v: &toml::Value) -> Result<f64, String> {
+    match v {
+        toml::Value::Float(x) => Ok(*x),
+        toml::Value::Integer(i) => Ok(*i as f64),
+        other => Err(format!("{path} = {other}: expected a number")),
     }
 }
 
-impl From<&Vehicle> for FileRoot {
-    fn from(v: &Vehicle) -> Self {
-        let p = &v.params;
-        FileRoot {
-            name: v.name.clone(),
-            gravity_m_s2: p.gravity,
-            mass: FileMass {
-                arm_kg: p.arm_mass,
-                body_kg: p.body_mass,
-            },
-            arm: FileArm {
-                inertia_kg_m2: a3(&p.arm_inertia),
-                propeller_from_arm_com_m: b3(&p.propeller_from_arm_com),
-                hinge_from_arm_com_m: b3(&p.hinge_from_arm_com),
-            },
-            body: FileBody {
-                com_from_hinge_1_m: b3(&p.body_com_from_hinge_1),
-                arm_angle_rad: p.arm_angle,
-            },
-            propeller: FilePropeller {
-                kappa_forward_m: p.propeller.kappa_forward,
-                kappa_reverse_m: p.propeller.kappa_reverse,
-                thrust_min_n: p.propeller.thrust_min,
-                thrust_max_n: p.propeller.thrust_max,
-                thrust_design_reverse_n: p.propeller.thrust_design_reverse,
-            },
-            inertia: FileInertia {
-                unfolded_kg_m2: a3(&p.inertia.unfolded),
-                two_arms_folded_24_kg_m2: a3(&p.inertia.two_arms_folded_24),
-                two_arms_folded_13_kg_m2: a3(&p.inertia.two_arms_folded_13),
-                four_arms_folded_kg_m2: a3(&p.inertia.four_arms_folded),
-            },
-            payload: p.payload.as_ref().map(|pl| FilePayload {
-                mass_kg: pl.mass,
-                com_from_body_com_m: b3(&pl.com_from_body_com),
-                vehicle_inertia_kg_m2: a3(&pl.vehicle_inertia),
-            }),
-            attitude_costs: FileCosts {
-                roll_pitch_rad2: p.attitude_costs.roll_pitch,
-                yaw_rad2: p.attitude_costs.yaw,
-                roll_pitch_rate_s2_rad2: p.attitude_costs.roll_pitch_rate,
-                yaw_rate_s2_rad2: p.attitude_costs.yaw_rate,
-                thrust_forward_n2: p.attitude_costs.thrust_forward,
-                thrust_reverse_n2: p.attitude_costs.thrust_reverse,
-            },
-            transition_times: FileTransitions {
-                fold_two_arms_s: p.transition_times.fold_two_arms,
-                unfold_two_arms_s: p.transition_times.unfold_two_arms,
-                fold_four_arms_s: p.transition_times.fold_four_arms,
-                unfold_four_arms_s: p.transition_times.unfold_four_arms,
-            },
+fn array<'a>(
+    path: &str,
+    v: &'a toml::Value,
+    len: usize,
+    what: &str,
+) -> Result<&'a [toml::Value], String> {
+    match v.as_array() {
+        Some(a) if a.len() == len => Ok(a),
+        Some(a) => Err(format!(
+            "{path} has {} entries: expected {what} of {len}",
+            a.len()
+        )),
+        None => Err(format!("{path} = {v}: expected {what} of {len}")),
+    }
+}
+
+/// Reads a scalar, `[x, y, z]` or `[[..], [..], [..]]` (rows) into the field's numbers
+/// (matrices in column order).
+fn read_numbers(path: &str, shape: Shape, v: &toml::Value, out: &mut [f64]) -> Result<(), String> {
+    match shape {
+        Shape::Scalar => out[0] = number(path, v)?,
+        Shape::Vector3 => {
+            for (k, x) in array(path, v, 3, "a vector")?.iter().enumerate() {
+                out[k] = number(&format!("{path}[{k}]"), x)?;
+            }
         }
+        Shape::Matrix3 => {
+            for (i, row) in array(path, v, 3, "a matrix of rows")?.iter().enumerate() {
+                let row_path = format!("{path}[{i}]");
+                for (j, x) in array(&row_path, row, 3, "a row")?.iter().enumerate() {
+                    out[j * 3 + i] = number(&format!("{row_path}[{j}]"), x)?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn write_numbers(shape: Shape, x: &[f64]) -> toml::Value {
+    let f = toml::Value::Float;
+    match shape {
+        Shape::Scalar => f(x[0]),
+        Shape::Vector3 => toml::Value::Array(x.iter().map(|v| f(*v)).collect()),
+        Shape::Matrix3 => toml::Value::Array(
+            (0..3)
+                .map(|i| toml::Value::Array((0..3).map(|j| f(x[j * 3 + i])).collect()))
+                .collect(),
+        ),
     }
 }
 
 /// Parses and validates a vehicle file's text; the model is built once to check the mixers.
 pub fn parse_vehicle(text: &str) -> Result<Vehicle, VehicleFileError> {
-    let root: FileRoot =
-        toml::from_str(text).map_err(|e| VehicleFileError::Format(e.to_string()))?;
-    let vehicle = Vehicle {
-        name: root.name.clone(),
-        params: VehicleParams::from(&root),
-    };
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| VehicleFileError::Format(e.to_string()))?;
+    let vehicle = from_table(&table).map_err(VehicleFileError::Format)?;
     vehicle.model().map_err(VehicleFileError::Invalid)?;
     Ok(vehicle)
 }
@@ -298,7 +207,29 @@ pub fn load_vehicle(path: &Path) -> Result<Vehicle, VehicleFileError> {
 
 /// Writes a vehicle in the file format (without comments).
 pub fn to_toml(vehicle: &Vehicle) -> String {
-    toml::to_string(&FileRoot::from(vehicle)).unwrap_or_default()
+    let mut root = toml::Table::new();
+    root.insert("name".into(), toml::Value::String(vehicle.name.clone()));
+    for f in VehicleParams::<f64>::fields() {
+        let Some(x) = (f.get)(&vehicle.params) else {
+            continue;
+        };
+        let mut parts = f.path.split('.').peekable();
+        let mut table = &mut root;
+        while let Some(key) = parts.next() {
+            if parts.peek().is_none() {
+                table.insert(key.into(), write_numbers(f.shape, x));
+            } else {
+                let entry = table
+                    .entry(key)
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                let toml::Value::Table(next) = entry else {
+                    break;
+                };
+                table = next;
+            }
+        }
+    }
+    toml::to_string(&root).unwrap_or_default()
 }
 
 #[cfg(test)]

@@ -208,3 +208,35 @@ fn without_a_payload_table_the_vehicle_is_still_valid() {
     let v = parse_vehicle(&text).expect("payload is optional");
     assert!(v.params.payload.is_none());
 }
+
+#[test]
+fn a_vector_of_four_entries_is_refused_naming_the_field() {
+    assert_mentions(
+        &with_line(
+            "propeller_from_arm_com_m",
+            "propeller_from_arm_com_m = [0.0144, 0.0, 0.0, 9.0]",
+        ),
+        &["arm.propeller_from_arm_com_m", "4 entries", "vector of 3"],
+    );
+}
+
+#[test]
+fn a_matrix_row_of_four_entries_is_refused_naming_the_row() {
+    assert_mentions(
+        &with_line(
+            "inertia_kg_m2",
+            "inertia_kg_m2 = [[3.3e-5, 0.0, 0.0, 1.0], [0.0, 6.8e-5, 0.0], [0.0, 0.0, 7.6e-5]]",
+        ),
+        &["arm.inertia_kg_m2[0]", "4 entries", "row of 3"],
+    );
+}
+
+#[test]
+fn magnitudes_whose_derived_model_overflows_are_refused() {
+    // Valid on their own (finite, positive), but m_Σ g overflows: the derived quantities are
+    // checked, not only the inputs.
+    assert_mentions(
+        &with_line("body_kg", "body_kg = 1e308"),
+        &["mass.body_kg", "derived", "not finite"],
+    );
+}

@@ -255,11 +255,11 @@ impl<T: Real> ActiveSetAllocator<T> {
     /// A point that meets the call's rows: the safe thrusts if they do, else the margin LP's.
     fn feasible_point(&self, call: &CallBounds<T>) -> (Vector4<T>, bool) {
         let p = &self.problem;
-        if p.is_feasible_for(&p.safe_thrusts, call, p.tolerance(&p.safe_thrusts)) {
+        if self.accurate(&p.safe_thrusts, call) {
             return (p.safe_thrusts, true);
         }
         let (u, _) = self.margin.maximise(p, call);
-        (u, p.is_feasible_for(&u, call, p.tolerance(&u)))
+        (u, self.accurate(&u, call))
     }
 }
 

@@ -139,7 +139,7 @@ impl<T: Real> HierarchicalAllocator<T> {
             // With c = 0 the zero-torque safe point lies in this polygon; only offsets can
             // empty it.
             let (u, _) = self.margin.maximise(&p, &call);
-            let mut out = if p.is_feasible_for(&u, &call, p.tolerance(&u)) {
+            let out = if p.is_feasible_for(&u, &call, self.repair_tolerance(&u)) {
                 let t = p
                     .segment_interval(&call, &u, &(direct - u))
                     .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
@@ -147,9 +147,6 @@ impl<T: Real> HierarchicalAllocator<T> {
             } else {
                 p.finish(request, u, &call, 0, Termination::MarginsUnreachable)
             };
-            if out.termination == Termination::ClosedForm && !out.folding_violated.is_empty() {
-                out.termination = Termination::MarginsUnreachable;
-            }
             return (out, ClampStep::HoldingMargin);
         }
         let (rho, lo, hi) = q.top(tol);
@@ -216,6 +213,7 @@ impl<T: Real> HierarchicalAllocator<T> {
         let raw = *u;
         let clamped = p.bounds.clamp(u);
         let tol = self.repair_tolerance(&clamped);
+        let mut termination = Termination::ClosedForm;
         let repaired = if p.is_feasible_for(&clamped, call, tol) {
             clamped
         } else {
@@ -223,7 +221,11 @@ impl<T: Real> HierarchicalAllocator<T> {
             let start = if p.is_feasible_for(&p.safe_thrusts, call, tol) {
                 p.safe_thrusts
             } else {
-                self.margin.maximise(p, call).0
+                let (m, _) = self.margin.maximise(p, call);
+                if !p.is_feasible_for(&m, call, self.repair_tolerance(&m)) {
+                    termination = Termination::MarginsUnreachable;
+                }
+                m
             };
             let d = clamped - start;
             let t = p
@@ -231,7 +233,7 @@ impl<T: Real> HierarchicalAllocator<T> {
                 .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
             start + d * t
         };
-        let mut out = p.finish(request, repaired, call, 0, Termination::ClosedForm);
+        let mut out = p.finish(request, repaired, call, 0, termination);
         out.raw_thrusts = raw;
         out
     }

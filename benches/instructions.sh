@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Instructions per allocator call (callgrind, x86-64-v3), pooled over the benchmark's four
+# request kinds and five configurations, and per kind. Needs valgrind (apt-get install valgrind).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export RUSTFLAGS="-C target-cpu=x86-64-v3"
+cargo build --release --example allocation_instructions >/dev/null 2>&1
+bin=target/release/examples/allocation_instructions
+count() { # method passes [kind] -> total instructions
+  valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" "$@" 2>&1 >/dev/null |
+    awk '/Collected :/ { print $4 }'
+}
+printf '| method | requests | instructions per call |\n|---|---|---|\n'
+for m in pinv hierarchical qp_active_set qp_active_set_f32; do
+  for kind in all hover aggressive saturated infeasible; do
+    k=(); [ "$kind" = all ] || k=("$kind")
+    calls=$("$bin" "$m" 1 "${k[@]}")
+    one=$(count "$m" 1 "${k[@]}")
+    two=$(count "$m" 2 "${k[@]}")
+    printf '| %s | %s | %s |\n' "$m" "$kind" "$(( (two - one) / calls ))"
+  done
+done
