@@ -6,33 +6,34 @@
 // `!(x > tiny)` is deliberate: it is also true for NaN, which must take the safe branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+// ---------------------------------------------------------------------------------------
+// The flight core: `no_std`, no heap, f32 or f64. In data-flow order: the vehicle's
+// parameters → the geometry of a configuration → its mixer and folding bounds → the thrust
+// bounds → the model of every configuration → allocation → control → the typed states.
+// ---------------------------------------------------------------------------------------
 pub mod allocation;
-#[cfg(feature = "std")]
-pub mod analysis;
 pub mod attitude_gains;
-#[cfg(all(feature = "clarabel", feature = "lqr"))]
-pub mod comparison;
 pub mod configuration;
 pub mod control;
 pub mod folding_bounds;
 pub mod geometry;
-#[cfg(feature = "lqr")]
-pub mod lqr;
 pub mod mixer;
 pub mod model;
 pub mod scalar;
-#[cfg(feature = "std")]
-pub mod scenario;
-#[cfg(feature = "std")]
-pub mod simulation;
 pub mod states;
-#[cfg(feature = "testing")]
-pub mod testing;
 pub mod thrust_bounds;
 pub mod validation;
 pub mod vehicle;
+
+// ---------------------------------------------------------------------------------------
+// Host tools (feature `std`, one gate, `src/host/`): vehicle files, analysis, LQR synthesis,
+// the multibody simulator, the scenarios, the comparison and its report, plots, and the
+// shared test helper. Their paths stay `hinged_quad::simulation` and so on.
+// ---------------------------------------------------------------------------------------
 #[cfg(feature = "std")]
-pub mod vehicle_file;
+mod host;
+#[cfg(feature = "std")]
+pub use host::*;
 
 pub use configuration::{Configuration, FoldPattern, PropellerDirection};
 pub use folding_bounds::{FoldingBoundSettings, FoldingBounds, ForceModel};

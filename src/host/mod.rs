@@ -1,0 +1,14 @@
+//! The host tools (feature `std`), re-exported at the crate root: they build on the flight
+//! core and nothing in the core depends on them.
+
+pub mod analysis;
+#[cfg(all(feature = "clarabel", feature = "lqr"))]
+pub mod comparison;
+#[cfg(feature = "lqr")]
+pub mod lqr;
+pub mod scenario;
+pub mod simulation;
+pub mod svg;
+#[cfg(feature = "testing")]
+pub mod testing;
+pub mod vehicle_file;
