@@ -453,8 +453,16 @@ fn campaign(per_class: usize, with_clarabel: bool) {
                         let cold = s.cold(&ordinary, &none);
                         let d = (warm - cold).amax() / 7.8;
                         count.max_warm_cold = count.max_warm_cold.max(d);
-                        let limit = if s.tolerance().box_n > 1e-6 {
+                        // f32: the solver's accuracy; with four arms folded the collective
+                        // is curved by λ = 1e-4 alone, and points 1e-3 f_max apart along it
+                        // differ in the objective by less than f32 resolves.
+                        let f32_limit = if cfg.requires_invertible_mixer() {
                             5e-4
+                        } else {
+                            1e-3
+                        };
+                        let limit = if s.tolerance().box_n > 1e-6 {
+                            f32_limit
                         } else {
                             1e-9
                         };

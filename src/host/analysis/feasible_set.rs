@@ -12,6 +12,7 @@
 use nalgebra::{Matrix4, Vector4};
 use serde::Serialize;
 
+use crate::allocation::polygon::{clip_all, Polygon as Clipped};
 use crate::model::ConfigurationModel;
 use crate::thrust_bounds::ThrustBounds;
 
@@ -32,37 +33,8 @@ pub struct FeasibleSets {
     pub hover_thrust: f64,
 }
 
-/// Clips a convex polygon by the half-plane `p f_Σ + q τ_z + r ≥ 0`.
-fn clip(poly: &[[f64; 2]], p: f64, q: f64, r: f64) -> Polygon {
-    let side = |v: &[f64; 2]| p * v[0] + q * v[1] + r;
-    let mut out = Vec::with_capacity(poly.len() + 1);
-    for k in 0..poly.len() {
-        let cur = poly[k];
-        let next = poly[(k + 1) % poly.len()];
-        let (sc, sn) = (side(&cur), side(&next));
-        if sc >= 0.0 {
-            out.push(cur);
-        }
-        if (sc >= 0.0) != (sn >= 0.0) {
-            let t = sc / (sc - sn);
-            out.push([
-                cur[0] + t * (next[0] - cur[0]),
-                cur[1] + t * (next[1] - cur[1]),
-            ]);
-        }
-    }
-    // Drop vertices that coincide after clipping through a corner.
-    out.dedup_by(|a, b| (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12);
-    if out.len() > 1 {
-        let (first, last) = (out[0], out[out.len() - 1]);
-        if (first[0] - last[0]).abs() < 1e-12 && (first[1] - last[1]).abs() < 1e-12 {
-            out.pop();
-        }
-    }
-    out
-}
-
-/// The set of `(f_Σ, τ_z)` at `τ_x = τ_y = 0` whose thrusts satisfy `bounds` (and `G u ⪰ 0`).
+/// The set of `(f_Σ, τ_z)` at `τ_x = τ_y = 0` whose thrusts satisfy `bounds` (and `G u ⪰ 0`),
+/// clipped by the allocation's own exact half-plane clipper ([`crate::allocation::polygon`]).
 pub fn feasible_polygon(
     mixer_inverse: &Matrix4<f64>,
     bounds: &ThrustBounds<f64>,
@@ -72,18 +44,30 @@ pub fn feasible_polygon(
     let b: Vector4<f64> = mixer_inverse.column(3).into_owned();
     // A box that contains every set: the thrust box bounds both coordinates.
     let span = 4.0 * bounds.lower.abs().max().max(bounds.upper.abs().max()) + 1.0;
-    let mut poly: Polygon = vec![[-span, -span], [span, -span], [span, span], [-span, span]];
+    let mut planes = Vec::new();
     for i in 0..4 {
-        poly = clip(&poly, a[i], b[i], -bounds.lower[i]);
-        poly = clip(&poly, -a[i], -b[i], bounds.upper[i]);
+        planes.push((a[i], b[i], -bounds.lower[i], 0.0));
+        planes.push((-a[i], -b[i], bounds.upper[i], 0.0));
     }
     if let Some(g) = folding {
         let (ga, gb) = (g * a, g * b);
         for i in 0..4 {
-            poly = clip(&poly, ga[i], gb[i], 0.0);
+            planes.push((ga[i], gb[i], 0.0, 0.0));
         }
     }
-    poly
+    let mut poly = Clipped::rectangle(-span, span, -span, span);
+    let mut scratch = Clipped::empty();
+    clip_all(&mut poly, &mut scratch, planes.into_iter());
+    // Drop vertices that coincide after clipping through a corner.
+    let mut out: Polygon = poly.vertices().to_vec();
+    out.dedup_by(|p, q| (p[0] - q[0]).abs() < 1e-12 && (p[1] - q[1]).abs() < 1e-12);
+    if out.len() > 1 {
+        let (first, last) = (out[0], out[out.len() - 1]);
+        if (first[0] - last[0]).abs() < 1e-12 && (first[1] - last[1]).abs() < 1e-12 {
+            out.pop();
+        }
+    }
+    out
 }
 
 /// The three sets of `fig:feasInputs` for a configuration with invertible `M`.
@@ -111,25 +95,32 @@ pub fn feasible_sets(
     })
 }
 
-/// Whether `point` lies in the convex counter-clockwise polygon (with tolerance `tol`).
-pub fn polygon_contains(poly: &[[f64; 2]], point: [f64; 2], tol: f64) -> bool {
-    (0..poly.len()).all(|k| {
-        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-        (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]) >= -tol
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::VehicleModel;
 
     #[test]
-    fn clipping_a_square_by_its_diagonal_leaves_a_triangle() {
-        let sq = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
-        // x ≤ y  ⇔  −x + y ≥ 0
-        let tri = clip(&sq, -1.0, 1.0, 0.0);
-        assert_eq!(tri.len(), 3, "{tri:?}");
-        assert!(polygon_contains(&tri, [0.2, 0.8], 0.0));
-        assert!(!polygon_contains(&tri, [0.8, 0.2], 0.0));
+    fn the_hinged_set_lies_inside_the_conventional_one_inside_the_full_thrust_range() {
+        // fig:feasInputs: C ⊂ B ⊂ A; at hover (τ_z = 0) all three contain m g.
+        let model = VehicleModel::<f64>::experimental();
+        let cfg = model.configuration(crate::Configuration::Unfolded).unwrap();
+        let sets = feasible_sets(cfg, -3.4, 7.8, 9.81).unwrap();
+        // Inside a counter-clockwise convex polygon: left of (or on) every edge.
+        let contains = |poly: &Polygon, p: [f64; 2]| {
+            let n = poly.len();
+            (0..n).all(|k| {
+                let (a, b) = (poly[k], poly[(k + 1) % n]);
+                (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= -1e-9
+            })
+        };
+        for v in &sets.c_hinged {
+            assert!(contains(&sets.b_conventional, *v), "{v:?}");
+        }
+        for v in &sets.b_conventional {
+            assert!(contains(&sets.a_thrust_range, *v), "{v:?}");
+        }
+        assert!(contains(&sets.c_hinged, [sets.hover_thrust, 0.0]));
+        assert!(sets.c_hinged.len() >= 3 && sets.c_hinged.len() < sets.a_thrust_range.len() + 4);
     }
 }
