@@ -551,13 +551,37 @@ fn context(
     )?)
 }
 
-/// Flies `spec` and measures it.
-pub fn run(
-    vehicle: &ComparisonVehicle,
-    spec: &RunSpec,
-    settings: &RunSettings,
-) -> Result<RunResult, ComparisonError> {
-    let wall = Instant::now();
+/// The observers of one run ([`metrics`]).
+struct Observers {
+    tracking: Tracking,
+    bounds: BoundActivity,
+    hinges: UnintendedHingeMotion,
+    transitions: Transitions,
+}
+
+impl Observers {
+    fn new(settings: &RunSettings) -> Self {
+        Observers {
+            tracking: Tracking::default(),
+            bounds: BoundActivity::default(),
+            hinges: UnintendedHingeMotion::new(
+                settings.hinge_tolerance_deg,
+                settings.hinge_settle_s,
+            ),
+            transitions: Transitions::default(),
+        }
+    }
+
+    fn observe(&mut self, step: &Step) {
+        self.tracking.observe(step);
+        self.bounds.observe(step);
+        self.hinges.observe(step);
+        self.transitions.observe(step);
+    }
+}
+
+/// Checks the run's inputs: settings, scenario, margin.
+fn validate(spec: &RunSpec, settings: &RunSettings) -> Result<(), ComparisonError> {
     settings.validate()?;
     spec.scenario
         .validate()
@@ -570,11 +594,19 @@ pub fn run(
             },
         })?;
     crate::validation::non_negative("folding_margin", spec.folding_margin)?;
-    let scenario = &spec.scenario;
-    let mut allocation = settings.allocation;
-    allocation.folding_margin = spec.folding_margin;
-    let start_cfg = scenario.start_configuration();
-    let plant = if start_cfg.holds_payload() {
+    Ok(())
+}
+
+/// The simulator at the start of a run: at rest (or on the figure eight's initial velocity)
+/// on the reference, level, at the start configuration's hover thrust.
+fn start_simulator(
+    vehicle: &ComparisonVehicle,
+    spec: &RunSpec,
+    settings: &RunSettings,
+    hover: Vector4<f64>,
+) -> Result<Simulator, ComparisonError> {
+    let start = spec.scenario.start_configuration();
+    let plant = if start.holds_payload() {
         vehicle
             .plant_with_payload
             .clone()
@@ -582,55 +614,63 @@ pub fn run(
     } else {
         vehicle.plant.clone()
     };
-    let times_us = Rc::new(RefCell::new(Vec::new()));
-    let mut ctx = context(vehicle, spec, &allocation, &times_us)?;
     let mut sim_settings = settings.simulator;
     sim_settings.hinges_locked = spec.flyer == Flyer::Conventional;
-    let h = sim_settings.step;
-
-    // Start at rest (or on the figure eight's initial velocity) on the reference, level, at
-    // the start configuration's hover thrust.
-    let r0 = scenario.reference(0.0);
-    let fold = start_cfg.fold_pattern();
-    let hover = ctx
-        .allocator(start_cfg)
-        .map_or(Vector4::zeros(), |a| a.problem().safe_thrusts);
-    let mut s0 = SimState::at_rest(Vector3::zeros(), fold, hover.into());
+    let r0 = spec.scenario.reference(0.0);
+    let mut s0 = SimState::at_rest(Vector3::zeros(), start.fold_pattern(), hover.into());
     s0.attitude = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), r0.yaw);
-    let com_b = plant.vehicle_com(&s0.hinge_angle);
-    s0.position = r0.position_e - s0.attitude * com_b;
+    s0.position = r0.position_e - s0.attitude * plant.vehicle_com(&s0.hinge_angle);
     s0.velocity = r0.velocity_e;
-    let mut sim = Simulator::new(plant, sim_settings, s0);
+    Ok(Simulator::new(plant, sim_settings, s0))
+}
 
+/// Whether a state flies without a position reference (four arms folded or changing).
+fn four_arms(kind: StateKind) -> bool {
+    matches!(
+        kind,
+        StateKind::FourArms | StateKind::FoldingFourArms | StateKind::UnfoldingFourArms
+    )
+}
+
+/// Flies `spec` and measures it: the pilot applies the script, the controller steps, the
+/// observers watch, the simulator integrates.
+pub fn run(
+    vehicle: &ComparisonVehicle,
+    spec: &RunSpec,
+    settings: &RunSettings,
+) -> Result<RunResult, ComparisonError> {
+    let wall = Instant::now();
+    validate(spec, settings)?;
+    let mut allocation = settings.allocation;
+    allocation.folding_margin = spec.folding_margin;
+    let start = spec.scenario.start_configuration();
+    let times_us = Rc::new(RefCell::new(Vec::new()));
+    let mut ctx = context(vehicle, spec, &allocation, &times_us)?;
+    let hover = ctx
+        .allocator(start)
+        .map_or(Vector4::zeros(), |a| a.problem().safe_thrusts);
+    let mut sim = start_simulator(vehicle, spec, settings, hover)?;
+    let h = sim.settings.step;
     // Every scenario starts airborne: unfolded, or (the payload run) already holding the
     // payload, as a controller restarting in flight resumes.
-    let mut flight = if start_cfg == Configuration::Unfolded {
+    let mut flight = if start == Configuration::Unfolded {
         ctx.start().into()
     } else {
-        ctx.resume(s0.hinge_angle, start_cfg.holds_payload())
+        ctx.resume(sim.state.hinge_angle, start.holds_payload())
             .map_err(|_| ComparisonError::NoPayload)?
     };
-    let mut pilot = Pilot::new(*scenario, settings.yaw_feedforward);
-    let mut tracking = Tracking::default();
-    let mut bounds = BoundActivity::default();
-    let mut hinges =
-        UnintendedHingeMotion::new(settings.hinge_tolerance_deg, settings.hinge_settle_s);
-    let mut transitions = Transitions::default();
+    let mut pilot = Pilot::new(spec.scenario, settings.yaw_feedforward);
+    let mut observers = Observers::new(settings);
     let record_every = ((settings.record_interval / h).round() as usize).max(1);
     let mut samples =
         Vec::with_capacity((pilot.end_time() / settings.record_interval) as usize + 2);
     let mut failure: Option<String> = None;
-
     let mut k = 0usize;
-    loop {
+    while (k as f64) * h <= pilot.end_time() + 0.5 * h {
         let t = k as f64 * h;
-        if t > pilot.end_time() + 0.5 * h {
-            break;
-        }
-        flight = match pilot.fly(flight, t, h, &sim) {
-            Ok(f) => f,
-            Err((_, action)) => return Err(ComparisonError::IllegalAction(action)),
-        };
+        flight = pilot
+            .fly(flight, t, h, &sim)
+            .map_err(|(_, action)| ComparisonError::IllegalAction(action))?;
         let vs = sim.vehicle_state();
         let kind = flight.kind();
         let sp = pilot.setpoint(t, kind);
@@ -642,7 +682,7 @@ pub fn run(
             && pilot.follows_reference();
         let pos_err = (sp.position_e - vs.position_e).norm();
         let yaw = yaw_of(&vs.attitude);
-        let step = Step {
+        observers.observe(&Step {
             time: t,
             dt: h,
             state: kind,
@@ -652,20 +692,12 @@ pub fn run(
             hinge_angles: sim.state.hinge_angle,
             resting: core::array::from_fn(|i| sim.resting_on_stop(i)),
             allocation: out.allocation.as_ref(),
-        };
-        tracking.observe(&step);
-        bounds.observe(&step);
-        hinges.observe(&step);
-        transitions.observe(&step);
+        });
         if k.is_multiple_of(record_every) {
-            let four_arms = matches!(
-                kind,
-                StateKind::FourArms | StateKind::FoldingFourArms | StateKind::UnfoldingFourArms
-            );
             samples.push(Sample {
                 time: t,
                 position: vs.position_e,
-                reference: if four_arms {
+                reference: if four_arms(kind) {
                     Vector3::repeat(f64::NAN)
                 } else {
                     sp.position_e
@@ -695,26 +727,52 @@ pub fn run(
         flight = flight.advance(h);
         k += 1;
     }
+    // The context's allocators hold the other handles to the log.
+    drop(ctx);
+    let times_us = Rc::try_unwrap(times_us)
+        .map(RefCell::into_inner)
+        .unwrap_or_default();
+    let summary = summarise(
+        spec,
+        settings,
+        observers,
+        times_us,
+        k as f64 * h,
+        failure,
+        wall,
+    );
+    Ok(RunResult {
+        summary,
+        spec: *spec,
+        samples,
+    })
+}
 
-    let (pos_mean, pos_max, yaw_mean, yaw_max) = tracking.result();
+/// The run's summary from its observers and allocation times.
+fn summarise(
+    spec: &RunSpec,
+    settings: &RunSettings,
+    observers: Observers,
+    mut times_us: Vec<f64>,
+    duration_s: f64,
+    mut failure: Option<String>,
+    wall: Instant,
+) -> RunSummary {
+    let (pos_mean, pos_max, yaw_mean, yaw_max) = observers.tracking.result();
     if failure.is_none() && pos_max > settings.tracking_failure_m {
         failure = Some(format!(
             "position error {pos_max:.2} m exceeds {:.2} m",
             settings.tracking_failure_m
         ));
     }
-    // The context's allocators hold the other handles to the log.
-    drop(ctx);
-    let mut times_us = Rc::try_unwrap(times_us)
-        .map(RefCell::into_inner)
-        .unwrap_or_default();
     times_us.sort_by(f64::total_cmp);
-    let summary = RunSummary {
-        scenario: scenario.name(),
+    let (bounds, hinges) = (&observers.bounds, &observers.hinges);
+    RunSummary {
+        scenario: spec.scenario.name(),
         allocator: spec.flyer.name(),
         folding_margin_nm: spec.folding_margin,
-        omega_rad_s: scenario.omega(),
-        duration_s: k as f64 * h,
+        omega_rad_s: spec.scenario.omega(),
+        duration_s,
         failed: failure.is_some(),
         failure,
         position_error_mean_m: pos_mean,
@@ -731,14 +789,9 @@ pub fn run(
         allocation_time_median_us: percentile(&times_us, 0.5),
         allocation_time_p99_us: percentile(&times_us, 0.99),
         allocation_calls: times_us.len(),
-        transitions: transitions.records,
+        transitions: observers.transitions.records,
         wall_time_s: wall.elapsed().as_secs_f64(),
-    };
-    Ok(RunResult {
-        summary,
-        spec: *spec,
-        samples,
-    })
+    }
 }
 
 /// The runs of a comparison: every scenario with every flyer that applies to it at `δ = 0`,

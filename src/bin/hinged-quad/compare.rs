@@ -1,0 +1,195 @@
+//! `hinged-quad compare`: the main job.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+
+use crate::{vehicle, EXIT_BAD_VEHICLE, EXIT_COMPARE_FAILED, EXIT_IO, EXIT_USAGE};
+
+/// The main job: fly the paper's experiments in the multibody simulator with every allocator
+/// and write the comparison report (summary table, CSV per run, plots).
+#[derive(Args)]
+pub struct CompareArgs {
+    /// Vehicle file (TOML); default: the embedded experimental vehicle.
+    #[arg(long)]
+    vehicle: Option<PathBuf>,
+    /// Report directory (created; existing files are overwritten).
+    #[arg(long, default_value = "report")]
+    out: PathBuf,
+    /// Scenarios (repeatable or comma-separated): figure-eight, figure-eight:Ω, sweep,
+    /// tunnel, gap, payload, all (default: all).
+    #[arg(long, value_delimiter = ',')]
+    scenario: Vec<String>,
+    /// Allocators (repeatable or comma-separated): qp-active-set, qp-active-set-f32,
+    /// qp-clarabel, hierarchical, pinv, conventional (default: all).
+    #[arg(long, value_delimiter = ',')]
+    allocator: Vec<String>,
+    /// Parallel runs (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Skip the SVG figures.
+    #[arg(long)]
+    no_plots: bool,
+    /// Folding margins δ ≥ 0 (N m, comma-separated): every allocator flies at δ = 0 (the
+    /// paper's bounds); QP (active set) and the hierarchical clamp fly again at each
+    /// positive δ (default 0.005).
+    #[arg(long, value_delimiter = ',', default_value = "0.005")]
+    margin: Vec<f64>,
+    /// Motor time constant of the simulator, s (default 0.02).
+    #[arg(long, default_value_t = 0.02)]
+    motor_time_constant: f64,
+}
+
+/// Runs `compare`.
+pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
+    let mut settings = hinged_quad::comparison::RunSettings::default();
+    if let Some(bad) = args.margin.iter().find(|m| !(**m >= 0.0 && m.is_finite())) {
+        eprintln!("error: --margin = {bad}: must be a finite δ ≥ 0 (N m)");
+        return Err(ExitCode::from(EXIT_USAGE));
+    }
+    let tau = args.motor_time_constant;
+    if !(tau > 0.0 && tau.is_finite()) {
+        eprintln!("error: --motor-time-constant = {tau}: must be a finite time > 0 (s)");
+        return Err(ExitCode::from(EXIT_USAGE));
+    }
+    settings.simulator.motor_time_constant = tau;
+    run_compare(
+        args.vehicle.as_ref(),
+        &args.out,
+        (&args.scenario, &args.allocator, &args.margin),
+        args.jobs,
+        !args.no_plots,
+        &settings,
+    )
+}
+
+fn run_compare(
+    vehicle_path: Option<&PathBuf>,
+    out: &std::path::Path,
+    (scenario_args, allocator_args, margins): (&[String], &[String], &[f64]),
+    jobs: Option<usize>,
+    plots: bool,
+    settings: &hinged_quad::comparison::RunSettings,
+) -> Result<(), ExitCode> {
+    use hinged_quad::comparison::{self, report, ComparisonVehicle, Flyer};
+    use hinged_quad::scenario::Scenario;
+    use std::io::IsTerminal;
+
+    let misuse = |msg: String| {
+        eprintln!("error: {msg}");
+        ExitCode::from(EXIT_USAGE)
+    };
+    let mut scenarios: Vec<Scenario> = Vec::new();
+    for a in scenario_args {
+        for s in Scenario::parse(a).map_err(|e| misuse(format!("--scenario: {e}")))? {
+            if !scenarios.contains(&s) {
+                scenarios.push(s);
+            }
+        }
+    }
+    if scenarios.is_empty() {
+        scenarios = Scenario::default_set();
+    }
+    let mut allocators = Vec::new();
+    for a in allocator_args {
+        let k = Flyer::parse(a).map_err(|e| misuse(format!("--allocator: {e}")))?;
+        if !allocators.contains(&k) {
+            allocators.push(k);
+        }
+    }
+    if allocators.is_empty() {
+        allocators = Flyer::ALL.to_vec();
+    }
+    if jobs == Some(0) {
+        return Err(misuse("--jobs = 0: need at least one".into()));
+    }
+    // The embedded vehicle comes with its generated gains; a file's are synthesised.
+    let cv = match vehicle_path {
+        None => ComparisonVehicle::experimental(),
+        Some(_) => ComparisonVehicle::new(&vehicle(vehicle_path)?).map_err(|e| {
+            eprintln!("error: invalid vehicle for the comparison: {e}");
+            ExitCode::from(EXIT_BAD_VEHICLE)
+        })?,
+    };
+    let plan = comparison::plan(&scenarios, &allocators, margins);
+    if plan.is_empty() {
+        return Err(misuse(
+            "no run: the conventional quadcopter flies the figure eights only".into(),
+        ));
+    }
+    let jobs = jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    let simulated: f64 = plan.iter().map(|r| r.scenario.duration()).sum();
+    eprintln!(
+        "hinged-quad compare: {} runs ({} scenarios, each with the allocators that apply), {simulated:.0} s of flight, {jobs} parallel",
+        plan.len(),
+        scenarios.len()
+    );
+    let tty = std::io::stderr().is_terminal();
+    let started = std::time::Instant::now();
+    let progress =
+        |done: usize,
+         total: usize,
+         r: &Result<comparison::RunResult, comparison::ComparisonError>| {
+            let what = match r {
+                Ok(r) => format!("{} / {}", r.summary.scenario, r.summary.label()),
+                Err(e) => format!("error: {e}"),
+            };
+            if tty {
+                let width = 30;
+                let filled = width * done / total.max(1);
+                eprint!(
+                    "\r[{}{}] {done}/{total} {:5.1} s  {what:<48}",
+                    "#".repeat(filled),
+                    ".".repeat(width - filled),
+                    started.elapsed().as_secs_f64()
+                );
+                if done == total {
+                    eprintln!();
+                }
+            } else {
+                eprintln!("[{done}/{total}] {what}");
+            }
+        };
+    let results = comparison::run_all(&cv, &plan, settings, jobs, &progress);
+    let wall = started.elapsed().as_secs_f64();
+    let mut ok = Vec::new();
+    let mut failed_setup = false;
+    for (spec, r) in plan.iter().zip(results) {
+        match r {
+            Ok(r) => ok.push(r),
+            Err(e) => {
+                eprintln!("error: {} with {}: {e}", spec.scenario.name(), spec.label());
+                failed_setup = true;
+            }
+        }
+    }
+    let files = report::write_report(out, &cv.name, &cv.model, &ok, wall, plots).map_err(|e| {
+        eprintln!("error: cannot write the report: {e}");
+        ExitCode::from(EXIT_IO)
+    })?;
+    let summaries: Vec<_> = ok.iter().map(|r| &r.summary).collect();
+    println!("{}", report::summary_markdown_table(&summaries));
+    for (a, last, fail) in report::sweep_limits(&summaries) {
+        if let Some(f) = fail {
+            println!(
+                "sweep: {a} tracks the figure eight up to ω = {} rad/s, fails at {f:.2}",
+                last.map_or("–".into(), |w| format!("{w:.2}"))
+            );
+        } else if let Some(w) = last {
+            println!("sweep: {a} tracks every swept ω (up to {w:.2} rad/s)");
+        }
+    }
+    println!(
+        "\n{} runs in {wall:.1} s; report: {} ({} files; summary.md, summary.json, runs/, plots/)",
+        ok.len(),
+        out.display(),
+        files.files.len()
+    );
+    if failed_setup {
+        return Err(ExitCode::from(EXIT_COMPARE_FAILED));
+    }
+    Ok(())
+}
