@@ -3,7 +3,10 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use std::io::IsTerminal;
+
 use clap::Args;
+use hinged_quad::comparison::{self, report};
 
 use crate::{vehicle, EXIT_BAD_VEHICLE, EXIT_COMPARE_FAILED, EXIT_IO, EXIT_USAGE};
 
@@ -72,9 +75,8 @@ fn run_compare(
     plots: bool,
     settings: &hinged_quad::comparison::RunSettings,
 ) -> Result<(), ExitCode> {
-    use hinged_quad::comparison::{self, report, ComparisonVehicle, Flyer};
+    use hinged_quad::comparison::{ComparisonVehicle, Flyer};
     use hinged_quad::scenario::Scenario;
-    use std::io::IsTerminal;
 
     let misuse = |msg: String| {
         eprintln!("error: {msg}");
@@ -127,32 +129,8 @@ fn run_compare(
         plan.len(),
         scenarios.len()
     );
-    let tty = std::io::stderr().is_terminal();
     let started = std::time::Instant::now();
-    let progress =
-        |done: usize,
-         total: usize,
-         r: &Result<comparison::RunResult, comparison::ComparisonError>| {
-            let what = match r {
-                Ok(r) => format!("{} / {}", r.summary.scenario, r.summary.label()),
-                Err(e) => format!("error: {e}"),
-            };
-            if tty {
-                let width = 30;
-                let filled = width * done / total.max(1);
-                eprint!(
-                    "\r[{}{}] {done}/{total} {:5.1} s  {what:<48}",
-                    "#".repeat(filled),
-                    ".".repeat(width - filled),
-                    started.elapsed().as_secs_f64()
-                );
-                if done == total {
-                    eprintln!();
-                }
-            } else {
-                eprintln!("[{done}/{total}] {what}");
-            }
-        };
+    let progress = progress_line(started);
     let results = comparison::run_all(&cv, &plan, settings, jobs, &progress);
     let wall = started.elapsed().as_secs_f64();
     let mut ok = Vec::new();
@@ -170,6 +148,43 @@ fn run_compare(
         eprintln!("error: cannot write the report: {e}");
         ExitCode::from(EXIT_IO)
     })?;
+    print_summary(&ok, wall, out, files.files.len());
+    if failed_setup {
+        return Err(ExitCode::from(EXIT_COMPARE_FAILED));
+    }
+    Ok(())
+}
+
+/// The progress report of a comparison: a bar on a terminal, a line per run otherwise.
+pub fn progress_line(
+    started: std::time::Instant,
+) -> impl Fn(usize, usize, &Result<comparison::RunResult, comparison::ComparisonError>) + Sync {
+    let tty = std::io::stderr().is_terminal();
+    move |done, total, r| {
+        let what = match r {
+            Ok(r) => format!("{} / {}", r.summary.scenario, r.summary.label()),
+            Err(e) => format!("error: {e}"),
+        };
+        if tty {
+            let width = 30;
+            let filled = width * done / total.max(1);
+            eprint!(
+                "\r[{}{}] {done}/{total} {:5.1} s  {what:<48}",
+                "#".repeat(filled),
+                ".".repeat(width - filled),
+                started.elapsed().as_secs_f64()
+            );
+            if done == total {
+                eprintln!();
+            }
+        } else {
+            eprintln!("[{done}/{total}] {what}");
+        }
+    }
+}
+
+/// The table and the sweep limits on stdout.
+fn print_summary(ok: &[comparison::RunResult], wall: f64, out: &std::path::Path, files: usize) {
     let summaries: Vec<_> = ok.iter().map(|r| &r.summary).collect();
     println!("{}", report::summary_markdown_table(&summaries));
     for (a, last, fail) in report::sweep_limits(&summaries) {
@@ -183,13 +198,8 @@ fn run_compare(
         }
     }
     println!(
-        "\n{} runs in {wall:.1} s; report: {} ({} files; summary.md, summary.json, runs/, plots/)",
+        "\n{} runs in {wall:.1} s; report: {} ({files} files; summary.md, summary.json, runs/, plots/)",
         ok.len(),
         out.display(),
-        files.files.len()
     );
-    if failed_setup {
-        return Err(ExitCode::from(EXIT_COMPARE_FAILED));
-    }
-    Ok(())
 }
