@@ -80,6 +80,22 @@ impl<T: Real> Mixer<T> {
     }
 }
 
+/// The generalised cross product of the three rows of a 3×4 matrix: the vector of signed 3×3
+/// minors `n_j = (−1)^j det(m without column j)`, orthogonal to every row (`m n = 0`), and
+/// with `r · n = det [r; m]` for any row `r`. Closed form (no LU, no panic path).
+pub(crate) fn cofactors<T: Real>(m: &nalgebra::Matrix3x4<T>) -> nalgebra::Vector4<T> {
+    let minor = |skip: usize| {
+        let cols: [usize; 3] = match skip {
+            0 => [1, 2, 3],
+            1 => [0, 2, 3],
+            2 => [0, 1, 3],
+            _ => [0, 1, 2],
+        };
+        Matrix3::from_fn(|i, j| m[(i, cols[j])]).determinant()
+    };
+    nalgebra::Vector4::new(minor(0), -minor(1), minor(2), -minor(3))
+}
+
 fn well_conditioned<T: Real>(condition: T) -> bool {
     condition.is_finite() && condition * T::default_epsilon() * c(100.0) < T::one()
 }
@@ -133,6 +149,17 @@ mod tests {
         assert!(px.abs() > 1e-3 && py.abs() > 1e-3 && pz.abs() > 1e-3);
         let pinv = m.torque_pseudoinverse().expect("torque rows have rank 3");
         assert!((t * pinv - Matrix3::identity()).abs().max() < 1e-12);
+    }
+
+    #[test]
+    fn cofactors_are_orthogonal_to_the_rows_and_give_the_determinant() {
+        let m = Matrix4::<f64>::new(
+            2.0, -1.0, 0.5, 3.0, 1.0, 4.0, -2.0, 0.0, 0.0, 1.0, 1.0, -1.0, 3.0, 0.0, 2.0, 1.0,
+        );
+        let lower = nalgebra::Matrix3x4::from_fn(|i, j| m[(i + 1, j)]);
+        let n = cofactors(&lower);
+        assert!((lower * n).amax() < 1e-12);
+        assert!(((m.row(0) * n)[0] - m.determinant()).abs() < 1e-12);
     }
 
     #[test]

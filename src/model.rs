@@ -75,16 +75,9 @@ impl core::error::Error for ModelError {
 /// `det M` of a 4×4 matrix by cofactor expansion along the first row (closed form: no LU, no
 /// panic path).
 fn determinant4<T: Real>(m: &Matrix4<T>) -> T {
-    let minor = |skip: usize| {
-        let cols: [usize; 3] = match skip {
-            0 => [1, 2, 3],
-            1 => [0, 2, 3],
-            2 => [0, 1, 3],
-            _ => [0, 1, 2],
-        };
-        Matrix3::from_fn(|i, j| m[(i + 1, cols[j])]).determinant()
-    };
-    m[(0, 0)] * minor(0) - m[(0, 1)] * minor(1) + m[(0, 2)] * minor(2) - m[(0, 3)] * minor(3)
+    let lower = nalgebra::Matrix3x4::from_fn(|i, j| m[(i + 1, j)]);
+    let row = nalgebra::RowVector4::from_fn(|_, j| m[(0, j)]);
+    (row * crate::mixer::cofactors(&lower))[0]
 }
 
 /// Everything derived for one configuration.

@@ -1304,40 +1304,31 @@ impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
 
     /// The context (read only).
     pub fn context(&self) -> &FlightContext<T, A> {
-        match &self.0 {
-            Inner::Unfolded(s) => s.context(),
-            Inner::TwoArms24(s) => s.context(),
-            Inner::TwoArms13(s) => s.context(),
-            Inner::TwoArms24Payload(s) => s.context(),
-            Inner::FourArms(s) => s.context(),
-            Inner::FoldingTwoArms24(s) => s.context(),
-            Inner::FoldingTwoArms13(s) => s.context(),
-            Inner::UnfoldingTwoArms24(s) => s.context(),
-            Inner::UnfoldingTwoArms13(s) => s.context(),
-            Inner::UnfoldingTwoArms24Payload(s) => s.context(),
-            Inner::FoldingFourArms(s) => s.context(),
-            Inner::UnfoldingFourArms(s) => s.context(),
-            Inner::Landed(s) => s.context(),
-            Inner::Grasping(s) => s.ctx,
-        }
+        self.parts().0
     }
 
     /// The yaw offset added to setpoints (0 outside the two-arms configurations), rad.
     pub fn yaw_offset(&self) -> T {
+        self.parts().1
+    }
+
+    /// The context and the yaw offset of whichever state this is.
+    fn parts(&self) -> (&FlightContext<T, A>, T) {
         match &self.0 {
-            Inner::Unfolded(s) => s.yaw_offset(),
-            Inner::TwoArms24(s) => s.yaw_offset(),
-            Inner::TwoArms13(s) => s.yaw_offset(),
-            Inner::TwoArms24Payload(s) => s.yaw_offset(),
-            Inner::FourArms(s) => s.yaw_offset(),
-            Inner::FoldingTwoArms24(s) => s.yaw_offset(),
-            Inner::FoldingTwoArms13(s) => s.yaw_offset(),
-            Inner::UnfoldingTwoArms24(s) => s.yaw_offset(),
-            Inner::UnfoldingTwoArms13(s) => s.yaw_offset(),
-            Inner::UnfoldingTwoArms24Payload(s) => s.yaw_offset(),
-            Inner::FoldingFourArms(s) => s.yaw_offset(),
-            Inner::UnfoldingFourArms(s) => s.yaw_offset(),
-            Inner::Landed(_) | Inner::Grasping(_) => T::zero(),
+            Inner::Unfolded(s) => (s.ctx, s.yaw_offset),
+            Inner::TwoArms24(s) => (s.ctx, s.yaw_offset),
+            Inner::TwoArms13(s) => (s.ctx, s.yaw_offset),
+            Inner::TwoArms24Payload(s) => (s.ctx, s.yaw_offset),
+            Inner::FourArms(s) => (s.ctx, s.yaw_offset),
+            Inner::FoldingTwoArms24(t) => (t.ctx, t.yaw_offset),
+            Inner::FoldingTwoArms13(t) => (t.ctx, t.yaw_offset),
+            Inner::UnfoldingTwoArms24(t) => (t.ctx, t.yaw_offset),
+            Inner::UnfoldingTwoArms13(t) => (t.ctx, t.yaw_offset),
+            Inner::UnfoldingTwoArms24Payload(t) => (t.ctx, t.yaw_offset),
+            Inner::FoldingFourArms(t) => (t.ctx, t.yaw_offset),
+            Inner::UnfoldingFourArms(t) => (t.ctx, t.yaw_offset),
+            Inner::Landed(l) => (l.ctx, T::zero()),
+            Inner::Grasping(g) => (g.ctx, T::zero()),
         }
     }
 

@@ -82,21 +82,11 @@ pub fn feasible_interval<T: Real>(
     u0: &Vector4<T>,
     w: &Vector4<T>,
 ) -> Option<(T, T)> {
-    let mut lo: T = c(f64::NEG_INFINITY);
-    let mut hi: T = c(f64::INFINITY);
-    let mut row = |slope: T, excess: T| -> bool {
-        // Constraint: slope * t + excess >= 0.
-        if slope > T::zero() {
-            lo = lo.max(-excess / slope);
-        } else if slope < T::zero() {
-            hi = hi.min(-excess / slope);
-        } else if excess < T::zero() {
-            return false;
-        }
-        true
-    };
+    let mut line = LineInterval::new();
     for i in 0..4 {
-        if !row(w[i], u0[i] - bounds.lower[i]) || !row(-w[i], bounds.upper[i] - u0[i]) {
+        if !line.constrain(w[i], u0[i] - bounds.lower[i])
+            || !line.constrain(-w[i], bounds.upper[i] - u0[i])
+        {
             return None;
         }
     }
@@ -104,12 +94,54 @@ pub fn feasible_interval<T: Real>(
         let gu = g * u0;
         let gw = g * w;
         for i in 0..4 {
-            if !row(gw[i], gu[i] - margin) {
+            if !line.constrain(gw[i], gu[i] - margin) {
                 return None;
             }
         }
     }
-    (lo <= hi).then_some((lo, hi))
+    line.interval()
+}
+
+/// The set of `t` that meets rows `slope t + excess ≥ 0`, narrowed one row at a time: an
+/// upper limit where `slope < 0`, a lower one where `slope > 0`; where `slope = 0` the row
+/// holds for every `t` or for none.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineInterval<T> {
+    lo: T,
+    hi: T,
+}
+
+impl<T: Real> LineInterval<T> {
+    /// Every `t`.
+    pub fn new() -> Self {
+        LineInterval {
+            lo: c(f64::NEG_INFINITY),
+            hi: c(f64::INFINITY),
+        }
+    }
+
+    /// Adds the row `slope t + excess ≥ 0`; `false` when it holds for no `t`.
+    pub fn constrain(&mut self, slope: T, excess: T) -> bool {
+        if slope > T::zero() {
+            self.lo = self.lo.max(-excess / slope);
+        } else if slope < T::zero() {
+            self.hi = self.hi.min(-excess / slope);
+        } else if excess < T::zero() {
+            return false;
+        }
+        true
+    }
+
+    /// `[lo, hi]`, or `None` when empty.
+    pub fn interval(&self) -> Option<(T, T)> {
+        (self.lo <= self.hi).then_some((self.lo, self.hi))
+    }
+}
+
+impl<T: Real> Default for LineInterval<T> {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 
 use hinged_quad::allocation::ActiveSetAllocator;
 use hinged_quad::states::{
-    FlightContext, FlightState, FoldingFourArms, Sustained, TwoArms24, UnfoldingTwoArms, Unfolded,
+    FlightContext, FlightState, FoldingFourArms, Sustained, TwoArms24, Unfolded, UnfoldingTwoArms,
 };
 use std::mem::size_of;
 
@@ -16,10 +16,16 @@ fn a_state_is_a_reference_a_yaw_offset_and_at_most_a_clock() {
     assert_eq!(size_of::<Sustained<'static, f32, A32, Unfolded>>(), 16);
     // + the clock.
     assert_eq!(size_of::<FoldingFourArms<'static, f32, A32>>(), 16);
-    assert_eq!(size_of::<UnfoldingTwoArms<'static, f32, A32, TwoArms24>>(), 16);
+    assert_eq!(
+        size_of::<UnfoldingTwoArms<'static, f32, A32, TwoArms24>>(),
+        16
+    );
     // The run-time wrapper adds its tag.
     assert_eq!(size_of::<FlightState<'static, f32, A32>>(), 24);
-    assert_eq!(size_of::<FlightState<'static, f64, ActiveSetAllocator<f64>>>(), 32);
+    assert_eq!(
+        size_of::<FlightState<'static, f64, ActiveSetAllocator<f64>>>(),
+        32
+    );
 }
 
 #[test]
@@ -34,5 +40,8 @@ fn the_context_owns_each_configuration_s_allocator_once() {
     );
     // Five allocators, the model, five gain matrices (72 B each) and the settings: nothing
     // is held twice.
-    assert!(ctx <= 5 * one + model + 5 * 72 + 256, "{ctx} = 5 × {one} + {model} + …");
+    assert!(
+        ctx <= 5 * one + model + 5 * 72 + 256,
+        "{ctx} = 5 × {one} + {model} + …"
+    );
 }

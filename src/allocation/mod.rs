@@ -73,35 +73,26 @@ pub trait Allocator<T: Real> {
     fn reset(&mut self) {}
 }
 
-impl<T: Real, A: Allocator<T> + ?Sized> Allocator<T> for &mut A {
-    fn problem(&self) -> &AllocationProblem<T> {
-        (**self).problem()
-    }
-    fn allocate_with(
-        &mut self,
-        request: &Vector4<T>,
-        offsets: &FoldingOffsets<T>,
-    ) -> Allocation<T> {
-        (**self).allocate_with(request, offsets)
-    }
-    fn reset(&mut self) {
-        (**self).reset()
-    }
+/// `Allocator` for pointers to allocators (`&mut A`, `Box<A>`, `Box<dyn Allocator<T>>`).
+macro_rules! forward_allocator {
+    ($($(#[$attr:meta])* $ptr:ty),*) => {$(
+        $(#[$attr])*
+        impl<T: Real, A: Allocator<T> + ?Sized> Allocator<T> for $ptr {
+            fn problem(&self) -> &AllocationProblem<T> {
+                (**self).problem()
+            }
+            fn allocate_with(
+                &mut self,
+                request: &Vector4<T>,
+                offsets: &FoldingOffsets<T>,
+            ) -> Allocation<T> {
+                (**self).allocate_with(request, offsets)
+            }
+            fn reset(&mut self) {
+                (**self).reset()
+            }
+        }
+    )*};
 }
 
-#[cfg(feature = "std")]
-impl<T: Real, A: Allocator<T> + ?Sized> Allocator<T> for Box<A> {
-    fn problem(&self) -> &AllocationProblem<T> {
-        (**self).problem()
-    }
-    fn allocate_with(
-        &mut self,
-        request: &Vector4<T>,
-        offsets: &FoldingOffsets<T>,
-    ) -> Allocation<T> {
-        (**self).allocate_with(request, offsets)
-    }
-    fn reset(&mut self) {
-        (**self).reset()
-    }
-}
+forward_allocator!(&mut A, #[cfg(feature = "std")] Box<A>);

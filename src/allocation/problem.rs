@@ -33,7 +33,7 @@ use nalgebra::{Matrix4, RowVector4, Vector4};
 use crate::configuration::Configuration;
 use crate::model::VehicleModel;
 use crate::scalar::{c, to_f64, Real};
-use crate::thrust_bounds::{feasible_interval, ThrustBounds};
+use crate::thrust_bounds::{feasible_interval, LineInterval, ThrustBounds};
 use crate::validation::{finite, non_negative, ParameterError};
 
 use super::outcome::{Allocation, ArmSet, AxisSet, ConstraintSet, Status, Termination};
@@ -427,32 +427,20 @@ impl<T: Real> AllocationProblem<T> {
     }
 
     /// The interval `[t_lo, t_hi]` of `t` for which `u₀ + t w` meets every row of `call`
-    /// (`None`: empty). Each row `a·u ≥ b` gives `(a·w) t ≥ b − a·u₀`: an upper limit on `t`
-    /// where `a·w < 0`, a lower one where `a·w > 0`; where `a·w = 0` the row holds for every
-    /// `t` or for none.
+    /// (`None`: empty): each row `a·u ≥ b` is `(a·w) t + (a·u₀ − b) ≥ 0` ([`LineInterval`]).
     pub fn segment_interval(
         &self,
         call: &CallBounds<T>,
         u0: &Vector4<T>,
         w: &Vector4<T>,
     ) -> Option<(T, T)> {
-        let mut lo: T = c(f64::NEG_INFINITY);
-        let mut hi: T = c(f64::INFINITY);
+        let mut line = LineInterval::new();
         for (k, (row, rhs)) in self.rows.iter().zip(call.rhs.iter()).enumerate() {
-            if !call.enabled.contains(k) {
-                continue;
-            }
-            let slope = (row * w)[0];
-            let excess = (row * u0)[0] - *rhs;
-            if slope > T::zero() {
-                lo = lo.max(-excess / slope);
-            } else if slope < T::zero() {
-                hi = hi.min(-excess / slope);
-            } else if excess < T::zero() {
+            if call.enabled.contains(k) && !line.constrain((row * w)[0], (row * u0)[0] - *rhs) {
                 return None;
             }
         }
-        (lo <= hi).then_some((lo, hi))
+        line.interval()
     }
 
     /// Tolerance for "active" and for feasibility checks: `10³ ε (1 + ‖u‖∞)`.
@@ -552,16 +540,7 @@ pub fn is_finite_request<T: Real>(v: &Vector4<T>) -> bool {
 /// The null vector of a 3×4 matrix of rank 3 by cofactors (a generalised cross product),
 /// scaled to `Σ n = 1` (or unit length when its entries sum to zero).
 fn null_vector<T: Real>(m: &nalgebra::Matrix3x4<T>) -> Option<Vector4<T>> {
-    let minor = |skip: usize| {
-        let cols: [usize; 3] = match skip {
-            0 => [1, 2, 3],
-            1 => [0, 2, 3],
-            2 => [0, 1, 3],
-            _ => [0, 1, 2],
-        };
-        nalgebra::Matrix3::from_fn(|i, j| m[(i, cols[j])]).determinant()
-    };
-    let n = Vector4::new(minor(0), -minor(1), minor(2), -minor(3));
+    let n = crate::mixer::cofactors(m);
     let norm = n.norm();
     if !(norm > T::zero()) {
         return None;
