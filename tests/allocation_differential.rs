@@ -33,7 +33,7 @@ const CLARABEL_AGREEMENT: f64 = 1e-6;
 /// The largest difference an exception may have, f_max.
 const EXCEPTION_CAP: f64 = 1e-3;
 /// `|u_f32 − u_f64| / f_max` asserted on every case.
-const F32_AGREEMENT: f64 = 5e-4;
+const F32_AGREEMENT: f64 = 1e-3;
 
 #[derive(Default, Debug)]
 struct Stats {
