@@ -8,7 +8,7 @@
 //! the box and the folding bounds to `1e-9 f_max`; warm and cold starts agree to
 //! `1e-9 f_max`; its relative KKT residual stays below `1e-9`; its objective is never above
 //! Clarabel's (to 1e-11 relative: the cost of solving the folding rows slightly tightened); it needs at most [`MAX_ITERATIONS`] solves; the `f32` solver agrees with the
-//! `f64` one to [`F32_AGREEMENT`]. Agreement with Clarabel is asserted to
+//! `f64` one to [`F32_AGREEMENT`] (four arms folded: [`F32_AGREEMENT_FOUR_ARMS`]). Agreement with Clarabel is asserted to
 //! [`CLARABEL_AGREEMENT`]; the only exception allowed is a case where the active set's
 //! objective is strictly lower *and* Clarabel's own KKT residual exceeds `1e-9` (Clarabel
 //! stopped short); such cases are counted, printed, and capped at [`EXCEPTION_CAP`] f_max.
@@ -32,8 +32,11 @@ const MAX_ITERATIONS: u16 = 10;
 const CLARABEL_AGREEMENT: f64 = 1e-6;
 /// The largest difference an exception may have, f_max.
 const EXCEPTION_CAP: f64 = 1e-3;
-/// `|u_f32 − u_f64| / f_max` asserted on every case.
+/// `|u_f32 − u_f64| / f_max` asserted on every case where `M` is invertible.
 const F32_AGREEMENT: f64 = 1e-3;
+/// The same with four arms folded, where the collective is curved by `λ = 1e-4` alone: along
+/// it `f32` resolves the objective only to ≈ 1e-2 N.
+const F32_AGREEMENT_FOUR_ARMS: f64 = 2e-3;
 
 #[derive(Default, Debug)]
 struct Stats {
