@@ -160,8 +160,13 @@ fn check(cases: usize) {
             "{cfg}: warm vs cold {:e}",
             s.max_warm_cold
         );
+        let f32_limit = if cfg.requires_invertible_mixer() {
+            F32_AGREEMENT
+        } else {
+            F32_AGREEMENT_FOUR_ARMS
+        };
         assert!(
-            s.max_diff_f32 <= F32_AGREEMENT,
+            s.max_diff_f32 <= f32_limit,
             "{cfg}: f32 vs f64 {:e}",
             s.max_diff_f32
         );
