@@ -48,6 +48,7 @@ struct Stats {
     max_iterations_f32: u16,
     exceptions: usize,
     max_exception: f64,
+    reference_failures: usize,
 }
 
 fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stats {
@@ -86,11 +87,12 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
             check_thrust_bounds(&problem, out, tol).unwrap();
             check_folding_bounds(&problem, out, tol).unwrap();
         }
-        assert_eq!(
-            b.termination,
-            Termination::Optimal,
-            "Clarabel, {cfg} at {v}"
-        );
+        if b.termination != Termination::Optimal {
+            // Clarabel gave up (it says so: `SolverFailed`, the hierarchical clamp's answer
+            // returned): nothing to compare with. Counted and capped below.
+            s.reference_failures += 1;
+            continue;
+        }
         s.max_warm_cold = s.max_warm_cold.max((a.thrusts - ac.thrusts).amax() / f_max);
         let obj = warm.objective();
         let r = problem.within_reach(&v);
@@ -142,12 +144,13 @@ fn check(cases: usize) {
             QpSettings::recommended(cfg),
         );
         println!(
-            "{:<28} {cases} requests: max |u_as - u_clarabel|/f_max {:.2e} ({} exceptions, largest {:.2e}), \
-             warm vs cold {:.2e}, f32 vs f64 {:.2e}, KKT {:.2e}, iterations f64 {} f32 {}",
+            "{:<28} {cases} requests: max |u_as - u_clarabel|/f_max {:.2e} ({} exceptions, largest {:.2e}; \
+             Clarabel failed {}), warm vs cold {:.2e}, f32 vs f64 {:.2e}, KKT {:.2e}, iterations f64 {} f32 {}",
             cfg.name(),
             s.max_diff,
             s.exceptions,
             s.max_exception,
+            s.reference_failures,
             s.max_warm_cold,
             s.max_diff_f32,
             s.max_kkt,
@@ -184,6 +187,11 @@ fn check(cases: usize) {
             s.exceptions * 1000 <= cases,
             "{cfg}: {} exceptions",
             s.exceptions
+        );
+        assert!(
+            s.reference_failures * 10_000 <= cases.max(10_000),
+            "{cfg}: Clarabel failed {} times",
+            s.reference_failures
         );
     }
 }
