@@ -8,7 +8,8 @@
 //! the box and the folding bounds to `1e-9 f_max`; warm and cold starts agree to
 //! `1e-9 f_max`; its relative KKT residual stays below `1e-9`; its objective is never above
 //! Clarabel's (to 1e-11 relative: the cost of solving the folding rows slightly tightened); it needs at most [`MAX_ITERATIONS`] solves; the `f32` solver agrees with the
-//! `f64` one to [`F32_AGREEMENT`] (four arms folded: [`F32_AGREEMENT_FOUR_ARMS`]). Agreement with Clarabel is asserted to
+//! `f64` one to [`F32_AGREEMENT`] (four arms folded: [`F32_AGREEMENT_FOUR_ARMS`]; far outside:
+//! [`F32_AGREEMENT_FAR`]) with objectives within [`F32_OBJECTIVE_GAP`]. Agreement with Clarabel is asserted to
 //! [`CLARABEL_AGREEMENT`]; the only exception allowed is a case where the active set's
 //! objective is strictly lower *and* Clarabel's own KKT residual exceeds `1e-9` (Clarabel
 //! stopped short); such cases are counted, printed, and capped at [`EXCEPTION_CAP`] f_max.
@@ -37,6 +38,10 @@ const F32_AGREEMENT: f64 = 1e-3;
 /// The same with four arms folded, where the collective is curved by `λ = 1e-4` alone: along
 /// it `f32` resolves the objective only to ≈ 1e-2 N.
 const F32_AGREEMENT_FOUR_ARMS: f64 = 2e-3;
+/// `|u_f32 − u_f64| / f_max` far outside the feasible set (every configuration).
+const F32_AGREEMENT_FAR: f64 = 5e-3;
+/// The f32 thrusts' objective against the f64 optimum's, relative.
+const F32_OBJECTIVE_GAP: f64 = 1e-4;
 
 #[derive(Default, Debug)]
 struct Stats {
@@ -49,6 +54,8 @@ struct Stats {
     exceptions: usize,
     max_exception: f64,
     reference_failures: usize,
+    max_diff_f32_far: f64,
+    max_objective_gap_f32: f64,
 }
 
 fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stats {
@@ -126,9 +133,19 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
             s.exceptions += 1;
             s.max_exception = s.max_exception.max(d);
         }
-        s.max_diff_f32 = s
-            .max_diff_f32
-            .max((a32.thrusts.cast::<f64>() - a.thrusts).amax() / f_max);
+        // f32 against f64: far outside, the optimum can sit on a vertex whose rows are nearly
+        // parallel, where the f32 rounding of the problem's data (G, M) moves it along a row
+        // by more than anywhere else; the objective moves by little.
+        let d32 = (a32.thrusts.cast::<f64>() - a.thrusts).amax() / f_max;
+        if kind == hinged_quad::testing::RequestKind::FarOutside {
+            s.max_diff_f32_far = s.max_diff_f32_far.max(d32);
+        } else {
+            s.max_diff_f32 = s.max_diff_f32.max(d32);
+        }
+        let f32_objective = obj.value(&r, &a32.thrusts.cast::<f64>());
+        s.max_objective_gap_f32 = s
+            .max_objective_gap_f32
+            .max((f32_objective - fa).abs() / (1.0 + fa.abs()));
         s.max_iterations = s.max_iterations.max(a.iterations).max(ac.iterations);
         s.max_iterations_f32 = s.max_iterations_f32.max(a32.iterations);
     }
@@ -145,7 +162,7 @@ fn check(cases: usize) {
         );
         println!(
             "{:<28} {cases} requests: max |u_as - u_clarabel|/f_max {:.2e} ({} exceptions, largest {:.2e}; \
-             Clarabel failed {}), warm vs cold {:.2e}, f32 vs f64 {:.2e}, KKT {:.2e}, iterations f64 {} f32 {}",
+             Clarabel failed {}), warm vs cold {:.2e}, f32 vs f64 {:.2e} (far outside {:.2e}, objective {:.1e}), KKT {:.2e}, iterations f64 {} f32 {}",
             cfg.name(),
             s.max_diff,
             s.exceptions,
@@ -153,6 +170,8 @@ fn check(cases: usize) {
             s.reference_failures,
             s.max_warm_cold,
             s.max_diff_f32,
+            s.max_diff_f32_far,
+            s.max_objective_gap_f32,
             s.max_kkt,
             s.max_iterations,
             s.max_iterations_f32
@@ -172,6 +191,16 @@ fn check(cases: usize) {
             s.max_diff_f32 <= f32_limit,
             "{cfg}: f32 vs f64 {:e}",
             s.max_diff_f32
+        );
+        assert!(
+            s.max_diff_f32_far <= F32_AGREEMENT_FAR,
+            "{cfg}: f32 vs f64 far outside {:e}",
+            s.max_diff_f32_far
+        );
+        assert!(
+            s.max_objective_gap_f32 <= F32_OBJECTIVE_GAP,
+            "{cfg}: f32 objective gap {:e}",
+            s.max_objective_gap_f32
         );
         assert!(
             s.max_iterations <= MAX_ITERATIONS,
