@@ -56,6 +56,7 @@ struct Stats {
     reference_failures: usize,
     max_diff_f32_far: f64,
     max_objective_gap_f32: f64,
+    inaccurate_f32: usize,
 }
 
 fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stats {
@@ -142,10 +143,16 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
         } else {
             s.max_diff_f32 = s.max_diff_f32.max(d32);
         }
-        let f32_objective = obj.value(&r, &a32.thrusts.cast::<f64>());
-        s.max_objective_gap_f32 = s
-            .max_objective_gap_f32
-            .max((f32_objective - fa).abs() / (1.0 + fa.abs()));
+        // An f32 answer pulled back into the bounds (flagged inaccurate) is feasible but not
+        // optimal: counted, and kept out of the objective gap.
+        if a32.termination == Termination::Inaccurate {
+            s.inaccurate_f32 += 1;
+        } else {
+            let f32_objective = obj.value(&r, &a32.thrusts.cast::<f64>());
+            s.max_objective_gap_f32 = s
+                .max_objective_gap_f32
+                .max((f32_objective - fa).abs() / (1.0 + fa.abs()));
+        }
         s.max_iterations = s.max_iterations.max(a.iterations).max(ac.iterations);
         s.max_iterations_f32 = s.max_iterations_f32.max(a32.iterations);
     }
@@ -162,7 +169,7 @@ fn check(cases: usize) {
         );
         println!(
             "{:<28} {cases} requests: max |u_as - u_clarabel|/f_max {:.2e} ({} exceptions, largest {:.2e}; \
-             Clarabel failed {}), warm vs cold {:.2e}, f32 vs f64 {:.2e} (far outside {:.2e}, objective {:.1e}), KKT {:.2e}, iterations f64 {} f32 {}",
+             Clarabel failed {}), warm vs cold {:.2e}, f32 vs f64 {:.2e} (far outside {:.2e}, objective {:.1e}, inaccurate {}), KKT {:.2e}, iterations f64 {} f32 {}",
             cfg.name(),
             s.max_diff,
             s.exceptions,
@@ -172,6 +179,7 @@ fn check(cases: usize) {
             s.max_diff_f32,
             s.max_diff_f32_far,
             s.max_objective_gap_f32,
+            s.inaccurate_f32,
             s.max_kkt,
             s.max_iterations,
             s.max_iterations_f32
@@ -196,6 +204,11 @@ fn check(cases: usize) {
             s.max_diff_f32_far <= F32_AGREEMENT_FAR,
             "{cfg}: f32 vs f64 far outside {:e}",
             s.max_diff_f32_far
+        );
+        assert!(
+            s.inaccurate_f32 * 100 <= cases,
+            "{cfg}: {} f32 answers inaccurate",
+            s.inaccurate_f32
         );
         assert!(
             s.max_objective_gap_f32 <= F32_OBJECTIVE_GAP,
