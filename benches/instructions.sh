@@ -3,7 +3,9 @@
 # request kinds and five configurations, and per kind. Needs valgrind (apt-get install valgrind).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export RUSTFLAGS="-C target-cpu=x86-64-v3"
+# x86-64-v3 code has VEX encodings valgrind 3.19 does not decode (vmovq xmm, xmm): the
+# counts are for the baseline x86-64 target (SSE2), the same code as `cargo bench` runs.
+export RUSTFLAGS=""
 cargo build --release --example allocation_instructions >/dev/null 2>&1
 bin=target/release/examples/allocation_instructions
 count() { # method passes [kind] -> total instructions
@@ -14,9 +16,9 @@ printf '| method | requests | instructions per call |\n|---|---|---|\n'
 for m in pinv hierarchical qp_active_set qp_active_set_f32; do
   for kind in all hover aggressive saturated infeasible; do
     k=(); [ "$kind" = all ] || k=("$kind")
-    calls=$("$bin" "$m" 1 "${k[@]}")
-    one=$(count "$m" 1 "${k[@]}")
-    two=$(count "$m" 2 "${k[@]}")
+    calls=$("$bin" "$m" 1 ${k[@]+"${k[@]}"})
+    one=$(count "$m" 1 ${k[@]+"${k[@]}"})
+    two=$(count "$m" 2 ${k[@]+"${k[@]}"})
     printf '| %s | %s | %s |\n' "$m" "$kind" "$(( (two - one) / calls ))"
   done
 done

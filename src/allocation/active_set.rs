@@ -70,6 +70,10 @@ pub struct ActiveSetAllocator<T> {
     working: WorkingSet<T, 4>,
     /// Multipliers of the last allocation, thrust space, constraint order.
     multipliers: [T; 12],
+    /// `16 ε^{2/3}` ([`ActiveSetAllocator::accuracy`]).
+    accuracy_factor: T,
+    /// `‖a_k‖₁` of every row (the accuracy of a row scales with it).
+    row_weight: [T; 12],
 }
 
 /// `L` with `H = L Lᵀ` (4×4), or `None` if a pivot is not positive. Written out (rather than
@@ -161,6 +165,13 @@ impl<T: Real> ActiveSetAllocator<T> {
             from_scaled,
             working: WorkingSet::empty(),
             multipliers: [T::zero(); 12],
+            accuracy_factor: {
+                let eps = T::default_epsilon();
+                (eps * eps).cbrt() * c(16.0)
+            },
+            row_weight: core::array::from_fn(|k| {
+                problem.rows[k].iter().fold(T::zero(), |s, x| s + x.abs())
+            }),
         })
     }
 
@@ -217,20 +228,19 @@ impl<T: Real> ActiveSetAllocator<T> {
     /// back into the feasible set ([`Termination::Inaccurate`]), so every answer keeps every
     /// row to this tolerance.
     pub fn accuracy(&self, u: &Vector4<T>) -> T {
-        let eps = T::default_epsilon();
-        (eps * eps).cbrt() * c(16.0) * (T::one() + u.amax())
+        self.accuracy_factor * (T::one() + u.amax())
     }
 
-    /// Whether `u` meets every row of `call` to [`ActiveSetAllocator::accuracy`].
-    fn accurate(&self, u: &Vector4<T>, call: &CallBounds<T>) -> bool {
+    /// The call's slacks at `u` when `u` meets every row to [`ActiveSetAllocator::accuracy`]
+    /// (scaled by the row's `‖a_k‖₁`), else `None`.
+    fn accurate(&self, u: &Vector4<T>, call: &CallBounds<T>) -> Option<[T; 12]> {
         let tol = self.accuracy(u);
         let slacks = self.problem.call_slacks(u, call);
-        (0..12).all(|k| {
-            let weight = self.problem.rows[k]
-                .iter()
-                .fold(T::zero(), |s, x| s + x.abs());
-            slacks[k] >= -tol * weight
-        })
+        slacks
+            .iter()
+            .zip(self.row_weight.iter())
+            .all(|(s, w)| *s >= -tol * *w)
+            .then_some(slacks)
     }
 
     /// `target` pulled back along the segment from a feasible point as far as it stays
@@ -255,11 +265,11 @@ impl<T: Real> ActiveSetAllocator<T> {
     /// A point that meets the call's rows: the safe thrusts if they do, else the margin LP's.
     fn feasible_point(&self, call: &CallBounds<T>) -> (Vector4<T>, bool) {
         let p = &self.problem;
-        if self.accurate(&p.safe_thrusts, call) {
+        if self.accurate(&p.safe_thrusts, call).is_some() {
             return (p.safe_thrusts, true);
         }
         let (u, _) = self.margin.maximise(p, call);
-        (u, self.accurate(&u, call))
+        (u, self.accurate(&u, call).is_some())
     }
 }
 
@@ -294,12 +304,19 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
         let (u, termination) = match outcome {
             DualOutcome::Optimal => {
                 let u = self.from_scaled * zv;
-                if self.accurate(&u, &call) {
+                if let Some(slacks) = self.accurate(&u, &call) {
                     let lambda = DualQp::<T, 4, 12>::multipliers(&self.working);
                     for k in 0..12 {
                         self.multipliers[k] = lambda[k] * self.inverse_norm[k];
                     }
-                    (u, Termination::Optimal)
+                    return self.problem.finish_reusing(
+                        request,
+                        u,
+                        &call,
+                        iterations,
+                        Termination::Optimal,
+                        Some(&slacks),
+                    );
                 } else {
                     self.working = WorkingSet::empty();
                     self.pull_back(&call, &u, Termination::Inaccurate)

@@ -32,7 +32,7 @@ use nalgebra::{Matrix4, RowVector4, Vector4};
 
 use crate::configuration::Configuration;
 use crate::model::VehicleModel;
-use crate::scalar::{c, to_f64, Real};
+use crate::scalar::{c, Real};
 use crate::thrust_bounds::{feasible_interval, LineInterval, ThrustBounds};
 use crate::validation::{finite, non_negative, ParameterError};
 
@@ -469,6 +469,20 @@ impl<T: Real> AllocationProblem<T> {
         iterations: u16,
         termination: Termination,
     ) -> Allocation<T> {
+        self.finish_reusing(request, raw, call, iterations, termination, None)
+    }
+
+    /// [`AllocationProblem::finish`] with the call's slacks at `raw` already known (they are
+    /// reused when the projection onto the box leaves `raw` unchanged).
+    pub fn finish_reusing(
+        &self,
+        request: &Vector4<T>,
+        raw: Vector4<T>,
+        call: &CallBounds<T>,
+        iterations: u16,
+        termination: Termination,
+        raw_slacks: Option<&[T; 12]>,
+    ) -> Allocation<T> {
         let u = self.bounds.clamp(&raw);
         let achieved = self.mixer * u;
         let mut shortfall = request - achieved;
@@ -483,7 +497,10 @@ impl<T: Real> AllocationProblem<T> {
             }
         }
         let tol = self.tolerance(&u);
-        let slacks = self.call_slacks(&u, call);
+        let slacks = match raw_slacks {
+            Some(s) if u == raw => *s,
+            _ => self.call_slacks(&u, call),
+        };
         let mut active = ConstraintSet::EMPTY;
         let mut folding_violated = ArmSet::NONE;
         let mut worst = c::<T>(f64::INFINITY);
@@ -534,7 +551,7 @@ impl<T: Real> AllocationProblem<T> {
 
 /// Whether every component is finite.
 pub fn is_finite_request<T: Real>(v: &Vector4<T>) -> bool {
-    v.iter().all(|x| to_f64(*x).is_finite())
+    v.iter().all(|x| x.is_finite())
 }
 
 /// The null vector of a 3×4 matrix of rank 3 by cofactors (a generalised cross product),
