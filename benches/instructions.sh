@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Instructions per allocator call (callgrind, x86-64-v3), pooled over the benchmark's four
 # request kinds and five configurations, and per kind. Needs valgrind (apt-get install valgrind).
+# CONFIGURATION=unfolded (a configuration name) restricts the count to one configuration.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # x86-64-v3 code has VEX encodings valgrind 3.19 does not decode (vmovq xmm, xmm): the
 # counts are for the baseline x86-64 target (SSE2), the same code as `cargo bench` runs.
 export RUSTFLAGS=""
 cargo build --release --example allocation_instructions >/dev/null 2>&1
-bin=target/release/examples/allocation_instructions
+bin=${CARGO_TARGET_DIR:-target}/release/examples/allocation_instructions
 count() { # method passes [kind] -> total instructions
   valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" "$@" 2>&1 >/dev/null |
     awk '/Collected :/ { print $4 }'

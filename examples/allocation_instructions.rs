@@ -1,7 +1,8 @@
 //! Instructions per allocator call, for `valgrind --tool=callgrind` (`benches/instructions.sh`
 //! runs it twice, with one and with two passes, and divides the difference by the calls of
 //! one pass, so set-up cancels). The requests are the benchmark's
-//! ([`hinged_quad::testing::benchmark_requests`]), 500 per kind, every configuration.
+//! ([`hinged_quad::testing::benchmark_requests`]), 500 per kind, every configuration (or the
+//! one named by the environment variable `CONFIGURATION`).
 //!
 //! ```sh
 //! cargo run --release --example allocation_instructions -- qp_active_set 2
@@ -25,10 +26,18 @@ fn main() {
         std::process::exit(2);
     };
     let only = args.get(3);
+    // `CONFIGURATION=unfolded` (any configuration's name) restricts the run to one.
+    let configuration = std::env::var("CONFIGURATION").ok();
     let model = VehicleModel::<f64>::experimental();
     let model32 = VehicleModel::<f32>::new(VehicleParams::experimental()).unwrap();
     let mut calls = 0usize;
     for cfg in Configuration::ALL {
+        if configuration
+            .as_ref()
+            .is_some_and(|c| *c != cfg.to_string())
+        {
+            continue;
+        }
         let p = AllocationProblem::new(&model, cfg, &AllocationSettings::default()).unwrap();
         let weight = model.params.gravity * model.configuration(cfg).unwrap().geometry.total_mass;
         let sets = benchmark_requests(&p, weight, 500);

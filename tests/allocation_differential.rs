@@ -6,7 +6,7 @@
 //!
 //! Asserted over **every** case: the active set ends optimal in `f64`; its raw output keeps
 //! the box and the folding bounds to `1e-9 f_max`; warm and cold starts agree to
-//! `1e-9 f_max`; its relative KKT residual stays below `1e-9`; its objective is never above
+//! `1e-9 f_max`; its relative KKT residual stays below `1e-10`; its objective is never above
 //! Clarabel's (to 1e-11 relative: the cost of solving the folding rows slightly tightened); it needs at most [`MAX_ITERATIONS`] solves; the `f32` solver agrees with the
 //! `f64` one to [`F32_AGREEMENT`] (four arms folded: [`F32_AGREEMENT_FOUR_ARMS`]; far outside:
 //! [`F32_AGREEMENT_FAR`]) with objectives within [`F32_OBJECTIVE_GAP`]. Agreement with Clarabel is asserted to
@@ -34,7 +34,7 @@ const CLARABEL_AGREEMENT: f64 = 1e-6;
 /// The largest difference an exception may have, f_max.
 const EXCEPTION_CAP: f64 = 1e-3;
 /// `|u_f32 − u_f64| / f_max` asserted on every case where `M` is invertible.
-const F32_AGREEMENT: f64 = 1e-3;
+const F32_AGREEMENT: f64 = 1e-4;
 /// The same with four arms folded, where the collective is curved by `λ = 1e-4` alone: along
 /// it `f32` resolves the objective only to ≈ 1e-2 N.
 const F32_AGREEMENT_FOUR_ARMS: f64 = 2e-3;
@@ -184,7 +184,7 @@ fn check(cases: usize) {
             s.max_iterations,
             s.max_iterations_f32
         );
-        assert!(s.max_kkt <= 1e-9, "{cfg}: KKT residual {:e}", s.max_kkt);
+        assert!(s.max_kkt <= 1e-10, "{cfg}: KKT residual {:e}", s.max_kkt);
         assert!(
             s.max_warm_cold <= 1e-9,
             "{cfg}: warm vs cold {:e}",

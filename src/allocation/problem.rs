@@ -17,7 +17,11 @@
 //! produce ([`AllocationProblem::within_reach`]): `f_Σ` and `τ_z` clamped, `(τ_x, τ_y)`
 //! scaled together, keeping their direction. Requests within reach are unchanged; absurd ones
 //! (up to `±MAX`) become well scaled, so no arithmetic overflows, and every allocator answers
-//! them as the hierarchical clamp does.
+//! them as the hierarchical clamp does (the QP's regularisation `λ` keeps its answer to a
+//! request exactly at the reach a relative `λ`-sized step inside the bounds it presses on:
+//! 2e-9 N below `f_max` at `λ = 1e-9`). Limiting to `2R` instead would put that answer on the
+//! bounds but doubles the scale the solver works at: measured, it cost the `f32` solver five
+//! times in objective accuracy far outside.
 //!
 //! **Coordinates.** Every allocator writes the thrusts as `u = B w`. Where `M` is invertible
 //! `B = M⁻¹` and `w` is the wrench `(f_Σ, τ)` itself, so the constraints become the paper's
@@ -391,13 +395,14 @@ impl<T: Real> AllocationProblem<T> {
     /// Not finite in, not finite out.
     pub fn within_reach(&self, request: &Vector4<T>) -> Vector4<T> {
         let mut r = *request;
+        let limit = self.reach;
         let lim = |x: T, reach: T| x.max(-reach).min(reach);
-        r[0] = lim(r[0], self.reach[0]);
-        r[3] = lim(r[3], self.reach[3]);
+        r[0] = lim(r[0], limit[0]);
+        r[3] = lim(r[3], limit[3]);
         let mut k = T::one();
         for i in 1..3 {
-            if r[i].abs() > self.reach[i] {
-                k = k.min(self.reach[i] / r[i].abs());
+            if r[i].abs() > limit[i] {
+                k = k.min(limit[i] / r[i].abs());
             }
         }
         r[1] *= k;
@@ -416,11 +421,18 @@ impl<T: Real> AllocationProblem<T> {
 
     /// Slacks of one call's rows (disabled rows: `+∞`, never violated).
     pub fn call_slacks(&self, u: &Vector4<T>, call: &CallBounds<T>) -> [T; 12] {
-        let mut out = [c::<T>(f64::INFINITY); 12];
-        let rows = self.rows.iter().zip(call.rhs.iter());
-        for (k, (o, (row, rhs))) in out.iter_mut().zip(rows).enumerate() {
-            if call.enabled.contains(k) {
-                *o = (row * u)[0] - *rhs;
+        // The rows are `e_i`, `−e_i` and `G_i` (as built by `build_rows`): the box slacks
+        // need no products, the folding ones are `G u`.
+        let gu = self.folding * u;
+        let mut out = [T::zero(); 12];
+        for i in 0..4 {
+            out[i] = u[i] - call.rhs[i];
+            out[i + 4] = -u[i] - call.rhs[i + 4];
+            out[i + 8] = gu[i] - call.rhs[i + 8];
+        }
+        for (k, o) in out.iter_mut().enumerate() {
+            if !call.enabled.contains(k) {
+                *o = c(f64::INFINITY);
             }
         }
         out
@@ -681,6 +693,29 @@ mod tests {
         assert!((r[1] / r[2] + 2.0).abs() < 1e-12 && r[1].abs() <= p.reach[1] * (1.0 + 1e-15));
         let inside = Vector4::new(6.0, 0.1, -0.1, 0.01);
         assert_eq!(p.within_reach(&inside), inside);
+    }
+
+    #[test]
+    fn call_slacks_are_the_rows_times_u_minus_the_right_hand_sides() {
+        // `call_slacks` uses the rows' structure; `slacks` the rows themselves.
+        for cfg in Configuration::ALL {
+            let p = problem(cfg);
+            let call = p.call_bounds(&FoldingOffsets::none());
+            for u in [
+                Vector4::new(1.0, -2.0, 3.5, 0.25),
+                Vector4::new(-7.0, 7.8, 0.0, -0.3),
+            ] {
+                let general = p.slacks(&u);
+                let fast = p.call_slacks(&u, &call);
+                for k in 0..12 {
+                    if call.enabled.contains(k) {
+                        assert!((general[k] - fast[k]).abs() < 1e-12, "{cfg} row {k}");
+                    } else {
+                        assert_eq!(fast[k], f64::INFINITY);
+                    }
+                }
+            }
+        }
     }
 
     #[test]
