@@ -1,27 +1,56 @@
 //! Folding bounds: the hinge reaction torque must keep its sign (`eq:thrustLimitPerArm`,
-//! `eq:foldingLimitIneqs`).
+//! `eq:foldingLimitIneqs`), in the paper's form and in the exact locked-arm form.
 //!
-//! Under the paper's assumptions — every arm locked to the body, terms of second order in the
-//! angular velocity neglected, angular acceleration `ω̇ = J_Σ⁻¹ τ` (`eq:angaccCE`) and
-//! acceleration of the centre of mass `d̈_{CE} = g + z_B f_Σ / m_Σ` (`eq:accCE`) — each arm's
-//! Newton–Euler equations (`eq:armTranslation`, `eq:armRotation`) give, in the arm frame,
-//!
-//! ```text
-//! f_r^A = z_A^A f_i − m_A R^{AB} (a + ω̇ × d_{A_iC}^B)                (gravity cancels)
-//! τ_r^A = S(d_{PA}^A) z_A^A f_i + z_A^A κ_i f_i − S(d_{HA}^A) f_r^A − J_A R^{AB} ω̇
-//! ```
-//!
-//! with `a` the non-gravitational acceleration of `C`. The hinge torque `y_A · τ_r^A` is linear
-//! in the thrusts `u`. An unfolded arm stays unfolded while `y_A · τ_r ≤ 0`, a folded arm stays
-//! folded while `y_A · τ_r ≥ 0`. Hence the **thrust-space** bound
+//! **Each arm's balance.** While arm `i` rests on its stop it moves with the body: angular
+//! velocity `ω`, angular acceleration `ω̇` (frame `B`), its centre of mass at the fixed
+//! `r_i = d_{A_iC}^B`. Its Newton–Euler equations (`eq:armTranslation`, `eq:armRotation`)
+//! give the force `f_r` and torque `τ_r` it exerts on the body at the hinge, in the arm frame
+//! (`R = R^{AB}`, gravity cancels against the vehicle's own free fall):
 //!
 //! ```text
-//! G u ⪰ 0,   G_i u = −y_{A_i}·τ_{r_i} (unfolded arm),  +y_{A_i}·τ_{r_i} (folded arm)
+//! f_r^A = z_A f_i − m_A R (a + ω̇ × r_i + ω × (ω × r_i))
+//! τ_r^A = S(d_{PA}^A) z_A f_i + z_A κ_i f_i − S(d_{HA}^A) f_r^A − J_A R ω̇ − (R ω) × J_A (R ω)
 //! ```
 //!
-//! which exists in every configuration (also with four arms folded, where `M` is singular), and
-//! the paper's **command-space** bound `W [f_Σ; τ] ⪰ 0` with `W = G M⁻¹` wherever `M` is
-//! invertible. `G u` is a torque (N m); `W`'s first column is in m, the others are unitless.
+//! with `a` the non-gravitational acceleration of the vehicle's centre of mass `C` and, the
+//! vehicle being one rigid body while every arm is on its stop,
+//!
+//! ```text
+//! a = Σ_j z_{A_j} f_j / m_Σ,        ω̇ = J_Σ⁻¹ (τ − ω × J_Σ ω),   τ = M_τ u.
+//! ```
+//!
+//! The hinge torque is `h_i = y_A · τ_r^A`. An unfolded arm stays unfolded while `h_i ≤ 0`, a
+//! folded arm stays folded while `h_i ≥ 0`; with `s_i = −1` (unfolded) or `+1` (folded) the
+//! **holding torque** is `s_i h_i ≥ 0`.
+//!
+//! **The paper's bound** drops three things (`sec:foldingBounds`): the second-order terms in
+//! `ω` — the centripetal acceleration `ω × (ω × r_i)` of each arm, the gyroscopic torque
+//! `(Rω) × J_A (Rω)` of each arm, and the gyroscopic part `−J_Σ⁻¹ (ω × J_Σ ω)` of the
+//! vehicle's angular acceleration (`eq:angaccCE` has `ω̇ = J_Σ⁻¹ τ`) — and the folded
+//! propellers' lateral thrust (`eq:accCE` has `a = z_B f_Σ / m_Σ`). What is left is linear in
+//! the thrusts: `s_i h_i = G_i u`, the **thrust-space** bound `G u ⪰ 0`, which exists in
+//! every configuration (also with four arms folded, where `M` is singular), and the paper's
+//! **command-space** bound `W [f_Σ; τ] ⪰ 0`, `W = G M⁻¹`, wherever `M` is invertible.
+//!
+//! **The exact locked-arm bound** keeps all of it. The lateral thrust is linear in `u`, so it
+//! changes `G` ([`ForceModel::FullThrustVector`]; identical to the paper's `G` wherever every
+//! thrust axis is `z_B`, as unfolded). Every `ω` term enters `h_i` through `ω̇`, the
+//! centripetal and the gyroscopic terms, each bilinear in `ω`, so it is a quadratic form:
+//!
+//! ```text
+//! s_i h_i = G_i u − c_i(ω),      c_i(ω) = ωᵀ C_i ω     (C_i symmetric 3×3, kg m²)
+//! ```
+//!
+//! and the bound `G u ⪰ c(ω)` stays affine in the thrusts: the allocators take `c(ω)` as
+//! per-call offsets of the folding rows. `C_i` is found once, when the model is built, by
+//! polarisation of the exact quadratic `q_i(ω) = −s_i h_i(ω)|_{u = 0}`: `(C_i)_{jj} = q_i(e_j)`,
+//! `(C_i)_{jk} = (q_i(e_j + e_k) − q_i(e_j) − q_i(e_k)) / 2` — exact up to rounding, since
+//! `q_i` has no terms of other orders. `c(0) = 0`: at zero angular velocity the exact bound
+//! is `G u ⪰ 0` with the full-thrust `G`, and with [`FoldingBoundSettings::PAPER`] `G`, `W_u`
+//! and `W_2f` are the paper's. The only things still neglected, with the arms on their stops:
+//! the propellers' own angular momentum (rotor gyroscopic torque) and aerodynamics beyond
+//! thrust and reaction torque. `G u` is a torque (N m); `W`'s first column is in m, the others
+//! are unitless.
 
 use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
@@ -41,11 +70,45 @@ pub enum ForceModel {
     FullThrustVector,
 }
 
+/// Whether the second-order angular-velocity terms `c(ω)` are part of the bound.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum AngularVelocityTerms {
+    /// `c ≡ 0`: the paper's bound (`eq:angaccCE`, no `ω²` terms).
+    #[default]
+    Neglected,
+    /// `c(ω) = ωᵀ C_i ω`: centripetal, arm gyroscopic and vehicle gyroscopic terms.
+    Kept,
+}
+
 /// Settings of the folding-bound model.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct FoldingBoundSettings {
     /// Acceleration model of the centre of mass (default: the paper's, `eq:accCE`).
     pub force_model: ForceModel,
+    /// The angular-velocity terms (default: neglected, as in the paper).
+    pub angular_velocity: AngularVelocityTerms,
+}
+
+impl FoldingBoundSettings {
+    /// The paper's bound: `a = z_B f_Σ / m_Σ`, no angular-velocity terms.
+    pub const PAPER: Self = FoldingBoundSettings {
+        force_model: ForceModel::ThrustAlongBodyZ,
+        angular_velocity: AngularVelocityTerms::Neglected,
+    };
+    /// The exact locked-arm bound: the full thrust vector and `c(ω)`.
+    pub const EXACT: Self = FoldingBoundSettings {
+        force_model: ForceModel::FullThrustVector,
+        angular_velocity: AngularVelocityTerms::Kept,
+    };
+
+    /// `"paper"`, `"exact"`, or `"mixed"` for any other combination.
+    pub const fn name(&self) -> &'static str {
+        match (self.force_model, self.angular_velocity) {
+            (ForceModel::ThrustAlongBodyZ, AngularVelocityTerms::Neglected) => "paper",
+            (ForceModel::FullThrustVector, AngularVelocityTerms::Kept) => "exact",
+            _ => "mixed",
+        }
+    }
 }
 
 /// The folding bounds of one configuration in thrust space.
@@ -54,9 +117,12 @@ pub struct FoldingBounds<T> {
     /// `H` (4×4): row `i` maps thrusts to arm `i`'s hinge torque `y_{A_i}·τ_{r_i}` (N m), with
     /// the paper's sign (negative holds an unfolded arm, positive holds a folded one).
     pub hinge_torque: Matrix4<T>,
-    /// `G` (4×4): `G u ⪰ 0` keeps every arm where it is; `G u` is each hinge's holding torque
-    /// (N m), the margin before the arm starts to move.
+    /// `G` (4×4): `G u ⪰ c(ω)` keeps every arm where it is; `G u − c(ω)` is each hinge's
+    /// holding torque (N m), the margin before the arm starts to move.
     pub thrust_space: Matrix4<T>,
+    /// `C_i` (3×3 each, kg m², frame `B`): `c_i(ω) = ωᵀ C_i ω`; zero when the settings
+    /// neglect the angular-velocity terms.
+    pub angular_velocity: [Matrix3<T>; 4],
 }
 
 impl<T: Real> FoldingBounds<T> {
@@ -83,20 +149,75 @@ impl<T: Real> FoldingBounds<T> {
             let com_acc = force / geometry.total_mass;
             for i in 0..4 {
                 let thrust = if i == j { T::one() } else { T::zero() };
-                hinge_torque[(i, j)] =
-                    arm_hinge_torque(params, geometry, mixer, i, thrust, &com_acc, &angular_acc);
+                hinge_torque[(i, j)] = arm_hinge_torque(
+                    params,
+                    geometry,
+                    mixer,
+                    i,
+                    thrust,
+                    &com_acc,
+                    &angular_acc,
+                    &Vector3::zeros(),
+                );
             }
         }
         let mut thrust_space = hinge_torque;
-        for i in 0..4 {
-            if !geometry.fold_pattern.is_folded(i) {
+        let mut angular_velocity = [Matrix3::zeros(); 4];
+        for (i, c_i) in angular_velocity.iter_mut().enumerate() {
+            let holding_sign = if geometry.fold_pattern.is_folded(i) {
+                T::one()
+            } else {
+                -T::one()
+            };
+            if holding_sign < T::zero() {
                 thrust_space.row_mut(i).neg_mut();
+            }
+            if settings.angular_velocity == AngularVelocityTerms::Kept {
+                // q_i(ω) = −s_i h_i(ω) at u = 0, polarised.
+                let q = |w: &Vector3<T>| {
+                    let gyro = -(inertia_inv * w.cross(&(vehicle_inertia * w)));
+                    -holding_sign
+                        * arm_hinge_torque(
+                            params,
+                            geometry,
+                            mixer,
+                            i,
+                            T::zero(),
+                            &Vector3::zeros(),
+                            &gyro,
+                            w,
+                        )
+                };
+                let e =
+                    |k: usize| Vector3::from_fn(|r, _| if r == k { T::one() } else { T::zero() });
+                let half: T = crate::scalar::c(0.5);
+                for j in 0..3 {
+                    c_i[(j, j)] = q(&e(j));
+                    for k in 0..j {
+                        let x = (q(&(e(j) + e(k))) - q(&e(j)) - q(&e(k))) * half;
+                        c_i[(j, k)] = x;
+                        c_i[(k, j)] = x;
+                    }
+                }
             }
         }
         Some(FoldingBounds {
             hinge_torque,
             thrust_space,
+            angular_velocity,
         })
+    }
+
+    /// `c(ω)`: the holding torque each arm needs beyond `G u` at body angular velocity
+    /// `ω` (frame `B`, rad/s), `c_i = ωᵀ C_i ω` (N m). Zero for the paper's bound.
+    pub fn offsets(&self, omega_b: &Vector3<T>) -> Vector4<T> {
+        Vector4::from_fn(|i, _| omega_b.dot(&(self.angular_velocity[i] * omega_b)))
+    }
+
+    /// `G u − c(ω)`: each hinge's holding torque (N m) at thrusts `u` and angular velocity
+    /// `ω` (frame `B`); all non-negative means no arm moves.
+    pub fn holding_torques(&self, thrusts: &Vector4<T>, omega_b: &Vector3<T>) -> Vector4<T> {
+        self.margins(thrusts) - self.offsets(omega_b)
     }
 
     /// `W = G M⁻¹` (`eq:foldingLimitIneqs`), given `M⁻¹`.
@@ -110,9 +231,10 @@ impl<T: Real> FoldingBounds<T> {
     }
 }
 
-/// `y_A · τ_r^A` of arm `i` (eq:armTranslation, eq:armRotation with the arm locked and
-/// `ω ≈ 0`) for thrust `f_i` on that arm, non-gravitational acceleration `a` of `C` and angular
-/// acceleration `ω̇`, both in `B`.
+/// `y_A · τ_r^A` of arm `i` locked to a body turning at `ω` (frame `B`), for thrust `f_i` on
+/// that arm, non-gravitational acceleration `a` of `C` and angular acceleration `ω̇` (both in
+/// `B`): the module's balance, centripetal and gyroscopic terms included.
+#[allow(clippy::too_many_arguments)]
 fn arm_hinge_torque<T: Real>(
     params: &VehicleParams<T>,
     geometry: &Geometry<T>,
@@ -121,15 +243,19 @@ fn arm_hinge_torque<T: Real>(
     thrust: T,
     com_acc_b: &Vector3<T>,
     angular_acc_b: &Vector3<T>,
+    omega_b: &Vector3<T>,
 ) -> T {
     let r_ab = geometry.arm_from_body(i);
     let z = Vector3::z();
-    let arm_acc_b = com_acc_b + angular_acc_b.cross(&geometry.arm_com_from_vehicle_com(i));
+    let r = geometry.arm_com_from_vehicle_com(i);
+    let arm_acc_b = com_acc_b + angular_acc_b.cross(&r) + omega_b.cross(&omega_b.cross(&r));
     let reaction_force_a = z * thrust - r_ab * arm_acc_b * params.arm_mass;
+    let omega_a = r_ab * omega_b;
     let reaction_torque_a = params.propeller_from_arm_com.cross(&z) * thrust
         + z * (mixer.kappa[i] * thrust)
         - params.hinge_from_arm_com.cross(&reaction_force_a)
-        - params.arm_inertia * (r_ab * angular_acc_b);
+        - params.arm_inertia * (r_ab * angular_acc_b)
+        - omega_a.cross(&(params.arm_inertia * omega_a));
     reaction_torque_a.y
 }
 

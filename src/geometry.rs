@@ -123,6 +123,30 @@ impl<T: Real> Geometry<T> {
         }
     }
 
+    /// `J_Σ` of this geometry at its centre of mass `C`, frame `B` (kg m²), for a central
+    /// body of inertia `J_B` (at `B`): `J_B + m_B P(−d_{CB}) + Σ_i (R^{BA_i} J_A R^{A_iB}
+    /// + m_A P(d_{A_iB} − d_{CB})) + m_D P(d_{DB} − d_{CB})`, with the parallel-axis term
+    /// `P(d) = ‖d‖² I − d dᵀ`; the payload is a point mass (its own inertia is not known).
+    pub fn composite_inertia(
+        &self,
+        params: &VehicleParams<T>,
+        body_inertia: &Matrix3<T>,
+    ) -> Matrix3<T> {
+        let parallel =
+            |m: T, d: &Vector3<T>| (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * m;
+        let cm = self.vehicle_com_from_body_com;
+        let mut j = body_inertia + parallel(params.body_mass, &(-cm));
+        for i in 0..4 {
+            let r = self.body_from_arm[i];
+            j += r * params.arm_inertia * r.transpose()
+                + parallel(params.arm_mass, &(self.arm_com_from_body_com[i] - cm));
+        }
+        if let (Some(d), Some(p)) = (self.payload_from_body_com, params.payload.as_ref()) {
+            j += parallel(p.mass, &(d - cm));
+        }
+        j
+    }
+
     /// `R^{A_iB}` as the paper defines it: `v^{A_i} = R^{A_iB} v^B`.
     pub fn arm_from_body(&self, i: usize) -> Matrix3<T> {
         self.body_from_arm[i].transpose()

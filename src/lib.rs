@@ -36,10 +36,10 @@ mod host;
 pub use host::*;
 
 pub use configuration::{Configuration, FoldPattern, PropellerDirection};
-pub use folding_bounds::{FoldingBoundSettings, FoldingBounds, ForceModel};
+pub use folding_bounds::{AngularVelocityTerms, FoldingBoundSettings, FoldingBounds, ForceModel};
 pub use geometry::Geometry;
 pub use mixer::Mixer;
 pub use model::{ConfigurationModel, ModelError, VehicleModel};
 pub use thrust_bounds::{feasible_interval, ThrustBounds};
 pub use validation::{ParameterError, Problem};
-pub use vehicle::VehicleParams;
+pub use vehicle::{InertiaSource, VehicleParams};

@@ -17,7 +17,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::configuration::Configuration;
+use crate::configuration::{Configuration, FoldPattern};
+use crate::geometry::Geometry;
 use crate::scalar::{c, to_f64, Real};
 use crate::validation::{finite, in_range, non_negative, positive};
 
@@ -37,10 +38,36 @@ pub struct PropellerParams<T> {
     pub thrust_design_reverse: T,
 }
 
+/// Where the flight model takes each configuration's whole-vehicle inertia `J_Σ` from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum InertiaSource {
+    /// The measured (published) values of the file, per configuration. The default.
+    #[default]
+    Measured,
+    /// Derived from the geometry: the central body's inertia `J_B` is what the measured
+    /// unfolded `J_{Σ,u}` leaves after the arms (`J_A` rotated, parallel-axis terms) and the
+    /// body's own offset from `C`; each configuration is then `J_B` and the arms in its fold
+    /// pattern (and the payload as a point mass), about its own centre of mass. The same
+    /// bodies the simulator integrates. Unfolded, derived equals measured.
+    Derived,
+}
+
+impl InertiaSource {
+    /// `"measured"` or `"derived"`, as the vehicle file writes it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            InertiaSource::Measured => "measured",
+            InertiaSource::Derived => "derived",
+        }
+    }
+}
+
 /// Measured whole-vehicle inertias `J_Σ` at the vehicle's centre of mass `C`, in frame `B`, for
-/// the configurations without payload (kg m²).
+/// the configurations without payload (kg m²), and which ones the flight model uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConfigurationInertias<T> {
+    /// Measured values, or the derivation from the geometry (default: measured).
+    pub source: InertiaSource,
     /// `J_{Σ,u}`: all arms unfolded.
     pub unfolded: Matrix3<T>,
     /// `J_{Σ,2f}`: arms 2 and 4 folded.
@@ -261,6 +288,7 @@ impl<T: Real> VehicleParams<T> {
                 thrust_design_reverse: c(-1.5),
             },
             inertia: ConfigurationInertias {
+                source: InertiaSource::Measured,
                 unfolded: Matrix3::from_diagonal(&v3(4.21e-3, 3.79e-3, 7.79e-3)),
                 two_arms_folded_24: m3(two_24),
                 two_arms_folded_13: m3(two_13),
@@ -297,9 +325,39 @@ impl<T: Real> VehicleParams<T> {
         }
     }
 
-    /// The measured whole-vehicle inertia `J_Σ` (at `C`, frame `B`) of a configuration; `None`
-    /// for the payload configuration when the vehicle has no payload.
+    /// The whole-vehicle inertia `J_Σ` (at `C`, frame `B`) the flight model uses for a
+    /// configuration, from [`ConfigurationInertias::source`]; `None` for the payload
+    /// configuration when the vehicle has no payload.
     pub fn vehicle_inertia(&self, configuration: Configuration) -> Option<Matrix3<T>> {
+        match self.inertia.source {
+            InertiaSource::Measured => self.measured_vehicle_inertia(configuration),
+            InertiaSource::Derived => self.derived_vehicle_inertia(configuration),
+        }
+    }
+
+    /// `J_B`: the central body's inertia at its own centre of mass, frame `B`, that the
+    /// measured unfolded `J_{Σ,u}` implies (see [`InertiaSource::Derived`]).
+    pub fn derived_body_inertia(&self) -> Matrix3<T> {
+        let g = Geometry::new(self, FoldPattern::UNFOLDED);
+        let arms_and_offset = g.composite_inertia(self, &Matrix3::zeros());
+        self.inertia.unfolded - arms_and_offset
+    }
+
+    /// `J_Σ` of a configuration derived from the geometry and [`Self::derived_body_inertia`];
+    /// `None` for the payload configuration without a payload.
+    pub fn derived_vehicle_inertia(&self, configuration: Configuration) -> Option<Matrix3<T>> {
+        let pattern = configuration.fold_pattern();
+        let g = if configuration.holds_payload() {
+            Geometry::with_payload(self, pattern, self.payload.as_ref()?)
+        } else {
+            Geometry::new(self, pattern)
+        };
+        Some(g.composite_inertia(self, &self.derived_body_inertia()))
+    }
+
+    /// The measured (file) inertia of a configuration; `None` for the payload configuration
+    /// when the vehicle has no payload.
+    pub fn measured_vehicle_inertia(&self, configuration: Configuration) -> Option<Matrix3<T>> {
         Some(match configuration {
             Configuration::Unfolded => self.inertia.unfolded,
             Configuration::TwoArmsFolded24 => self.inertia.two_arms_folded_24,
@@ -346,6 +404,7 @@ impl<T: Real> VehicleParams<T> {
         if self.payload.is_none() {
             out.payload = None;
         }
+        out.inertia.source = self.inertia.source;
         for (from, to) in Self::fields()
             .iter()
             .zip(VehicleParams::<U>::fields().iter())
@@ -513,9 +572,14 @@ impl<T: Real> VehicleParams<T> {
             ));
         }
         for cfg in Configuration::ALL {
-            if let Some(j) = self.vehicle_inertia(cfg) {
+            if let Some(j) = self.measured_vehicle_inertia(cfg) {
                 inertia(Self::inertia_field(cfg), &j)?;
             }
+        }
+        if self.inertia.source == InertiaSource::Derived {
+            // The body inertia the unfolded measurement leaves must itself be physical; then
+            // every derived configuration is (a sum of physical inertias).
+            inertia(field::INERTIA_UNFOLDED, &self.derived_body_inertia())?;
         }
         if let Some(pl) = &self.payload {
             positive(field::PAYLOAD_MASS, pl.mass)?;
@@ -681,6 +745,41 @@ mod tests {
         let (lo, _, _): (f64, f64, f64) =
             principal_moments(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0));
         assert!((lo + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn derived_inertias_reproduce_the_unfolded_measurement_and_flip_the_two_arms_product() {
+        let mut p = VehicleParams::<f64>::experimental();
+        p.inertia.source = InertiaSource::Derived;
+        p.validate().unwrap();
+        let unfolded = p.vehicle_inertia(Configuration::Unfolded).unwrap();
+        assert!((unfolded - p.inertia.unfolded).amax() < 1e-15, "{unfolded}");
+        // The published J_{Σ,2f} has I_xy = −1.07e-3; the bodies themselves give +I_xy.
+        let two = p.vehicle_inertia(Configuration::TwoArmsFolded24).unwrap();
+        assert!(two[(0, 1)] > 0.0 && two[(0, 1)] == two[(1, 0)], "{two}");
+        let mirror = p.vehicle_inertia(Configuration::TwoArmsFolded13).unwrap();
+        assert!((mirror[(0, 1)] + two[(0, 1)]).abs() < 1e-12);
+        // Folding moves mass towards the axis: every derived folded inertia has less yaw inertia.
+        let four = p.vehicle_inertia(Configuration::FourArmsFolded).unwrap();
+        assert!(four[(2, 2)] < two[(2, 2)] && two[(2, 2)] < unfolded[(2, 2)]);
+        // Measured stays the default and untouched.
+        let measured = VehicleParams::<f64>::experimental();
+        assert_eq!(
+            measured
+                .vehicle_inertia(Configuration::TwoArmsFolded24)
+                .unwrap(),
+            measured.inertia.two_arms_folded_24
+        );
+    }
+
+    #[test]
+    fn a_derived_body_inertia_that_is_not_physical_is_refused() {
+        let mut p = VehicleParams::<f64>::experimental();
+        p.inertia.source = InertiaSource::Derived;
+        // An unfolded inertia smaller than the arms' own contribution leaves a negative body.
+        p.inertia.unfolded = Matrix3::from_diagonal(&Vector3::new(1e-4, 1e-4, 2e-4));
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.field, field::INERTIA_UNFOLDED);
     }
 
     #[test]

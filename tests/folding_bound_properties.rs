@@ -102,7 +102,14 @@ fn hinge_torques_about_hinge(
 }
 
 fn model_of(p: VehicleParams<f64>, force_model: ForceModel) -> Option<VehicleModel<f64>> {
-    VehicleModel::with_settings(p, FoldingBoundSettings { force_model }).ok()
+    VehicleModel::with_settings(
+        p,
+        FoldingBoundSettings {
+            force_model,
+            ..Default::default()
+        },
+    )
+    .ok()
 }
 
 fn check_against_independent(

@@ -186,6 +186,7 @@ fn the_stop_torque_agrees_with_the_folding_bound_model_near_hover() {
         let mixer = Mixer::from_geometry(&g, &pp.propeller);
         let settings = FoldingBoundSettings {
             force_model: ForceModel::FullThrustVector,
+            ..Default::default()
         };
         let bounds =
             FoldingBounds::new(&pp, &g, &mixer, &m.vehicle_inertia(&beta), &settings).unwrap();
@@ -391,4 +392,84 @@ fn the_stop_torque_at_a_yaw_rate_differs_from_g_u_by_the_centripetal_term() {
     }
     println!("largest centripetal hinge torque at 5 rad/s: {largest:e} N m");
     assert!((0.003..0.005).contains(&largest), "{largest:e} N m");
+}
+
+/// The flight model of `params` with the exact locked-arm bound and the inertias the
+/// simulator's bodies have.
+fn exact_model_with_derived_inertias() -> hinged_quad::VehicleModel<f64> {
+    let mut p = VehicleParams::<f64>::experimental();
+    p.inertia.source = hinged_quad::InertiaSource::Derived;
+    hinged_quad::VehicleModel::with_settings(p, FoldingBoundSettings::EXACT).unwrap()
+}
+
+/// The simulator's stop torques `λ_i` (on the arm, about its hinge axis) at one instant: the
+/// state `s` with thrusts `u`, hinges welded so that every arm's constraint torque exists
+/// whatever its sign; `composite` picks the composite-rigid-body evaluation or the general
+/// ten-speed equations.
+fn stop_torques_at(m: &MultibodyModel, s: SimState, u: [f64; 4], composite: bool) -> [f64; 4] {
+    let settings = SimulatorSettings {
+        motor_time_constant: 1e-12,
+        reversal_delay: 0.0,
+        hinges_locked: true,
+        composite_rigid_body: composite,
+        ..SimulatorSettings::default()
+    };
+    let mut sim = Simulator::new(m.clone(), settings, s);
+    // The stop torques of a step are those of its first evaluation, at `s` with the motors
+    // at `u` (a time constant of 1e-12 s reaches the command within the step's update).
+    sim.step(&u);
+    sim.stop_torque
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(96))]
+
+    /// The exact locked-arm bound against the simulator (an independent computation: Kane's
+    /// equations of the five bodies, or their composite rigid body): for any configuration,
+    /// attitude, angular velocity up to 10 rad/s and thrusts in the box, each arm's holding torque
+    /// `−s_i λ_i` equals `G_i u − c_i(ω)` to 1e-12 N m when both use the same inertias (the
+    /// issue asked for 1e-9; measured below 1e-13).
+    #[test]
+    fn stop_torques_equal_the_exact_bound_at_any_angular_velocity(
+        k in 0usize..5,
+        w in proptest::array::uniform3(-1.0f64..1.0),
+        speed in 0.0f64..10.0,
+        unit in proptest::array::uniform4(0.0f64..1.0),
+        euler in proptest::array::uniform3(-3.0f64..3.0),
+    ) {
+        let cfg = Configuration::ALL[k];
+        let model = exact_model_with_derived_inertias();
+        let cm = model.configuration(cfg).unwrap();
+        let p = model.params;
+        let m = if cfg.holds_payload() {
+            MultibodyModel::with_payload(&p).unwrap()
+        } else {
+            MultibodyModel::new(&p).unwrap()
+        };
+        let fold = cfg.fold_pattern();
+        // Thrusts in the configuration's box: forward propellers on unfolded arms, reversed
+        // ones on folded arms (the mixer's κ is the direction's).
+        let u: [f64; 4] = core::array::from_fn(|i| {
+            if fold.is_folded(i) { p.propeller.thrust_min * unit[i] } else { p.propeller.thrust_max * unit[i] }
+        });
+        let n = Vector3::from(w);
+        let omega = if n.norm() > 1e-9 { n.normalize() * speed } else { Vector3::zeros() };
+        let mut s = SimState::at_rest(Vector3::zeros(), fold, u);
+        s.attitude = UnitQuaternion::from_euler_angles(euler[0], euler[1], euler[2]);
+        s.angular_velocity = omega;
+        let expected = cm.folding_bounds.holding_torques(&Vector4::from(u), &omega);
+        for composite in [true, false] {
+            let lambda = stop_torques_at(&m, s, u, composite);
+            for i in 0..4 {
+                let sign = if fold.is_folded(i) { 1.0 } else { -1.0 };
+                let holding = -sign * lambda[i];
+                proptest::prop_assert!(
+                    (holding - expected[i]).abs() < 1e-12,
+                    "{cfg} arm {} (composite {composite}): simulator {holding:e}, G u − c(ω) {:e}, |ω| {speed}",
+                    i + 1,
+                    expected[i]
+                );
+            }
+        }
+    }
 }

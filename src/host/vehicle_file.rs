@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use crate::model::{ModelError, VehicleModel};
-use crate::vehicle::{Shape, VehicleParams};
+use crate::vehicle::{InertiaSource, Shape, VehicleParams};
 
 /// A vehicle read from a file: its name and its parameters.
 #[derive(Clone, Debug, PartialEq)]
@@ -78,7 +78,7 @@ fn from_table(table: &toml::Table) -> Result<Vehicle, String> {
         None => return Err("missing field `name`".into()),
     };
     let fields = VehicleParams::<f64>::fields();
-    let mut known = vec!["name"];
+    let mut known = vec!["name", INERTIA_SOURCE];
     known.extend(fields.iter().map(|f| f.path));
     unknown_keys(table, "", &known)?;
     let mut params = VehicleParams::<f64>::experimental();
@@ -92,8 +92,22 @@ fn from_table(table: &toml::Table) -> Result<Vehicle, String> {
         let value = lookup(table, f.path).ok_or_else(|| format!("missing field `{}`", f.path))?;
         read_numbers(f.path, f.shape, value, slot)?;
     }
+    params.inertia.source = match lookup(table, INERTIA_SOURCE) {
+        None => InertiaSource::Measured,
+        Some(toml::Value::String(s)) if s == "measured" => InertiaSource::Measured,
+        Some(toml::Value::String(s)) if s == "derived" => InertiaSource::Derived,
+        Some(v) => {
+            return Err(format!(
+                "{INERTIA_SOURCE} = {v}: expected \"measured\" or \"derived\""
+            ))
+        }
+    };
     Ok(Vehicle { name, params })
 }
+
+/// The optional key choosing where the flight model's inertias come from
+/// ([`InertiaSource`]; absent: measured).
+const INERTIA_SOURCE: &str = "inertia.source";
 
 /// The value at a dotted path (`"mass.arm_kg"`).
 fn lookup<'a>(table: &'a toml::Table, path: &str) -> Option<&'a toml::Value> {
@@ -229,12 +243,35 @@ pub fn to_toml(vehicle: &Vehicle) -> String {
             }
         }
     }
+    if vehicle.params.inertia.source != InertiaSource::Measured {
+        if let Some(toml::Value::Table(t)) = root.get_mut("inertia") {
+            let name = vehicle.params.inertia.source.name();
+            t.insert("source".into(), toml::Value::String(name.into()));
+        }
+    }
     toml::to_string(&root).unwrap_or_default()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_inertia_source_is_read_written_and_checked() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/vehicles/experimental.toml"
+        ))
+        .unwrap();
+        let derived = text.replace("[inertia]\n", "[inertia]\nsource = \"derived\"\n");
+        let v = parse_vehicle(&derived).unwrap();
+        assert_eq!(v.params.inertia.source, InertiaSource::Derived);
+        let again = parse_vehicle(&to_toml(&v)).unwrap();
+        assert_eq!(again.params, v.params);
+        let bad = text.replace("[inertia]\n", "[inertia]\nsource = \"cad\"\n");
+        let e = parse_vehicle(&bad).unwrap_err().to_string();
+        assert!(e.contains("inertia.source") && e.contains("cad"), "{e}");
+    }
 
     #[test]
     fn a_written_vehicle_reads_back_identically() {

@@ -5,8 +5,6 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::Spatial;
-use crate::configuration::FoldPattern;
-use crate::geometry::Geometry;
 use crate::vehicle::VehicleParams;
 
 /// The mass properties and geometry the simulator integrates.
@@ -49,15 +47,7 @@ pub(super) fn parallel_axis(m: f64, d: &Vector3<f64>) -> Matrix3<f64> {
 impl MultibodyModel {
     /// The model of a vehicle; `None` if the derived body inertia is not positive definite.
     pub fn new(params: &VehicleParams<f64>) -> Option<Self> {
-        let g = Geometry::new(params, FoldPattern::UNFOLDED);
-        let cm = g.vehicle_com_from_body_com;
-        let mut arms = Matrix3::zeros();
-        for i in 0..4 {
-            let r = g.body_from_arm[i];
-            arms += r * params.arm_inertia * r.transpose()
-                + parallel_axis(params.arm_mass, &(g.arm_com_from_body_com[i] - cm));
-        }
-        let body_inertia = params.inertia.unfolded - arms - parallel_axis(params.body_mass, &(-cm));
+        let body_inertia = params.derived_body_inertia();
         body_inertia.cholesky()?;
         let body_from_hinge = core::array::from_fn(|i| {
             let (s, c) = params.hinge_yaw(i).sin_cos();
