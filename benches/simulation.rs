@@ -107,6 +107,7 @@ fn main() {
             scenario,
             flyer: allocator,
             folding_margin: 0.0,
+            folding_bounds: hinged_quad::FoldingBoundSettings::EXACT,
         };
         let mut walls = Vec::new();
         let mut simulated = 0.0;
@@ -127,7 +128,15 @@ fn main() {
         );
     }
     if !quick {
-        let plan = comparison::plan(&Scenario::default_set(), &Flyer::ALL, &[0.005]);
+        let plan = comparison::plan(
+            &Scenario::default_set(),
+            &Flyer::ALL,
+            &[0.005],
+            &[
+                hinged_quad::FoldingBoundSettings::EXACT,
+                hinged_quad::FoldingBoundSettings::PAPER,
+            ],
+        );
         let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
         let t = Instant::now();
         let results = comparison::run_all(&vehicle, &plan, &settings, jobs, &|_, _, _| {});

@@ -27,6 +27,10 @@ pub struct VehicleState<T: Real> {
     pub attitude: UnitQuaternion<T>,
     /// Angular velocity `ω_{BE}^B`, frame `B`, rad/s.
     pub angular_velocity_b: Vector3<T>,
+    /// An estimate of the angular acceleration `ω̇`, frame `B`, rad/s² (zero when the
+    /// estimator has none). Used only to predict the exact folding bound over the next
+    /// control period ([`ControllerSettings::bound_lead_time`](crate::states::ControllerSettings::bound_lead_time)).
+    pub angular_acceleration_b: Vector3<T>,
 }
 
 /// A position setpoint (with feed-forward) and the desired yaw with its rate and
@@ -81,6 +85,7 @@ impl<T: Real> VehicleState<T> {
         v(&self.position_e)
             && v(&self.velocity_e)
             && v(&self.angular_velocity_b)
+            && v(&self.angular_acceleration_b)
             && q.iter().all(|c| c.is_finite())
             && (norm - T::one()).abs() < c(1e-3)
     }
@@ -268,6 +273,7 @@ mod tests {
             velocity_e: Vector3::zeros(),
             attitude: UnitQuaternion::identity(),
             angular_velocity_b: Vector3::zeros(),
+            angular_acceleration_b: Vector3::zeros(),
         }
     }
 

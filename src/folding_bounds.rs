@@ -214,6 +214,37 @@ impl<T: Real> FoldingBounds<T> {
         Vector4::from_fn(|i, _| omega_b.dot(&(self.angular_velocity[i] * omega_b)))
     }
 
+    /// `ċ(ω, ω̇) = 2 ωᵀ C_i ω̇`: how fast each offset grows at angular velocity `ω` and
+    /// angular acceleration `ω̇` (frame `B`), N m/s.
+    pub fn offset_rates(
+        &self,
+        omega_b: &Vector3<T>,
+        angular_acceleration_b: &Vector3<T>,
+    ) -> Vector4<T> {
+        let two = T::one() + T::one();
+        Vector4::from_fn(|i, _| {
+            two * omega_b.dot(&(self.angular_velocity[i] * angular_acceleration_b))
+        })
+    }
+
+    /// The offsets a command held for the next control period must meet:
+    /// `c_i(ω) + T max(ċ_i, 0)` with lead time `T` (see
+    /// [`ControllerSettings::bound_lead_time`](crate::states::ControllerSettings::bound_lead_time)).
+    /// A thrust command is held for a period `h` and the propellers follow it with a lag:
+    /// the holding torque the propellers give moves towards `G u` with the lag's step
+    /// response while `c` grows along its tangent; leading `c` by `T = h / (1 − e^{−h/τ})`
+    /// makes the two meet at the end of the period, and the concave step response stays
+    /// above the tangent in between. Where `c` shrinks, `c(ω)` itself holds.
+    pub fn predicted_offsets(
+        &self,
+        omega_b: &Vector3<T>,
+        angular_acceleration_b: &Vector3<T>,
+        lead_time: T,
+    ) -> Vector4<T> {
+        let rates = self.offset_rates(omega_b, angular_acceleration_b);
+        self.offsets(omega_b) + rates.map(|r| r.max(T::zero()) * lead_time)
+    }
+
     /// `G u − c(ω)`: each hinge's holding torque (N m) at thrusts `u` and angular velocity
     /// `ω` (frame `B`); all non-negative means no arm moves.
     pub fn holding_torques(&self, thrusts: &Vector4<T>, omega_b: &Vector3<T>) -> Vector4<T> {

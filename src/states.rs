@@ -235,6 +235,11 @@ pub struct ControllerSettings<T> {
     /// [`FlightContext::resume`] accepts a hinge angle within this of a stop, rad
     /// (default 5°).
     pub resume_tolerance: T,
+    /// Period `h` of the control loop (the command is held this long), s (default 1 ms).
+    pub control_period: T,
+    /// Time constant `τ` of the propellers' first-order thrust response, s (default
+    /// 0.02 s, the simulator's).
+    pub motor_time_constant: T,
 }
 
 impl<T: Real> ControllerSettings<T> {
@@ -245,6 +250,21 @@ impl<T: Real> ControllerSettings<T> {
             propeller: PropellerModel::default(),
             transitions: TransitionSettings::for_vehicle(&model.params.transition_times),
             resume_tolerance: c(5f64.to_radians()),
+            control_period: c(1e-3),
+            motor_time_constant: c(0.02),
+        }
+    }
+
+    /// `T = h / (1 − e^{−h/τ})`: how far ahead the folding offsets are predicted
+    /// ([`crate::folding_bounds::FoldingBounds::predicted_offsets`]), s. `h` for instant
+    /// motors, `≈ τ + h/2` for slow ones.
+    pub fn bound_lead_time(&self) -> T {
+        let h = self.control_period;
+        let step = T::one() - (-(h / self.motor_time_constant)).exp();
+        if step > T::zero() {
+            h / step
+        } else {
+            h
         }
     }
 
@@ -274,6 +294,8 @@ impl<T: Real> ControllerSettings<T> {
             self.propeller.reverse_coefficient,
         )?;
         self.transitions.validate()?;
+        positive("control_period", self.control_period)?;
+        positive("motor_time_constant", self.motor_time_constant)?;
         crate::validation::in_range(
             "resume_tolerance",
             self.resume_tolerance,
@@ -527,20 +549,44 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
             })
     }
 
-    /// Thrusts for `request` with `configuration`'s allocator under the arms `held`.
+    /// Thrusts for `request` with `configuration`'s allocator under the arms `held`, the
+    /// folding rows offset by the model's `c(ω)` at the measured body rate, predicted over
+    /// the next control period ([`Self::folding_offsets`]; zero for the paper's bound).
     fn allocate(
         &mut self,
         configuration: Configuration,
         request: &Vector4<T>,
         held: ArmSet,
+        state: &VehicleState<T>,
     ) -> Allocation<T> {
         let offsets = FoldingOffsets {
-            offsets: Vector4::zeros(),
+            offsets: self.folding_offsets(configuration, state),
             held,
         };
         self.allocators
             .get_mut(configuration)
             .allocate_with(request, &offsets)
+    }
+
+    /// The offsets of a configuration's folding rows at `state`: `c(ω) + T max(ċ, 0)`
+    /// ([`crate::folding_bounds::FoldingBounds::predicted_offsets`] with the estimated
+    /// angular acceleration and [`ControllerSettings::bound_lead_time`]); zero for the
+    /// paper's bound.
+    pub fn folding_offsets(
+        &self,
+        configuration: Configuration,
+        state: &VehicleState<T>,
+    ) -> Vector4<T> {
+        let lead = self.settings.bound_lead_time();
+        self.model
+            .configuration(configuration)
+            .map_or(Vector4::zeros(), |m| {
+                m.folding_bounds.predicted_offsets(
+                    &state.angular_velocity_b,
+                    &state.angular_acceleration_b,
+                    lead,
+                )
+            })
     }
 
     /// The safe command of a configuration: its allocator's zero-torque thrusts (hover
@@ -600,7 +646,7 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
         let tau =
             attitude_control(&self.gains[configuration.index()], state, desired, &rate) + tau_ff;
         let request = Vector4::new(first, tau.x, tau.y, tau.z);
-        let allocation = self.allocate(configuration, &request, held);
+        let allocation = self.allocate(configuration, &request, held, state);
         let thrusts = allocation.thrusts;
         ControlOutput {
             request,
@@ -1492,6 +1538,7 @@ mod tests {
             velocity_e: Vector3::zeros(),
             attitude: UnitQuaternion::identity(),
             angular_velocity_b: Vector3::zeros(),
+            angular_acceleration_b: Vector3::zeros(),
         };
         (s, PositionSetpoint::hold(Vector3::zeros(), 0.0))
     }

@@ -28,17 +28,28 @@ fn a_small_comparison_writes_the_report_and_prints_the_table() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(stdout.contains("| tunnel | qp_active_set |"), "{stdout}");
+    assert!(
+        stdout.contains("| tunnel | qp_active_set paper |"),
+        "{stdout}"
+    );
     assert!(stdout.contains("| tunnel | pinv |"), "{stdout}");
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("[2/2]"),
+        String::from_utf8_lossy(&out.stderr).contains("[3/3]"),
         "progress per run"
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(json.as_array().unwrap().len(), 2);
+    let runs = json.as_array().unwrap();
+    assert_eq!(runs.len(), 3);
+    let bounds: Vec<_> = runs
+        .iter()
+        .map(|r| r["folding_bounds"].as_str().unwrap())
+        .collect();
+    assert_eq!(bounds, ["exact", "paper", "exact"]);
     for f in [
         "summary.md",
         "runs/tunnel__qp_active_set.csv",
+        "runs/tunnel__qp_active_set__paper.csv",
         "runs/tunnel__pinv.csv",
         "plots/tunnel__qp_active_set_hinges.svg",
         "plots/tunnel__pinv_trajectory.svg",
@@ -58,6 +69,7 @@ fn bad_options_name_what_was_wrong_and_exit_2() {
         ),
         (vec!["--allocator", "lp"], "unknown allocator `lp`"),
         (vec!["--margin=-0.1"], "--margin = -0.1"),
+        (vec!["--bounds", "lax"], "unknown bound `lax`"),
         (
             vec!["--motor-time-constant", "0"],
             "--motor-time-constant = 0",

@@ -7,17 +7,29 @@ use hinged_quad::comparison::{
     report, run, ComparisonVehicle, Flyer, RunResult, RunSettings, RunSpec,
 };
 use hinged_quad::scenario::Scenario;
+use hinged_quad::FoldingBoundSettings;
 
 const EIGHT_FAST: Scenario = Scenario::FigureEight {
     omega: 2.75,
     cycles: 2,
 };
 
+/// Flies with the exact locked-arm bound (the comparison's default).
 fn fly(scenario: Scenario, flyer: Flyer, folding_margin: f64) -> RunResult {
+    fly_with(scenario, flyer, folding_margin, FoldingBoundSettings::EXACT)
+}
+
+fn fly_with(
+    scenario: Scenario,
+    flyer: Flyer,
+    folding_margin: f64,
+    folding_bounds: FoldingBoundSettings,
+) -> RunResult {
     let spec = RunSpec {
         scenario,
         flyer,
         folding_margin,
+        folding_bounds,
     };
     run(
         &ComparisonVehicle::experimental(),
@@ -42,9 +54,10 @@ fn largest_position_gap(a: &RunResult, b: &RunResult) -> f64 {
 }
 
 /// At ω = 2.75 rad/s the yaw torque reaches the folding bounds (sec:figEight). Without them
-/// (pseudoinverse) arms swing tens of degrees; with the bounds and a 5 mN m margin no arm
-/// leaves its stop; welded hinges cannot move. The bounds with δ = 0 let arms lift by a few
-/// degrees: the small-ω, a = z_B f_Σ/m model leaves out terms the simulator keeps.
+/// (pseudoinverse) arms swing tens of degrees; welded hinges cannot move. The paper's bounds
+/// at δ = 0 let arms lift by a few degrees (they leave out the `ω²` terms the simulator
+/// keeps) and need a 5 mN m margin to keep every arm on its stop; the exact locked-arm bound
+/// does it at δ = 0, with the folding bound active less often than the margin needs.
 #[test]
 fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_not() {
     let pinv = fly(EIGHT_FAST, Flyer::Hinged(Method::Pseudoinverse), 0.0);
@@ -60,7 +73,7 @@ fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_
         Flyer::Hinged(Method::Hierarchical),
         Flyer::Hinged(Method::QpActiveSet),
     ] {
-        let margin = fly(EIGHT_FAST, kind, 0.005);
+        let margin = fly_with(EIGHT_FAST, kind, 0.005, FoldingBoundSettings::PAPER);
         assert!(margin.summary.folding_bound_active_fraction > 0.05);
         assert_eq!(
             margin.summary.unintended_hinge_events, 0,
@@ -68,14 +81,25 @@ fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_
             margin.summary
         );
         assert_eq!(margin.summary.unintended_hinge_max_deg, 0.0);
-        let bare = fly(EIGHT_FAST, kind, 0.0);
+        let bare = fly_with(EIGHT_FAST, kind, 0.0, FoldingBoundSettings::PAPER);
         assert!(
-            bare.summary.unintended_hinge_max_deg < 10.0,
+            (0.5..10.0).contains(&bare.summary.unintended_hinge_max_deg),
             "{:?}",
             bare.summary
         );
+        let exact = fly(EIGHT_FAST, kind, 0.0);
+        assert_eq!(exact.summary.folding_bounds, "exact");
+        assert_eq!(
+            exact.summary.unintended_hinge_events, 0,
+            "{:?}",
+            exact.summary
+        );
         assert!(
-            bare.summary.unintended_hinge_max_deg < pinv.summary.unintended_hinge_max_deg / 4.0
+            exact.summary.folding_bound_active_fraction
+                < margin.summary.folding_bound_active_fraction,
+            "exact {} vs paper with margin {}",
+            exact.summary.folding_bound_active_fraction,
+            margin.summary.folding_bound_active_fraction
         );
     }
 
@@ -84,7 +108,7 @@ fn the_folding_bounds_keep_the_arms_on_their_stops_where_the_pseudoinverse_does_
     assert_eq!(conventional.summary.unintended_hinge_events, 0);
     assert!(conventional.samples.iter().all(|s| s.hinge_deg == [0.0; 4]));
     // Tracking: the same as the hinged vehicle's to a few centimetres (sec:figEight).
-    let hinged = fly(EIGHT_FAST, Flyer::Hinged(Method::QpActiveSet), 0.005);
+    let hinged = fly(EIGHT_FAST, Flyer::Hinged(Method::QpActiveSet), 0.0);
     let d =
         (conventional.summary.position_error_mean_m - hinged.summary.position_error_mean_m).abs();
     assert!(d < 0.03, "mean position errors differ by {d} m");
@@ -221,6 +245,8 @@ fn the_report_holds_the_summary_keys_a_csv_per_run_and_readable_figures() {
         "unintended_hinge_events",
         "unintended_hinge_max_deg",
         "allocation_time_median_us",
+        "folding_bounds",
+        "folding_margin_nm",
     ] {
         assert!(list.iter().all(|o| o.get(key).is_some()), "missing {key}");
     }
@@ -257,6 +283,7 @@ fn a_vehicle_without_payload_cannot_fly_the_payload_scenario() {
         scenario: Scenario::Payload,
         flyer: Flyer::Hinged(Method::QpActiveSet),
         folding_margin: 0.0,
+        folding_bounds: FoldingBoundSettings::EXACT,
     };
     let err = run(&cv, &spec, &RunSettings::default()).unwrap_err();
     assert!(err.to_string().contains("[payload]"), "{err}");
@@ -264,14 +291,29 @@ fn a_vehicle_without_payload_cannot_fly_the_payload_scenario() {
 
 #[test]
 fn the_plan_flies_every_allocator_that_applies_and_the_margins_once_more() {
-    let plan =
-        hinged_quad::comparison::plan(&[EIGHT_FAST, Scenario::Tunnel], &Flyer::ALL, &[0.0, 0.005]);
-    // Eight: 6 allocators + 2 with δ; tunnel: 5 (no conventional) + 2 with δ.
-    assert_eq!(plan.len(), 8 + 7);
+    let plan = hinged_quad::comparison::plan(
+        &[EIGHT_FAST, Scenario::Tunnel],
+        &Flyer::ALL,
+        &[0.0, 0.005],
+        &[FoldingBoundSettings::EXACT, FoldingBoundSettings::PAPER],
+    );
+    // Eight: 6 flyers with the exact bound, the 4 that enforce it again with the paper's,
+    // 2 with the paper's and δ; tunnel: the same without the conventional quadcopter.
+    assert_eq!(plan.len(), (6 + 4 + 2) + (5 + 4 + 2));
     assert!(!plan
         .iter()
         .any(|r| r.scenario == Scenario::Tunnel && r.flyer == Flyer::Conventional));
-    assert_eq!(plan.iter().filter(|r| r.folding_margin > 0.0).count(), 4);
+    let with_margin: Vec<_> = plan.iter().filter(|r| r.folding_margin > 0.0).collect();
+    assert_eq!(with_margin.len(), 4);
+    assert!(with_margin
+        .iter()
+        .all(|r| r.folding_bounds == FoldingBoundSettings::PAPER));
+    assert_eq!(
+        plan.iter()
+            .filter(|r| r.folding_bounds == FoldingBoundSettings::PAPER)
+            .count(),
+        2 * (4 + 2)
+    );
     assert_eq!(
         Flyer::parse("qp-active-set").unwrap(),
         Flyer::Hinged(Method::QpActiveSet)
@@ -294,6 +336,7 @@ fn the_yaw_feedforward_of_the_setpoint_changes_the_flight() {
         scenario,
         flyer: Flyer::Hinged(Method::QpActiveSet),
         folding_margin: 0.0,
+        folding_bounds: FoldingBoundSettings::EXACT,
     };
     let off = RunSettings {
         yaw_feedforward: false,
@@ -319,6 +362,7 @@ fn bad_settings_and_scenarios_are_refused_by_name() {
         scenario,
         flyer: Flyer::Hinged(Method::Hierarchical),
         folding_margin: 0.0,
+        folding_bounds: FoldingBoundSettings::EXACT,
     };
     for (scenario, field) in [
         (

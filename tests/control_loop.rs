@@ -57,6 +57,7 @@ fn start<T: Real>(offset: f64, yaw: f64) -> VehicleState<T> {
         velocity_e: Vector3::zeros(),
         attitude: UnitQuaternion::from_euler_angles(c(0.2), c(-0.15), c(yaw)),
         angular_velocity_b: Vector3::new(c(0.5), c(-0.3), c(0.2)),
+        angular_acceleration_b: Vector3::new(c(2.0), c(-1.0), c(3.0)),
     }
 }
 

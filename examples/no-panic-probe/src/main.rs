@@ -71,6 +71,7 @@ fn state() -> VehicleState<f32> {
         velocity_e: Vector3::new(input(11), input(12), input(13)),
         attitude: UnitQuaternion::from_euler_angles(input(14), input(15), input(0)),
         angular_velocity_b: Vector3::new(input(1), input(2), input(3)),
+        angular_acceleration_b: Vector3::new(input(4), input(5), input(6)),
     }
 }
 

@@ -34,11 +34,15 @@ pub struct CompareArgs {
     /// Skip the SVG figures.
     #[arg(long)]
     no_plots: bool,
-    /// Folding margins δ ≥ 0 (N m, comma-separated): every allocator flies at δ = 0 (the
-    /// paper's bounds); QP (active set) and the hierarchical clamp fly again at each
-    /// positive δ (default 0.005).
+    /// Folding margins δ ≥ 0 (N m, comma-separated): every allocator flies at δ = 0; QP
+    /// (active set) and the hierarchical clamp fly again at each positive δ with the
+    /// paper's bounds (default 0.005).
     #[arg(long, value_delimiter = ',', default_value = "0.005")]
     margin: Vec<f64>,
+    /// Folding bounds (comma-separated): exact (`G u ⪰ c(ω) + δ`, every flyer), paper
+    /// (`G u ⪰ δ`, again for the allocators that enforce the bounds). Default: exact,paper.
+    #[arg(long, value_delimiter = ',', default_value = "exact,paper")]
+    bounds: Vec<String>,
     /// Motor time constant of the simulator, s (default 0.02).
     #[arg(long, default_value_t = 0.02)]
     motor_time_constant: f64,
@@ -57,10 +61,24 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
         return Err(ExitCode::from(EXIT_USAGE));
     }
     settings.simulator.motor_time_constant = tau;
+    let mut bounds = Vec::new();
+    for b in &args.bounds {
+        let parsed = match b.as_str() {
+            "exact" => hinged_quad::FoldingBoundSettings::EXACT,
+            "paper" => hinged_quad::FoldingBoundSettings::PAPER,
+            other => {
+                eprintln!("error: --bounds: unknown bound `{other}` (expected exact or paper)");
+                return Err(ExitCode::from(EXIT_USAGE));
+            }
+        };
+        if !bounds.contains(&parsed) {
+            bounds.push(parsed);
+        }
+    }
     run_compare(
         args.vehicle.as_ref(),
         &args.out,
-        (&args.scenario, &args.allocator, &args.margin),
+        (&args.scenario, &args.allocator, &args.margin, &bounds),
         args.jobs,
         !args.no_plots,
         &settings,
@@ -70,7 +88,12 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
 fn run_compare(
     vehicle_path: Option<&PathBuf>,
     out: &std::path::Path,
-    (scenario_args, allocator_args, margins): (&[String], &[String], &[f64]),
+    (scenario_args, allocator_args, margins, bounds): (
+        &[String],
+        &[String],
+        &[f64],
+        &[hinged_quad::FoldingBoundSettings],
+    ),
     jobs: Option<usize>,
     plots: bool,
     settings: &hinged_quad::comparison::RunSettings,
@@ -114,7 +137,7 @@ fn run_compare(
             ExitCode::from(EXIT_BAD_VEHICLE)
         })?,
     };
-    let plan = comparison::plan(&scenarios, &allocators, margins);
+    let plan = comparison::plan(&scenarios, &allocators, margins, bounds);
     if plan.is_empty() {
         return Err(misuse(
             "no run: the conventional quadcopter flies the figure eights only".into(),

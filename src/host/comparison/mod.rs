@@ -44,6 +44,7 @@ use crate::allocation::{
 use crate::attitude_gains::AttitudeGains;
 use crate::configuration::Configuration;
 use crate::control::{wrap_angle, yaw_of};
+use crate::folding_bounds::FoldingBoundSettings;
 use crate::model::VehicleModel;
 use crate::scenario::Scenario;
 use crate::simulation::{MultibodyModel, SimState, Simulator};
@@ -117,16 +118,35 @@ pub struct RunSpec {
     /// Folding margin `δ` of the allocator, N m (only the allocators that enforce the folding
     /// bounds use it).
     pub folding_margin: f64,
+    /// The folding bounds of the controller's model: [`FoldingBoundSettings::EXACT`] (the
+    /// default: `G u ⪰ c(ω) + δ` with the measured body rate) or
+    /// [`FoldingBoundSettings::PAPER`] (`G u ⪰ δ`).
+    pub folding_bounds: FoldingBoundSettings,
 }
 
 impl RunSpec {
-    /// `qp_active_set` or, with a margin, `qp_active_set δ=0.005`.
+    /// `qp_active_set` (exact bound), `qp_active_set paper`, `qp_active_set paper δ=0.005`.
     pub fn label(&self) -> String {
-        allocator_label(self.flyer.name(), self.folding_margin)
+        allocator_label(self.flyer.name(), self.bounds_name(), self.folding_margin)
+    }
+
+    /// `"exact"`, `"paper"` ([`FoldingBoundSettings::name`]), or `"none"` for the
+    /// conventional quadcopter.
+    pub fn bounds_name(&self) -> &'static str {
+        if self.flyer == Flyer::Conventional {
+            "none"
+        } else {
+            self.folding_bounds.name()
+        }
     }
 }
 
-fn allocator_label(name: &str, margin: f64) -> String {
+fn allocator_label(name: &str, bounds: &str, margin: f64) -> String {
+    let name = if bounds == "exact" || bounds == "none" {
+        name.to_string()
+    } else {
+        format!("{name} {bounds}")
+    };
     if margin > 0.0 {
         format!("{name} δ={margin}")
     } else {
@@ -420,6 +440,9 @@ pub struct RunSummary {
     pub allocator: &'static str,
     /// Folding margin `δ` the allocator enforced, N m.
     pub folding_margin_nm: f64,
+    /// The folding bounds of the controller's model: `"exact"` (`G u ⪰ c(ω) + δ`),
+    /// `"paper"` (`G u ⪰ δ`), `"none"` (the conventional quadcopter).
+    pub folding_bounds: &'static str,
     /// `ω` of a figure eight, rad/s.
     pub omega_rad_s: Option<f64>,
     /// Simulated time, s.
@@ -467,7 +490,7 @@ pub struct RunSummary {
 impl RunSummary {
     /// The allocator with its margin, as [`RunSpec::label`].
     pub fn label(&self) -> String {
-        allocator_label(self.allocator, self.folding_margin_nm)
+        allocator_label(self.allocator, self.folding_bounds, self.folding_margin_nm)
     }
 }
 
@@ -521,6 +544,7 @@ impl Allocator<f64> for Timed {
 fn context(
     vehicle: &ComparisonVehicle,
     spec: &RunSpec,
+    settings: &RunSettings,
     allocation: &AllocationSettings<f64>,
     log: &Rc<RefCell<Vec<f64>>>,
 ) -> Result<FlightContext<f64, Timed>, ComparisonError> {
@@ -528,10 +552,16 @@ fn context(
         Flyer::Hinged(m) => (m, false),
         Flyer::Conventional => (Method::Hierarchical, true),
     };
+    let model = VehicleModel::with_settings(vehicle.model.params, spec.folding_bounds)
+        .map_err(ComparisonError::Model)?;
+    // The flight stack knows its loop rate and its motors: the controller's match the plant's.
+    let mut controller = vehicle.controller;
+    controller.control_period = settings.simulator.step;
+    controller.motor_time_constant = settings.simulator.motor_time_constant;
     Ok(FlightContext::new(
-        vehicle.model,
+        model,
         vehicle.gains,
-        vehicle.controller,
+        controller,
         |cfg, model| {
             let mut problem = AllocationProblem::new(model, cfg, allocation)?;
             if conventional {
@@ -645,7 +675,7 @@ pub fn run(
     allocation.folding_margin = spec.folding_margin;
     let start = spec.scenario.start_configuration();
     let times_us = Rc::new(RefCell::new(Vec::new()));
-    let mut ctx = context(vehicle, spec, &allocation, &times_us)?;
+    let mut ctx = context(vehicle, spec, settings, &allocation, &times_us)?;
     let hover = ctx
         .allocator(start)
         .map_or(Vector4::zeros(), |a| a.problem().safe_thrusts);
@@ -771,6 +801,7 @@ fn summarise(
         scenario: spec.scenario.name(),
         allocator: spec.flyer.name(),
         folding_margin_nm: spec.folding_margin,
+        folding_bounds: spec.bounds_name(),
         omega_rad_s: spec.scenario.omega(),
         duration_s,
         failed: failure.is_some(),
@@ -794,31 +825,51 @@ fn summarise(
     }
 }
 
-/// The runs of a comparison: every scenario with every flyer that applies to it at `δ = 0`,
-/// and the QP on the active set and the hierarchical clamp once more at each positive margin
-/// in `margins`.
-pub fn plan(scenarios: &[Scenario], flyers: &[Flyer], margins: &[f64]) -> Vec<RunSpec> {
+/// The runs of a comparison: every scenario with every flyer that applies to it at `δ = 0`
+/// with each of `bounds` (the first is the flyers' own; the others only for the flyers that
+/// enforce the folding bounds), and the QP on the active set and the hierarchical clamp once
+/// more with the paper's bound at each positive margin in `margins` (or with the first of
+/// `bounds` when the paper's is not among them).
+pub fn plan(
+    scenarios: &[Scenario],
+    flyers: &[Flyer],
+    margins: &[f64],
+    bounds: &[FoldingBoundSettings],
+) -> Vec<RunSpec> {
+    let first = bounds
+        .first()
+        .copied()
+        .unwrap_or(FoldingBoundSettings::EXACT);
+    let margin_bounds = if bounds.contains(&FoldingBoundSettings::PAPER) {
+        FoldingBoundSettings::PAPER
+    } else {
+        first
+    };
     let mut v = Vec::new();
     for s in scenarios {
         for &a in flyers {
             if !a.applies_to(s) {
                 continue;
             }
-            v.push(RunSpec {
+            let spec = |folding_bounds, folding_margin| RunSpec {
                 scenario: *s,
                 flyer: a,
-                folding_margin: 0.0,
-            });
+                folding_margin,
+                folding_bounds,
+            };
+            v.push(spec(first, 0.0));
+            if !a.enforces_folding_bounds() {
+                continue;
+            }
+            for b in bounds.iter().skip(1) {
+                v.push(spec(*b, 0.0));
+            }
             if matches!(
                 a,
                 Flyer::Hinged(Method::QpActiveSet) | Flyer::Hinged(Method::Hierarchical)
             ) {
                 for &m in margins.iter().filter(|m| **m > 0.0) {
-                    v.push(RunSpec {
-                        scenario: *s,
-                        flyer: a,
-                        folding_margin: m,
-                    });
+                    v.push(spec(margin_bounds, m));
                 }
             }
         }

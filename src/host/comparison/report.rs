@@ -23,14 +23,15 @@ use super::{plots, Flyer, RunResult, RunSummary};
 
 /// File stem of a run.
 pub fn run_stem(r: &RunResult) -> String {
-    if r.summary.folding_margin_nm > 0.0 {
-        format!(
-            "{}__{}__delta{}",
-            r.summary.scenario, r.summary.allocator, r.summary.folding_margin_nm
-        )
-    } else {
-        format!("{}__{}", r.summary.scenario, r.summary.allocator)
+    let mut stem = format!("{}__{}", r.summary.scenario, r.summary.allocator);
+    if r.summary.folding_bounds == "paper" || r.summary.folding_bounds == "mixed" {
+        stem.push_str("__");
+        stem.push_str(r.summary.folding_bounds);
     }
+    if r.summary.folding_margin_nm > 0.0 {
+        stem.push_str(&format!("__delta{}", r.summary.folding_margin_nm));
+    }
+    stem
 }
 
 /// The run's time series as CSV (header line, one row per sample; SI units, angles in deg).

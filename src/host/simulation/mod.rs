@@ -165,6 +165,9 @@ pub struct Simulator {
     /// Stop torque `λ_i` on each arm in the last evaluation (N m, along `y_{A_i}`; > 0 pushes
     /// toward folded), 0 when the arm is free.
     pub stop_torque: [f64; 4],
+    /// The body's angular acceleration over the last step, `(ω_k − ω_{k−1}) / h` (frame `B`,
+    /// rad/s²): what a rate-gyro estimator gives; zero before the first step.
+    pub angular_acceleration: Vector3<f64>,
     /// The composite rigid body of the current hinge pattern, when every arm is held.
     composite: Option<Composite>,
 }
@@ -177,6 +180,7 @@ impl Simulator {
             settings,
             state,
             stop_torque: [0.0; 4],
+            angular_acceleration: Vector3::zeros(),
             composite: None,
         }
     }
@@ -257,6 +261,7 @@ impl Simulator {
             self.resolve_stops(&mut next, &l1);
             self.restore_momenta(&mut next, &before);
         }
+        self.angular_acceleration = (next.angular_velocity - s0.angular_velocity) / h;
         self.state = next;
     }
 
@@ -277,7 +282,9 @@ impl Simulator {
             } else if s.reversal_wait[i] > 0.0 {
                 s.reversal_wait[i] = (s.reversal_wait[i] - h).max(0.0);
             } else {
-                s.thrust[i] = f + (target - f) * (h / self.settings.motor_time_constant).min(1.0);
+                // The exact step response of the first-order lag over the step.
+                let follow = 1.0 - (-h / self.settings.motor_time_constant).exp();
+                s.thrust[i] = f + (target - f) * follow;
             }
         }
     }
@@ -309,6 +316,7 @@ impl Simulator {
             velocity_e: s.velocity + r * rate / m,
             attitude: s.attitude,
             angular_velocity_b: w,
+            angular_acceleration_b: self.angular_acceleration,
         }
     }
 
