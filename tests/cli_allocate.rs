@@ -180,3 +180,67 @@ fn misuse_is_an_error_with_exit_code_2() {
     assert_eq!(code, Some(2));
     assert!(err.contains("regularization"), "{err}");
 }
+
+/// A request's `"omega"` (body rate) offsets the exact bound by `c(ω)`: spinning about `z_B`
+/// at 5 rad/s each arm needs ≈ 3.6 mN m more holding torque, so less yaw torque is left; with
+/// the paper's bound it has no effect. Every enforcing method keeps `G u ⪰ c(ω)`.
+#[test]
+fn omega_per_request_offsets_the_exact_bound() {
+    let input = "{\"f_sigma\": 6.12, \"tau\": [0.0, 0.0, 0.1]}\n\
+                 {\"f_sigma\": 6.12, \"tau\": [0.0, 0.0, 0.1], \"omega\": [0.0, 0.0, 5.0]}\n";
+    for method in [
+        "hierarchical",
+        "qp-clarabel",
+        "qp-active-set",
+        "qp-active-set-f32",
+    ] {
+        let (code, lines, err) =
+            allocate(&["--method", method, "--configuration", "unfolded"], input);
+        assert_eq!(code, Some(0), "{method}: {err}");
+        let yaw = |l: &Value| l["achieved"][3].as_f64().unwrap();
+        let still = yaw(&lines[0]);
+        let spinning = yaw(&lines[1]);
+        assert!(
+            spinning < still - 1e-3,
+            "{method}: yaw {spinning} spinning vs {still} still"
+        );
+        assert!(lines[1]["folding_violated"].as_array().unwrap().is_empty());
+        let (_, paper, _) = allocate(
+            &[
+                "--method",
+                method,
+                "--configuration",
+                "unfolded",
+                "--bounds",
+                "paper",
+            ],
+            input,
+        );
+        // The same request twice (warm start): the same thrusts, to f32 rounding for the
+        // f32 solver.
+        let tol = if method.ends_with("f32") { 1e-5 } else { 1e-9 };
+        let thrusts = |l: &Value| -> Vec<f64> {
+            l["thrusts"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        };
+        let (a, b) = (thrusts(&paper[0]), thrusts(&paper[1]));
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| (x - y).abs() < tol),
+            "{method}: {a:?} vs {b:?}"
+        );
+    }
+    let (code, lines, _) = allocate(
+        &["--method", "qp-active-set", "--configuration", "unfolded"],
+        "{\"f_sigma\": 6.12, \"tau\": [0, 0, 0], \"omega\": [0, \"fast\", 0]}\n",
+    );
+    assert_eq!(code, Some(3));
+    assert!(
+        lines[0]["error"].as_str().unwrap().contains("omega[1]"),
+        "{}",
+        lines[0]
+    );
+}

@@ -210,7 +210,11 @@ impl<A: Allocator<f32>> Allocator<f64> for SinglePrecision<A> {
             return self.problem.non_finite();
         }
         // The answer measured in f64 on the f64 problem (box, G, M): a thrust the f32 box let
-        // through as 7.8f32 = 7.80000019 is projected onto the f64 box.
+        // through as 7.8f32 = 7.80000019 is projected onto the f64 box, and the achieved
+        // wrench, shortfall and holding shortfall are the f64 ones. What the solver decided
+        // (status, active and violated rows) is classified at the f32 solver's own
+        // tolerance: an f64 tolerance would call its rounding (1e-7 relative) a reduced axis
+        // or a violated bound.
         let call = self.problem.call_bounds(offsets);
         let mut out = self.problem.finish(
             request,
@@ -219,6 +223,9 @@ impl<A: Allocator<f32>> Allocator<f64> for SinglePrecision<A> {
             a.iterations,
             a.termination,
         );
+        out.status = a.status;
+        out.active = a.active;
+        out.folding_violated = a.folding_violated;
         out.clipped = a.clipped;
         out.margin_relaxed = a.margin_relaxed;
         out

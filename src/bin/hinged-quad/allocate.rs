@@ -7,16 +7,17 @@ use std::process::ExitCode;
 use clap::Args;
 use hinged_quad::allocation::{
     method, Allocation, AllocationProblem, AllocationSettings, Allocator, AnyAllocator, ArmSet,
-    Method, QpSettings,
+    FoldingOffsets, Method, QpSettings,
 };
 use hinged_quad::scalar::{to_f64, Real};
-use hinged_quad::{Configuration, VehicleModel};
-use nalgebra::Vector4;
+use hinged_quad::{Configuration, FoldingBoundSettings, FoldingBounds, VehicleModel};
+use nalgebra::{Vector3, Vector4};
 
 use crate::{vehicle, EXIT_BAD_VEHICLE, EXIT_IO, EXIT_MALFORMED_LINE, EXIT_USAGE};
 
 /// Allocate thrusts for requests read as JSON lines on stdin
-/// (`{"f_sigma": N, "tau": [x, y, z]}`), one JSON line out per request.
+/// (`{"f_sigma": N, "tau": [x, y, z]}`, optionally `"omega": [x, y, z]`: the body rate in rad/s,
+/// frame B, for the exact bound's `c(ω)`), one JSON line out per request.
 #[derive(Args)]
 pub struct AllocateArgs {
     /// The allocator: pinv, hierarchical, qp-active-set, qp-active-set-f32 (the f32 solver
@@ -44,6 +45,18 @@ pub struct AllocateArgs {
     /// Compute in single precision (the flight controller's arithmetic).
     #[arg(long)]
     f32: bool,
+    /// Folding bounds: exact (the locked-arm bound, `G u ⪰ c(ω) + δ` with a request's
+    /// "omega"; the full thrust vector in `G`) or paper (`G u ⪰ δ`, "omega" ignored).
+    #[arg(long, default_value = "exact", value_parser = parse_bounds)]
+    bounds: FoldingBoundSettings,
+}
+
+fn parse_bounds(s: &str) -> Result<FoldingBoundSettings, String> {
+    match s {
+        "exact" => Ok(FoldingBoundSettings::EXACT),
+        "paper" => Ok(FoldingBoundSettings::PAPER),
+        other => Err(format!("unknown bound {other:?}; expected exact or paper")),
+    }
 }
 
 fn parse_method(s: &str) -> Result<Method, String> {
@@ -83,14 +96,41 @@ pub fn allocate(args: &AllocateArgs) -> Result<(), ExitCode> {
     allocate_command(&v, args, args.f32)
 }
 
-/// One request line: `{"f_sigma": N, "tau": [x, y, z]}`.
-fn parse_request(line: &str) -> Result<Vector4<f64>, String> {
+/// One request line: `{"f_sigma": N, "tau": [x, y, z]}` with an optional
+/// `"omega": [x, y, z]` (rad/s, frame B; absent: zero).
+struct Request {
+    wrench: Vector4<f64>,
+    omega: Vector3<f64>,
+}
+
+/// `[x, y, z]` of numbers at `key`.
+fn three(
+    obj: &serde_json::Map<String, serde_json::Value>,
+    key: &str,
+) -> Result<Option<[f64; 3]>, String> {
+    let Some(value) = obj.get(key) else {
+        return Ok(None);
+    };
+    let a = value
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| format!("{key} = {value}: expected [x, y, z]"))?;
+    let mut out = [0.0; 3];
+    for k in 0..3 {
+        out[k] = a[k]
+            .as_f64()
+            .ok_or_else(|| format!("{key}[{k}] = {}: not a number", a[k]))?;
+    }
+    Ok(Some(out))
+}
+
+fn parse_request(line: &str) -> Result<Request, String> {
     let v: serde_json::Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
     let obj = v
         .as_object()
         .ok_or("expected an object {\"f_sigma\": .., \"tau\": [x, y, z]}")?;
     for key in obj.keys() {
-        if key != "f_sigma" && key != "tau" {
+        if key != "f_sigma" && key != "tau" && key != "omega" {
             return Err(format!("unknown field {key:?}"));
         }
     }
@@ -98,18 +138,12 @@ fn parse_request(line: &str) -> Result<Vector4<f64>, String> {
     let f = f
         .as_f64()
         .ok_or_else(|| format!("f_sigma = {f}: not a number"))?;
-    let tau = obj.get("tau").ok_or("missing field \"tau\"")?;
-    let tau = tau
-        .as_array()
-        .filter(|a| a.len() == 3)
-        .ok_or_else(|| format!("tau = {tau}: expected [x, y, z]"))?;
-    let mut out = Vector4::new(f, 0.0, 0.0, 0.0);
-    for k in 0..3 {
-        out[k + 1] = tau[k]
-            .as_f64()
-            .ok_or_else(|| format!("tau[{k}] = {}: not a number", tau[k]))?;
-    }
-    Ok(out)
+    let tau = three(obj, "tau")?.ok_or("missing field \"tau\"")?;
+    let omega = three(obj, "omega")?.unwrap_or([0.0; 3]);
+    Ok(Request {
+        wrench: Vector4::new(f, tau[0], tau[1], tau[2]),
+        omega: Vector3::from(omega),
+    })
 }
 
 fn arms(set: ArmSet) -> Vec<usize> {
@@ -135,7 +169,10 @@ fn answer<T: Real>(a: &Allocation<T>) -> serde_json::Value {
 
 /// Answers every stdin line; returns whether every line was well formed. A line that is not
 /// UTF-8 is a malformed line like any other (answered with an error, the rest goes on).
-fn serve<T: Real>(alloc: &mut dyn Allocator<T>) -> Result<bool, ExitCode> {
+fn serve<T: Real>(
+    alloc: &mut dyn Allocator<T>,
+    bounds: &FoldingBounds<T>,
+) -> Result<bool, ExitCode> {
     let stdin = std::io::stdin();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     let mut all_ok = true;
@@ -151,7 +188,12 @@ fn serve<T: Real>(alloc: &mut dyn Allocator<T>) -> Result<bool, ExitCode> {
             continue;
         }
         let reply = match parsed.and_then(|line| parse_request(&line)) {
-            Ok(v) => answer(&alloc.allocate(&v.map(|x| hinged_quad::scalar::c::<T>(x)))),
+            Ok(r) => {
+                let omega = r.omega.map(|x| hinged_quad::scalar::c::<T>(x));
+                let offsets = FoldingOffsets::new(bounds.offsets(&omega));
+                let wrench = r.wrench.map(|x| hinged_quad::scalar::c::<T>(x));
+                answer(&alloc.allocate_with(&wrench, &offsets))
+            }
             Err(e) => {
                 all_ok = false;
                 serde_json::json!({ "error": format!("line {}: {e}", n + 1), "line": n + 1 })
@@ -173,6 +215,20 @@ fn qp_settings<T: Real>(o: &AllocateArgs) -> QpSettings<T> {
         qp.regularization = hinged_quad::scalar::c::<T>(l);
     }
     qp
+}
+
+/// The configuration's folding bounds (for `c(ω)`).
+fn folding_bounds<T: Real>(
+    model: &VehicleModel<T>,
+    configuration: Configuration,
+) -> Result<FoldingBounds<T>, ExitCode> {
+    model
+        .configuration(configuration)
+        .map(|m| m.folding_bounds)
+        .ok_or_else(|| {
+            eprintln!("error: the vehicle has no configuration {configuration} (no [payload])");
+            ExitCode::from(EXIT_BAD_VEHICLE)
+        })
 }
 
 fn allocate_command(
@@ -204,7 +260,7 @@ fn allocate_command(
             );
             return Err(ExitCode::from(EXIT_USAGE));
         }
-        let model = VehicleModel::<f32>::new(v.params.cast()).map_err(bad)?;
+        let model = VehicleModel::<f32>::with_settings(v.params.cast(), o.bounds).map_err(bad)?;
         let settings = AllocationSettings {
             idle_margin: o.idle_margin as f32,
             folding_margin: o.margin as f32,
@@ -212,9 +268,9 @@ fn allocate_command(
         let problem = AllocationProblem::new(&model, o.configuration, &settings).map_err(misuse)?;
         warn_relaxed(problem.margin_relaxed);
         let mut a = AnyAllocator::new(o.method, problem, qp_settings::<f32>(o)).map_err(misuse)?;
-        serve(&mut a)?
+        serve(&mut a, &folding_bounds(&model, o.configuration)?)?
     } else {
-        let model = v.model().map_err(bad)?;
+        let model = VehicleModel::with_settings(v.params, o.bounds).map_err(bad)?;
         let settings = AllocationSettings {
             idle_margin: o.idle_margin,
             folding_margin: o.margin,
@@ -228,7 +284,7 @@ fn allocate_command(
         )
         .map_err(misuse)?;
         warn_relaxed(a.problem().margin_relaxed);
-        serve(&mut *a)?
+        serve(&mut *a, &folding_bounds(&model, o.configuration)?)?
     };
     if ok {
         Ok(())
