@@ -411,3 +411,36 @@ fn bad_settings_and_scenarios_are_refused_by_name() {
     let e = run(&v, &bad, &RunSettings::default()).unwrap_err();
     assert!(e.to_string().starts_with("folding_margin = NaN"), "{e}");
 }
+
+/// The flight model with the inertias derived from the geometry (the simulator's bodies,
+/// `I_xy > 0` with arms 2 and 4 folded) against the published ones (`I_xy < 0`): carrying the
+/// payload, the model that matches the plant tracks better (measured: mean 2.10 against
+/// 2.68 cm, largest 5.7 against 7.4 cm).
+#[test]
+fn derived_inertias_track_the_payload_better_than_the_published_ones() {
+    let fly_payload = |source| {
+        let mut v = hinged_quad::vehicle_file::Vehicle::experimental();
+        v.params.inertia.source = source;
+        let cv = ComparisonVehicle::new(&v).expect("valid vehicle");
+        let spec = RunSpec {
+            scenario: Scenario::Payload,
+            flyer: Flyer::Hinged(Method::QpActiveSet),
+            folding_margin: 0.0,
+            folding_bounds: FoldingBoundSettings::EXACT,
+        };
+        run(&cv, &spec, &RunSettings::default()).unwrap().summary
+    };
+    let measured = fly_payload(hinged_quad::InertiaSource::Measured);
+    let derived = fly_payload(hinged_quad::InertiaSource::Derived);
+    println!(
+        "payload: measured inertias {:.4} / {:.4} m, derived {:.4} / {:.4} m",
+        measured.position_error_mean_m,
+        measured.position_error_max_m,
+        derived.position_error_mean_m,
+        derived.position_error_max_m
+    );
+    assert!((0.024..0.029).contains(&measured.position_error_mean_m));
+    assert!((0.019..0.023).contains(&derived.position_error_mean_m));
+    assert!(derived.position_error_max_m < measured.position_error_max_m - 0.01);
+    assert_eq!(derived.unintended_hinge_events, 0);
+}

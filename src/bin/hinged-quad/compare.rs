@@ -43,9 +43,24 @@ pub struct CompareArgs {
     /// (`G u ⪰ δ`, again for the allocators that enforce the bounds). Default: exact,paper.
     #[arg(long, value_delimiter = ',', default_value = "exact,paper")]
     bounds: Vec<String>,
+    /// The flight model's configuration inertias: the file's measured (published) ones, or
+    /// derived from the geometry (the simulator's bodies; gains then synthesised by LQR).
+    /// Overrides the vehicle file's `inertia.source`.
+    #[arg(long, value_parser = parse_inertia)]
+    inertia: Option<hinged_quad::InertiaSource>,
     /// Motor time constant of the simulator, s (default 0.02).
     #[arg(long, default_value_t = 0.02)]
     motor_time_constant: f64,
+}
+
+fn parse_inertia(s: &str) -> Result<hinged_quad::InertiaSource, String> {
+    match s {
+        "measured" => Ok(hinged_quad::InertiaSource::Measured),
+        "derived" => Ok(hinged_quad::InertiaSource::Derived),
+        other => Err(format!(
+            "unknown inertia source {other:?}; expected measured or derived"
+        )),
+    }
 }
 
 /// Runs `compare`.
@@ -79,6 +94,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
         args.vehicle.as_ref(),
         &args.out,
         (&args.scenario, &args.allocator, &args.margin, &bounds),
+        args.inertia,
         args.jobs,
         !args.no_plots,
         &settings,
@@ -94,6 +110,7 @@ fn run_compare(
         &[f64],
         &[hinged_quad::FoldingBoundSettings],
     ),
+    inertia: Option<hinged_quad::InertiaSource>,
     jobs: Option<usize>,
     plots: bool,
     settings: &hinged_quad::comparison::RunSettings,
@@ -129,13 +146,22 @@ fn run_compare(
     if jobs == Some(0) {
         return Err(misuse("--jobs = 0: need at least one".into()));
     }
-    // The embedded vehicle comes with its generated gains; a file's are synthesised.
-    let cv = match vehicle_path {
-        None => ComparisonVehicle::experimental(),
-        Some(_) => ComparisonVehicle::new(&vehicle(vehicle_path)?).map_err(|e| {
-            eprintln!("error: invalid vehicle for the comparison: {e}");
-            ExitCode::from(EXIT_BAD_VEHICLE)
-        })?,
+    // The embedded vehicle comes with its generated gains; a file's (or other inertias')
+    // are synthesised.
+    let cv = match (vehicle_path, inertia) {
+        (None, None | Some(hinged_quad::InertiaSource::Measured)) => {
+            ComparisonVehicle::experimental()
+        }
+        _ => {
+            let mut v = vehicle(vehicle_path)?;
+            if let Some(source) = inertia {
+                v.params.inertia.source = source;
+            }
+            ComparisonVehicle::new(&v).map_err(|e| {
+                eprintln!("error: invalid vehicle for the comparison: {e}");
+                ExitCode::from(EXIT_BAD_VEHICLE)
+            })?
+        }
     };
     let plan = comparison::plan(&scenarios, &allocators, margins, bounds);
     if plan.is_empty() {
