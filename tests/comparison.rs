@@ -444,3 +444,47 @@ fn derived_inertias_track_the_payload_better_than_the_published_ones() {
     assert!(derived.position_error_max_m < measured.position_error_max_m - 0.01);
     assert_eq!(derived.unintended_hinge_events, 0);
 }
+
+/// The whole default campaign with the exact bound at δ = 0 (`.ci/run` runs it in release;
+/// about 15 s on two cores): no unintended hinge motion for any allocator that enforces the
+/// bounds, in every figure eight of the sweep and the tunnel, gap and payload runs; the
+/// paper's bound at δ = 0 lets arms lift in the same sweep.
+#[test]
+#[ignore = "long: the whole sweep; run with --release -- --ignored"]
+fn the_exact_bound_keeps_every_arm_on_its_stop_in_the_whole_campaign() {
+    let flyers: Vec<Flyer> = Flyer::ALL
+        .into_iter()
+        .filter(|f| f.enforces_folding_bounds())
+        .collect();
+    let plan = hinged_quad::comparison::plan(
+        &Scenario::default_set(),
+        &flyers,
+        &[],
+        &[FoldingBoundSettings::EXACT, FoldingBoundSettings::PAPER],
+    );
+    let results = hinged_quad::comparison::run_all(
+        &ComparisonVehicle::experimental(),
+        &plan,
+        &RunSettings::default(),
+        2,
+        &|_, _, _| {},
+    );
+    let mut paper_events = 0;
+    for r in results {
+        let s = r.expect("every run flies").summary;
+        if s.folding_bounds == "exact" {
+            assert_eq!(
+                s.unintended_hinge_events,
+                0,
+                "{} with {}: {} events, {:.3}°",
+                s.scenario,
+                s.label(),
+                s.unintended_hinge_events,
+                s.unintended_hinge_max_deg
+            );
+        } else {
+            paper_events += s.unintended_hinge_events;
+        }
+    }
+    assert!(paper_events > 100, "paper's bound: {paper_events} events");
+}
