@@ -137,6 +137,7 @@ impl<T: Real> FoldingBounds<T> {
     ) -> Option<Self> {
         let inertia_inv = vehicle_inertia.try_inverse()?;
         let mut hinge_torque = Matrix4::zeros();
+        let poses = ArmPose::all(geometry, mixer);
         for j in 0..4 {
             // Column j: the response to a unit thrust of propeller j.
             let column = mixer.matrix.column(j);
@@ -148,22 +149,17 @@ impl<T: Real> FoldingBounds<T> {
             };
             let com_acc = force / geometry.total_mass;
             for i in 0..4 {
+                let arm = &poses[i];
                 let thrust = if i == j { T::one() } else { T::zero() };
-                hinge_torque[(i, j)] = arm_hinge_torque(
-                    params,
-                    geometry,
-                    mixer,
-                    i,
-                    thrust,
-                    &com_acc,
-                    &angular_acc,
-                    &Vector3::zeros(),
-                );
+                hinge_torque[(i, j)] =
+                    arm.hinge_torque(params, thrust, &com_acc, &angular_acc, &Vector3::zeros());
             }
         }
         let mut thrust_space = hinge_torque;
         let mut angular_velocity = [Matrix3::zeros(); 4];
-        for (i, c_i) in angular_velocity.iter_mut().enumerate() {
+        // Constant-range loops: the indices are provably in bounds (no panic path).
+        for i in 0..4 {
+            let arm = &poses[i];
             let holding_sign = if geometry.fold_pattern.is_folded(i) {
                 T::one()
             } else {
@@ -176,21 +172,12 @@ impl<T: Real> FoldingBounds<T> {
                 // q_i(ω) = −s_i h_i(ω) at u = 0, polarised.
                 let q = |w: &Vector3<T>| {
                     let gyro = -(inertia_inv * w.cross(&(vehicle_inertia * w)));
-                    -holding_sign
-                        * arm_hinge_torque(
-                            params,
-                            geometry,
-                            mixer,
-                            i,
-                            T::zero(),
-                            &Vector3::zeros(),
-                            &gyro,
-                            w,
-                        )
+                    -holding_sign * arm.hinge_torque(params, T::zero(), &Vector3::zeros(), &gyro, w)
                 };
                 let e =
                     |k: usize| Vector3::from_fn(|r, _| if r == k { T::one() } else { T::zero() });
                 let half: T = crate::scalar::c(0.5);
+                let c_i = &mut angular_velocity[i];
                 for j in 0..3 {
                     c_i[(j, j)] = q(&e(j));
                     for k in 0..j {
@@ -262,32 +249,61 @@ impl<T: Real> FoldingBounds<T> {
     }
 }
 
-/// `y_A · τ_r^A` of arm `i` locked to a body turning at `ω` (frame `B`), for thrust `f_i` on
-/// that arm, non-gravitational acceleration `a` of `C` and angular acceleration `ω̇` (both in
-/// `B`): the module's balance, centripetal and gyroscopic terms included.
-#[allow(clippy::too_many_arguments)]
-fn arm_hinge_torque<T: Real>(
-    params: &VehicleParams<T>,
-    geometry: &Geometry<T>,
-    mixer: &Mixer<T>,
-    i: usize,
-    thrust: T,
-    com_acc_b: &Vector3<T>,
-    angular_acc_b: &Vector3<T>,
-    omega_b: &Vector3<T>,
-) -> T {
-    let r_ab = geometry.arm_from_body(i);
-    let z = Vector3::z();
-    let r = geometry.arm_com_from_vehicle_com(i);
-    let arm_acc_b = com_acc_b + angular_acc_b.cross(&r) + omega_b.cross(&omega_b.cross(&r));
-    let reaction_force_a = z * thrust - r_ab * arm_acc_b * params.arm_mass;
-    let omega_a = r_ab * omega_b;
-    let reaction_torque_a = params.propeller_from_arm_com.cross(&z) * thrust
-        + z * (mixer.kappa[i] * thrust)
-        - params.hinge_from_arm_com.cross(&reaction_force_a)
-        - params.arm_inertia * (r_ab * angular_acc_b)
-        - omega_a.cross(&(params.arm_inertia * omega_a));
-    reaction_torque_a.y
+/// One arm on its stop, as its balance needs it: `R^{AB}`, `r_i = d_{A_iC}^B` and `κ_i`.
+#[derive(Clone, Copy)]
+struct ArmPose<T> {
+    arm_from_body: Matrix3<T>,
+    com_from_vehicle_com: Vector3<T>,
+    kappa: T,
+}
+
+impl<T: Real> ArmPose<T> {
+    /// The four arms of a geometry (iterated, not indexed: no bounds check to panic).
+    fn all(geometry: &Geometry<T>, mixer: &Mixer<T>) -> [ArmPose<T>; 4] {
+        let mut out = [ArmPose {
+            arm_from_body: Matrix3::identity(),
+            com_from_vehicle_com: Vector3::zeros(),
+            kappa: T::zero(),
+        }; 4];
+        let arms = geometry
+            .body_from_arm
+            .iter()
+            .zip(geometry.arm_com_from_body_com.iter())
+            .zip(mixer.kappa.iter());
+        for (o, ((r, com), kappa)) in out.iter_mut().zip(arms) {
+            *o = ArmPose {
+                arm_from_body: r.transpose(),
+                com_from_vehicle_com: com - geometry.vehicle_com_from_body_com,
+                kappa: *kappa,
+            };
+        }
+        out
+    }
+
+    /// `y_A · τ_r^A` of this arm locked to a body turning at `ω` (frame `B`), for thrust
+    /// `f_i` on the arm, non-gravitational acceleration `a` of `C` and angular acceleration
+    /// `ω̇` (both in `B`): the module's balance, centripetal and gyroscopic terms included.
+    fn hinge_torque(
+        &self,
+        params: &VehicleParams<T>,
+        thrust: T,
+        com_acc_b: &Vector3<T>,
+        angular_acc_b: &Vector3<T>,
+        omega_b: &Vector3<T>,
+    ) -> T {
+        let r_ab = self.arm_from_body;
+        let z = Vector3::z();
+        let r = self.com_from_vehicle_com;
+        let arm_acc_b = com_acc_b + angular_acc_b.cross(&r) + omega_b.cross(&omega_b.cross(&r));
+        let reaction_force_a = z * thrust - r_ab * arm_acc_b * params.arm_mass;
+        let omega_a = r_ab * omega_b;
+        let reaction_torque_a = params.propeller_from_arm_com.cross(&z) * thrust
+            + z * (self.kappa * thrust)
+            - params.hinge_from_arm_com.cross(&reaction_force_a)
+            - params.arm_inertia * (r_ab * angular_acc_b)
+            - omega_a.cross(&(params.arm_inertia * omega_a));
+        reaction_torque_a.y
+    }
 }
 
 #[cfg(test)]

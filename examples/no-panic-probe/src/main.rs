@@ -25,7 +25,9 @@ use hinged_quad::allocation::{
 use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{PositionSetpoint, VehicleState};
 use hinged_quad::states::{ControllerSettings, FlightContext, FlightState};
-use hinged_quad::{Configuration, VehicleModel, VehicleParams};
+use hinged_quad::{
+    Configuration, FoldingBoundSettings, InertiaSource, VehicleModel, VehicleParams,
+};
 use nalgebra::{UnitQuaternion, Vector3, Vector4};
 
 #[panic_handler]
@@ -161,8 +163,13 @@ fn fly(model: VehicleModel<f32>) {
 fn main() -> ! {
     let mut params = VehicleParams::<f32>::experimental();
     params.arm_mass = input(0).max(0.01);
+    // The paper's bound and the exact locked-arm bound (c(ω), derived inertias).
     if let Ok(model) = VehicleModel::new(params) {
         allocators(&model);
+        fly(model);
+    }
+    params.inertia.source = InertiaSource::Derived;
+    if let Ok(model) = VehicleModel::with_settings(params, FoldingBoundSettings::EXACT) {
         fly(model);
     }
     if let Ok(again) = ctx_resume() {
