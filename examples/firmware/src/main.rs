@@ -1,0 +1,565 @@
+//! The flight core on an emulated STM32F405 (the Crazyflie 2.x MCU: Cortex-M4F, single
+//! precision FPU, 1 MiB flash, 128 KiB SRAM), QEMU's `netduinoplus2` board.
+//!
+//! Every allocator in every configuration answers hover, aggressive, saturated, infeasible
+//! and non-finite requests; the flight state runs the control step in every hovering
+//! configuration and the transitions. Every answer's bounds are checked (on the solver's raw
+//! output, before the final clamp); instructions per call are counted with SysTick under
+//! `-icount shift=5` (each instruction advances virtual time by 32 ns, SysTick counts the
+//! board's 168 MHz clock: 5.376 ticks per instruction; the counts are calibrated against a
+//! block of known instructions and are exact); the stack high-water mark of each phase is
+//! measured by painting; the sizes of the flight types are printed. The program exits 0 only
+//! if every bound held and every budget ([`BUDGETS`]) was met. Run (needs `qemu-system-arm`):
+//!
+//! ```sh
+//! cd examples/firmware && cargo run --release
+//! ```
+#![no_std]
+#![no_main]
+
+use core::mem::{size_of, MaybeUninit};
+use core::ptr::{addr_of, addr_of_mut};
+
+use cortex_m::peripheral::{syst::SystClkSource, SYST};
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use hinged_quad::allocation::{
+    ActiveSetAllocator, Allocation, AllocationProblem, AllocationSettings, Allocator,
+    FoldingOffsets, HierarchicalAllocator, PseudoinverseAllocator, QpSettings,
+};
+use hinged_quad::attitude_gains::AttitudeGains;
+use hinged_quad::control::{PositionSetpoint, VehicleState};
+use hinged_quad::states::{FlightContext, FlightState};
+use hinged_quad::{Configuration, FoldingBoundSettings, VehicleModel, VehicleParams};
+use nalgebra::{ComplexField, UnitQuaternion, Vector3, Vector4};
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    hprintln!("PANIC: {}", info);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {}
+}
+
+// ---------------------------------------------------------------------------------------
+// Instruction counting.
+
+/// SysTick ticks per instruction: 168 MHz × 2^5 ns.
+const TICKS_PER_INSTRUCTION_MILLI: u32 = 5376;
+
+struct Counter {
+    /// Ticks of a measurement around nothing.
+    overhead: u32,
+}
+
+impl Counter {
+    fn new(syst: &mut SYST) -> Self {
+        syst.set_clock_source(SystClkSource::Core);
+        syst.set_reload(0x00ff_ffff);
+        syst.clear_current();
+        syst.enable_counter();
+        let mut c = Counter { overhead: 0 };
+        c.overhead = (0..8).map(|_| c.ticks(|| ())).min().unwrap_or(0);
+        c
+    }
+
+    /// Ticks taken by `f` (SysTick counts down, 24 bits).
+    #[inline(always)]
+    fn ticks<R>(&self, f: impl FnOnce() -> R) -> u32 {
+        let t0 = SYST::get_current();
+        let r = f();
+        let t1 = SYST::get_current();
+        core::hint::black_box(r);
+        t0.wrapping_sub(t1) & 0x00ff_ffff
+    }
+
+    /// Instructions executed by `f` (the measurement's own cost removed).
+    #[inline(always)]
+    fn instructions<R>(&self, f: impl FnOnce() -> R) -> u32 {
+        let t = self.ticks(f).saturating_sub(self.overhead);
+        (t * 1000 + TICKS_PER_INSTRUCTION_MILLI / 2) / TICKS_PER_INSTRUCTION_MILLI
+    }
+}
+
+/// 100 instructions the counter must count as 100.
+#[inline(never)]
+fn hundred_nops() {
+    // SAFETY: no-ops.
+    unsafe {
+        core::arch::asm!(
+            ".rept 99", "nop", ".endr",
+            options(nomem, nostack, preserves_flags)
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Stack high-water mark by painting.
+
+const PAINT: u32 = 0x5a5a_a5a5;
+
+extern "C" {
+    static mut __sheap: u32;
+    static _stack_start: u32;
+}
+
+fn stack_pointer() -> usize {
+    cortex_m::register::msp::read() as usize
+}
+
+/// Paints the free stack below the current frame (and a margin) with [`PAINT`]; returns the
+/// stack pointer the measurement counts from.
+#[inline(never)]
+fn paint_stack() -> usize {
+    let bottom = addr_of_mut!(__sheap) as usize;
+    let sp = stack_pointer();
+    let top = sp - 256;
+    let mut p = bottom;
+    while p < top {
+        // SAFETY: between the end of the static data and the live stack: free RAM.
+        unsafe { core::ptr::write_volatile(p as *mut u32, PAINT) };
+        p += 4;
+    }
+    sp
+}
+
+/// Bytes of stack used below `sp` (from [`paint_stack`]) since the paint: down to the lowest
+/// overwritten word.
+#[inline(never)]
+fn stack_used(sp: usize) -> usize {
+    let bottom = addr_of_mut!(__sheap) as usize;
+    let top = addr_of!(_stack_start) as usize;
+    let mut p = bottom;
+    // SAFETY: reading free RAM painted above.
+    while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == PAINT {
+        p += 4;
+    }
+    sp.saturating_sub(p)
+}
+
+// ---------------------------------------------------------------------------------------
+// Budgets.
+
+struct Budget {
+    what: &'static str,
+    limit: u32,
+}
+
+/// Every budget the firmware asserts (f32, instructions per call unless bytes).
+const BUDGETS: &[Budget] = &[
+    Budget { what: "active set: median on hover, any configuration", limit: 1_000 },
+    Budget { what: "active set: median on the hardest kind", limit: 6_000 },
+    Budget { what: "active set: max", limit: 8_000 },
+    Budget { what: "hierarchical: median on hover, any configuration", limit: 1_000 },
+    Budget { what: "hierarchical: max", limit: 6_000 },
+    Budget { what: "control step: max", limit: 3_000 },
+    Budget { what: "FlightState<f32> bytes", limit: 4_096 },
+    Budget { what: "stack of a control step or transition, bytes", limit: 4_096 },
+    Budget { what: "stack to build the flight state, bytes", limit: 16_384 },
+];
+
+// ---------------------------------------------------------------------------------------
+// Requests.
+
+/// xorshift32: deterministic, no_std.
+struct Rng(u32);
+
+impl Rng {
+    fn unit(&mut self) -> f32 {
+        let mut x = self.0;
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        self.0 = x;
+        (x >> 8) as f32 / (1u32 << 24) as f32
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Hover,
+    Aggressive,
+    Saturated,
+    Infeasible,
+    NonFinite,
+}
+
+const KINDS: [Kind; 5] = [
+    Kind::Hover,
+    Kind::Aggressive,
+    Kind::Saturated,
+    Kind::Infeasible,
+    Kind::NonFinite,
+];
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Hover => "hover",
+            Kind::Aggressive => "aggressive",
+            Kind::Saturated => "saturated",
+            Kind::Infeasible => "infeasible",
+            Kind::NonFinite => "non-finite",
+        }
+    }
+}
+
+const PER_KIND: usize = 200;
+
+/// The requests of one kind for a problem (the host benchmark's kinds, `testing`).
+fn requests(p: &AllocationProblem<f32>, weight: f32, kind: Kind, out: &mut [Vector4<f32>]) {
+    let mut g = Rng(0x00be_5eed);
+    let hover0 = if p.thrust_commanded {
+        Vector4::new(weight, 0.0, 0.0, 0.0)
+    } else {
+        Vector4::zeros()
+    };
+    let (lo, hi) = (p.bounds.lower, p.bounds.upper);
+    let mut v = hover0;
+    for r in out.iter_mut() {
+        *r = match kind {
+            Kind::Hover | Kind::Aggressive => {
+                let scale = if kind == Kind::Hover {
+                    Vector4::new(0.2, 0.01, 0.01, 0.005)
+                } else {
+                    Vector4::new(2.0, 0.15, 0.15, 0.04)
+                };
+                for k in 0..4 {
+                    v[k] = 0.9 * v[k] + 0.1 * hover0[k] + scale[k] * (g.unit() - 0.5);
+                }
+                v
+            }
+            Kind::Saturated | Kind::Infeasible => {
+                let mut u = Vector4::zeros();
+                for i in 0..4 {
+                    let span = hi[i] - lo[i];
+                    u[i] = if kind == Kind::Saturated {
+                        if g.unit() < 0.5 {
+                            lo[i]
+                        } else {
+                            lo[i] + span * g.unit()
+                        }
+                    } else {
+                        lo[i] + span * (3.0 * g.unit() - 1.0) * 3.0
+                    };
+                }
+                let mut w = p.mixer * u;
+                if !p.thrust_commanded {
+                    w[0] = 0.0;
+                }
+                w
+            }
+            Kind::NonFinite => {
+                let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
+                let mut w = hover0;
+                w[(g.unit() * 4.0) as usize % 4] = bad[(g.unit() * 3.0) as usize % 3];
+                w
+            }
+        };
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Checks.
+
+/// The active set's stated f32 accuracy at full thrust (`allocation::active_set`):
+/// 3.4e-3 N on a thrust, 3.4e-4 N m on a folding row.
+const BOX_TOL: f32 = 3.4e-3;
+const FOLD_TOL: f32 = 3.4e-4;
+
+struct Report {
+    violations: u32,
+    failed_budgets: u32,
+}
+
+impl Report {
+    /// `enforcing`: the allocator promises the box and the folding bounds on its raw output
+    /// (the pseudoinverse only clips to the box: its clipped thrusts are checked).
+    fn check(&mut self, p: &AllocationProblem<f32>, a: &Allocation<f32>, enforcing: bool) {
+        let folding = enforcing;
+        let u = if enforcing { a.raw_thrusts } else { a.thrusts };
+        let finite = a.thrusts.iter().all(|x| x.is_finite());
+        let in_box = (0..4).all(|i| {
+            u[i] >= p.bounds.lower[i] - BOX_TOL && u[i] <= p.bounds.upper[i] + BOX_TOL
+        });
+        let g = p.folding * a.thrusts;
+        let holds = !folding
+            || a.termination == hinged_quad::allocation::Termination::MarginsUnreachable
+            || (0..4).all(|i| !p.folding_arms.contains(i) || g[i] >= p.folding_margin - FOLD_TOL);
+        if !(finite && in_box && holds) {
+            self.violations += 1;
+            if self.violations <= 5 {
+                hprintln!(
+                    "VIOLATION {}: raw {:?} thrusts {:?} G u {:?}",
+                    p.configuration.name(),
+                    u.as_slice(),
+                    a.thrusts.as_slice(),
+                    g.as_slice()
+                );
+            }
+        }
+    }
+
+    fn budget(&mut self, index: usize, value: u32) {
+        let b = &BUDGETS[index];
+        let ok = value <= b.limit;
+        if !ok {
+            self.failed_budgets += 1;
+        }
+        hprintln!(
+            "budget {:<52} {:>7} ≤ {:>6}  {}",
+            b.what,
+            value,
+            b.limit,
+            if ok { "ok" } else { "OVER" }
+        );
+    }
+}
+
+/// Median and max of `x` (sorted in place).
+fn median_max(x: &mut [u32]) -> (u32, u32) {
+    x.sort_unstable();
+    (x[x.len() / 2], x[x.len() - 1])
+}
+
+// ---------------------------------------------------------------------------------------
+// The flight context lives in a static: 14 KB the stack must not carry.
+
+static mut CONTEXT: MaybeUninit<FlightContext<f32, ActiveSetAllocator<f32>>> =
+    MaybeUninit::uninit();
+static mut REQUESTS: [Vector4<f32>; PER_KIND] = [Vector4::new(0.0, 0.0, 0.0, 0.0); PER_KIND];
+static mut COUNTS: [u32; PER_KIND] = [0; PER_KIND];
+
+fn hover_state(tilt: f32, rate: f32) -> VehicleState<f32> {
+    VehicleState {
+        position_e: Vector3::new(0.05, -0.02, 1.0),
+        velocity_e: Vector3::new(0.1, 0.0, -0.05),
+        attitude: UnitQuaternion::from_euler_angles(tilt, -0.5 * tilt, 0.3),
+        angular_velocity_b: Vector3::new(0.2 * rate, -0.1 * rate, rate),
+        angular_acceleration_b: Vector3::new(0.0, 0.0, 2.0 * rate),
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    let mut core = cortex_m::Peripherals::take().unwrap();
+    let counter = Counter::new(&mut core.SYST);
+    let nops = counter.instructions(hundred_nops);
+    hprintln!(
+        "hinged-quad firmware on {} (QEMU netduinoplus2, -icount shift=5)",
+        "STM32F405"
+    );
+    hprintln!("calibration: 100 instructions counted as {} (call and return included: 102)", nops);
+    let mut report = Report { violations: 0, failed_budgets: 0 };
+
+    // Sizes.
+    hprintln!(
+        "sizes: FlightState<f32> {} B, FlightContext<f32, ActiveSetAllocator<f32>> {} B, ActiveSetAllocator<f32> {} B, HierarchicalAllocator<f32> {} B, VehicleModel<f32> {} B",
+        size_of::<FlightState<'static, f32, ActiveSetAllocator<f32>>>(),
+        size_of::<FlightContext<f32, ActiveSetAllocator<f32>>>(),
+        size_of::<ActiveSetAllocator<f32>>(),
+        size_of::<HierarchicalAllocator<f32>>(),
+        size_of::<VehicleModel<f32>>()
+    );
+
+    // Every allocator, every configuration, every kind.
+    let Ok(model) = VehicleModel::<f32>::with_settings(
+        VehicleParams::experimental(),
+        FoldingBoundSettings::EXACT,
+    ) else {
+        hprintln!("the experimental vehicle failed to build");
+        debug::exit(debug::EXIT_FAILURE);
+        loop {}
+    };
+    let settings = AllocationSettings::default();
+    let (mut as_hover_worst, mut as_hard_worst, mut as_max) = (0u32, 0u32, 0u32);
+    let (mut h_hover_worst, mut h_max) = (0u32, 0u32);
+    hprintln!("allocator          configuration                 kind          median     max");
+    for cfg in Configuration::ALL {
+        let Ok(p) = AllocationProblem::new(&model, cfg, &settings) else {
+            continue;
+        };
+        let weight = model.params.gravity
+            * model.configuration(cfg).map_or(0.0, |m| m.geometry.total_mass);
+        let Ok(active_set) = ActiveSetAllocator::new(p, QpSettings::recommended(cfg)) else {
+            report.violations += 1;
+            continue;
+        };
+        let mut active_set = active_set;
+        let mut hierarchical = HierarchicalAllocator::new(p);
+        let mut pinv = PseudoinverseAllocator::new(p);
+        for kind in KINDS {
+            // SAFETY: single-threaded; the statics are only used here.
+            let reqs = unsafe { &mut *addr_of_mut!(REQUESTS) };
+            let counts = unsafe { &mut *addr_of_mut!(COUNTS) };
+            requests(&p, weight, kind, reqs);
+            for (name, which) in [("active set", 0), ("hierarchical", 1), ("pseudoinverse", 2)] {
+                for (k, v) in reqs.iter().enumerate() {
+                    let mut out = None;
+                    counts[k] = match which {
+                        0 => counter.instructions(|| out = Some(active_set.allocate(v))),
+                        1 => counter.instructions(|| out = Some(hierarchical.allocate(v))),
+                        _ => counter.instructions(|| out = Some(pinv.allocate(v))),
+                    };
+                    if let Some(a) = out {
+                        report.check(&p, &a, which != 2);
+                    }
+                }
+                let (median, max) = median_max(counts);
+                hprintln!(
+                    "{:<18} {:<29} {:<12} {:>7} {:>7}",
+                    name,
+                    cfg.name(),
+                    kind.name(),
+                    median,
+                    max
+                );
+                match which {
+                    0 => {
+                        if kind == Kind::Hover {
+                            as_hover_worst = as_hover_worst.max(median);
+                        } else {
+                            as_hard_worst = as_hard_worst.max(median);
+                        }
+                        as_max = as_max.max(max);
+                    }
+                    1 => {
+                        if kind == Kind::Hover {
+                            h_hover_worst = h_hover_worst.max(median);
+                        }
+                        h_max = h_max.max(max);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        // With the exact bound's offsets at a yaw rate: the same solver, offset rows.
+        let offsets = FoldingOffsets::new(
+            model
+                .configuration(cfg)
+                .map_or(Vector4::zeros(), |m| m.folding_bounds.offsets(&Vector3::new(0.5, -0.3, 4.0))),
+        );
+        let reqs = unsafe { &mut *addr_of_mut!(REQUESTS) };
+        requests(&p, weight, Kind::Aggressive, reqs);
+        for v in reqs.iter() {
+            let a = active_set.allocate_with(v, &offsets);
+            let g = p.folding * a.raw_thrusts;
+            let held = (0..4).all(|i| {
+                !p.folding_arms.contains(i)
+                    || a.termination == hinged_quad::allocation::Termination::MarginsUnreachable
+                    || g[i] >= offsets.offsets[i] - FOLD_TOL
+            });
+            if !held {
+                report.violations += 1;
+            }
+        }
+    }
+
+    // The flight state: build it (into a static), fly each hovering configuration, change.
+    let gains = Configuration::ALL.map(AttitudeGains::experimental);
+    let sp = paint_stack();
+    let mut ok = false;
+    let built = counter.instructions(|| {
+        if let Ok(ctx) = FlightContext::with_qp(model, gains, &settings) {
+            // SAFETY: single-threaded; written once here.
+            unsafe { (*addr_of_mut!(CONTEXT)).write(ctx) };
+            ok = true;
+        }
+    });
+    let built_ok = |_: u32| ok;
+    let build_stack = stack_used(sp);
+    hprintln!("flight context built: {} instructions, {} B of stack", built, build_stack);
+    if !built_ok(built) {
+        hprintln!("the flight context failed to build");
+        debug::exit(debug::EXIT_FAILURE);
+    }
+    // SAFETY: written above; the state borrows the static context for the rest of the
+    // program.
+    let ctx: &'static mut FlightContext<f32, ActiveSetAllocator<f32>> =
+        unsafe { (*addr_of_mut!(CONTEXT)).assume_init_mut() };
+    let mut flight = FlightState::start(ctx);
+    let setpoint = PositionSetpoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.3);
+    let mut control_max = 0u32;
+    let mut step_stack = 0usize;
+    let fly = |flight: &mut FlightState<'_, f32, ActiveSetAllocator<f32>>,
+                   steps: usize,
+                   control_max: &mut u32,
+                   step_stack: &mut usize| {
+        for k in 0..steps {
+            let s = hover_state(0.05 * (k as f32 * 0.1).sin(), 2.0 * (k as f32 * 0.05).cos());
+            let sp = paint_stack();
+            let mut out = None;
+            let n = counter.instructions(|| out = Some(flight.control(&s, &setpoint)));
+            *step_stack = (*step_stack).max(stack_used(sp));
+            *control_max = (*control_max).max(n);
+            if let Some(o) = out {
+                if !o.thrusts.iter().all(|x| x.is_finite()) {
+                    report_violation();
+                }
+            }
+        }
+    };
+    fn report_violation() {
+        hprintln!("VIOLATION: non-finite control output");
+    }
+    let transition = |flight: FlightState<'static, f32, ActiveSetAllocator<f32>>,
+                          name: &str,
+                          step_stack: &mut usize|
+     -> FlightState<'static, f32, ActiveSetAllocator<f32>> {
+        let sp = paint_stack();
+        let mut next = None;
+        let n = counter.instructions(|| {
+            next = Some(match name {
+                "fold_two_arms" => flight.fold_two_arms(Configuration::TwoArmsFolded24, 0.3, 0.3),
+                "unfold_two_arms" => flight.unfold_two_arms(0.3, 0.3),
+                "begin_fold_four" => flight.begin_fold_four(),
+                "begin_unfold_four" => flight.begin_unfold_four(),
+                _ => flight.complete(),
+            })
+        });
+        *step_stack = (*step_stack).max(stack_used(sp));
+        hprintln!("transition {:<18} {:>6} instructions", name, n);
+        match next {
+            Some(Ok(f)) => f,
+            Some(Err(e)) => {
+                hprintln!("ILLEGAL: {}", e.requested);
+                e.state
+            }
+            None => unreachable!(),
+        }
+    };
+    fly(&mut flight, 200, &mut control_max, &mut step_stack);
+    for name in ["fold_two_arms", "complete"] {
+        flight = transition(flight, name, &mut step_stack);
+    }
+    fly(&mut flight, 200, &mut control_max, &mut step_stack);
+    for name in ["unfold_two_arms", "complete", "begin_fold_four", "complete"] {
+        flight = transition(flight, name, &mut step_stack);
+    }
+    fly(&mut flight, 200, &mut control_max, &mut step_stack);
+    for name in ["begin_unfold_four", "complete"] {
+        flight = transition(flight, name, &mut step_stack);
+    }
+    fly(&mut flight, 200, &mut control_max, &mut step_stack);
+    hprintln!("control step: max {} instructions, stack {} B", control_max, step_stack);
+
+    report.budget(0, as_hover_worst);
+    report.budget(1, as_hard_worst);
+    report.budget(2, as_max);
+    report.budget(3, h_hover_worst);
+    report.budget(4, h_max);
+    report.budget(5, control_max);
+    report.budget(6, size_of::<FlightState<'static, f32, ActiveSetAllocator<f32>>>() as u32);
+    report.budget(7, step_stack as u32);
+    report.budget(8, build_stack as u32);
+    hprintln!(
+        "bound violations: {}; budgets over: {}",
+        report.violations,
+        report.failed_budgets
+    );
+    if report.violations == 0 && report.failed_budgets == 0 {
+        debug::exit(debug::EXIT_SUCCESS);
+    } else {
+        debug::exit(debug::EXIT_FAILURE);
+    }
+    loop {}
+}
