@@ -30,7 +30,7 @@ struct Timing {
     mean_iterations: f64,
 }
 
-fn time<T: nalgebra::RealField + Copy>(
+fn time<T: hinged_quad::scalar::Real>(
     alloc: &mut dyn Allocator<T>,
     requests: &[Vector4<T>],
     repeats: usize,

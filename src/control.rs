@@ -81,7 +81,7 @@ impl<T: Real> VehicleState<T> {
     pub fn is_finite(&self) -> bool {
         let v = |x: &Vector3<T>| x.iter().all(|c| c.is_finite());
         let q = self.attitude.coords;
-        let norm = q.norm();
+        let norm = crate::scalar::norm(&q);
         v(&self.position_e)
             && v(&self.velocity_e)
             && v(&self.angular_velocity_b)
@@ -145,9 +145,9 @@ impl<T: Real> PropellerModel<T> {
     pub fn speeds(&self, thrusts: &Vector4<T>) -> Vector4<T> {
         thrusts.map(|f| {
             if f >= T::zero() {
-                (f / self.forward_coefficient).sqrt()
+                (f / self.forward_coefficient).square_root()
             } else {
-                -(-f / self.reverse_coefficient).sqrt()
+                -(-f / self.reverse_coefficient).square_root()
             }
         })
     }
@@ -183,9 +183,9 @@ pub fn position_control<T: Real>(
             .kp
             .component_mul(&(setpoint.position_e - state.position_e))
         + Vector3::z() * gravity;
-    a.z = a.z.max(gains.min_vertical_acceleration);
+    a.z = a.z.larger(gains.min_vertical_acceleration);
     // Tilt limit: |a_xy| ≤ a_z tan(max_tilt), keeping the horizontal direction.
-    let horizontal = (a.x * a.x + a.y * a.y).sqrt();
+    let horizontal = (a.x * a.x + a.y * a.y).square_root();
     let limit = a.z * gains.max_tilt.tan();
     if horizontal > limit && horizontal > T::zero() {
         let k = limit / horizontal;
@@ -195,7 +195,7 @@ pub fn position_control<T: Real>(
     let z_desired = a.normalize();
     let z_current = state.attitude * Vector3::z();
     ThrustCommand {
-        total_thrust: (a.dot(&z_current) * mass).max(T::zero()),
+        total_thrust: (a.dot(&z_current) * mass).larger(T::zero()),
         attitude: attitude_from_thrust_direction(&z_desired, setpoint.yaw),
         acceleration_e: a,
     }
@@ -206,7 +206,7 @@ pub fn attitude_from_thrust_direction<T: Real>(z: &Vector3<T>, yaw: T) -> UnitQu
     let (s, co) = yaw.sin_cos();
     let heading = Vector3::new(co, s, T::zero());
     let y = z.cross(&heading);
-    let y = if y.norm() > c(1e-6) {
+    let y = if crate::scalar::norm(&y) > c(1e-6) {
         y.normalize()
     } else {
         // z horizontal along the heading: fall back on the perpendicular heading.

@@ -229,7 +229,7 @@ impl<T: Real> FoldingBounds<T> {
         lead_time: T,
     ) -> Vector4<T> {
         let rates = self.offset_rates(omega_b, angular_acceleration_b);
-        self.offsets(omega_b) + rates.map(|r| r.max(T::zero()) * lead_time)
+        self.offsets(omega_b) + rates.map(|r| r.larger(T::zero()) * lead_time)
     }
 
     /// `G u − c(ω)`: each hinge's holding torque (N m) at thrusts `u` and angular velocity

@@ -7,14 +7,121 @@
 use nalgebra::RealField;
 
 /// A real scalar usable by the model, allocation and control code (`f32` or `f64`).
-pub trait Real: RealField + Copy {}
+///
+/// Besides nalgebra's maths it offers the three operations the hot path needs most, in the
+/// form the target executes fastest and with IEEE results identical on every target (so
+/// that a flight controller and a host agree bit for bit):
+/// - [`Real::square_root`]: correctly rounded `√x` — `VSQRT.F32` on the Cortex-M4F (libm's
+///   software `sqrtf` there costs tens of instructions), the native instruction elsewhere;
+/// - [`Real::larger`] / [`Real::smaller`]: IEEE `maxNum`/`minNum` (a NaN operand loses, as
+///   `f32::max`), written as comparisons so that they compile to a compare and a conditional
+///   move instead of a call to `fmaxf`/`fminf` on targets without `VMAXNM`.
+pub trait Real: RealField + Copy {
+    /// `√x`, correctly rounded (NaN for negative `x`).
+    fn square_root(self) -> Self;
+    /// The larger of `self` and `other`; if one is NaN, the other.
+    fn larger(self, other: Self) -> Self;
+    /// The smaller of `self` and `other`; if one is NaN, the other.
+    fn smaller(self, other: Self) -> Self;
+}
 
-impl<T: RealField + Copy> Real for T {}
+impl Real for f32 {
+    #[inline(always)]
+    fn square_root(self) -> Self {
+        #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+        {
+            // SAFETY: `hinged_quad_vsqrtf` (below) is VSQRT.F32 on s0 and a return: it reads
+            // its argument and writes its result as the eabihf calling convention says.
+            unsafe { hinged_quad_vsqrtf(self) }
+        }
+        #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+        {
+            nalgebra::ComplexField::sqrt(self)
+        }
+    }
+
+    #[inline(always)]
+    fn larger(self, other: Self) -> Self {
+        if self > other || other.is_nan() {
+            self
+        } else {
+            other
+        }
+    }
+
+    #[inline(always)]
+    fn smaller(self, other: Self) -> Self {
+        if self < other || other.is_nan() {
+            self
+        } else {
+            other
+        }
+    }
+}
+
+// VSQRT.F32 as a leaf function (the eabihf convention passes and returns an `f32` in s0):
+// inline `asm!` with S registers needs the `vfp2` target feature, which stable Rust cannot
+// enable or test for on ARM; the call costs two instructions against libm's software `sqrtf`.
+#[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+core::arch::global_asm!(
+    ".section .text.hinged_quad_vsqrtf,\"ax\",%progbits",
+    ".globl hinged_quad_vsqrtf",
+    ".p2align 1",
+    ".type hinged_quad_vsqrtf,%function",
+    ".thumb_func",
+    ".fpu fpv4-sp-d16",
+    "hinged_quad_vsqrtf:",
+    "vsqrt.f32 s0, s0",
+    "bx lr",
+    ".size hinged_quad_vsqrtf, . - hinged_quad_vsqrtf",
+);
+
+#[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+extern "C" {
+    fn hinged_quad_vsqrtf(x: f32) -> f32;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn square_root(self) -> Self {
+        nalgebra::ComplexField::sqrt(self)
+    }
+
+    #[inline(always)]
+    fn larger(self, other: Self) -> Self {
+        if self > other || other.is_nan() {
+            self
+        } else {
+            other
+        }
+    }
+
+    #[inline(always)]
+    fn smaller(self, other: Self) -> Self {
+        if self < other || other.is_nan() {
+            self
+        } else {
+            other
+        }
+    }
+}
 
 /// Converts an `f64` constant into the working scalar type.
 #[inline]
 pub fn c<T: Real>(value: f64) -> T {
     nalgebra::convert(value)
+}
+
+/// `‖v‖` with [`Real::square_root`].
+#[inline(always)]
+pub fn norm<T: Real, const R: usize, const C: usize>(v: &nalgebra::SMatrix<T, R, C>) -> T {
+    v.norm_squared().square_root()
+}
+
+/// `max_k |v_k|` over every entry with [`Real::larger`] (0 for an all-NaN matrix).
+#[inline(always)]
+pub fn amax<T: Real, const R: usize, const C: usize>(v: &nalgebra::SMatrix<T, R, C>) -> T {
+    v.iter().fold(T::zero(), |m, x| m.larger(x.abs()))
 }
 
 /// Converts a working scalar into `f64` (for error reports and host output).

@@ -40,11 +40,11 @@ impl<T: Real> ThrustBounds<T> {
             match configuration.propeller_direction(i) {
                 PropellerDirection::Forward => {
                     upper[i] = propeller.thrust_max;
-                    lower[i] = idle_margin.max(T::zero()).min(propeller.thrust_max);
+                    lower[i] = idle_margin.larger(T::zero()).smaller(propeller.thrust_max);
                 }
                 PropellerDirection::Reverse => {
                     lower[i] = propeller.thrust_min;
-                    upper[i] = (-idle_margin.max(T::zero())).max(propeller.thrust_min);
+                    upper[i] = (-idle_margin.larger(T::zero())).larger(propeller.thrust_min);
                 }
             }
         }
@@ -66,7 +66,7 @@ impl<T: Real> ThrustBounds<T> {
 
     /// `u` clamped into the box.
     pub fn clamp(&self, u: &Vector4<T>) -> Vector4<T> {
-        Vector4::from_fn(|i, _| u[i].max(self.lower[i]).min(self.upper[i]))
+        Vector4::from_fn(|i, _| u[i].larger(self.lower[i]).smaller(self.upper[i]))
     }
 }
 
@@ -123,9 +123,9 @@ impl<T: Real> LineInterval<T> {
     /// Adds the row `slope t + excess ≥ 0`; `false` when it holds for no `t`.
     pub fn constrain(&mut self, slope: T, excess: T) -> bool {
         if slope > T::zero() {
-            self.lo = self.lo.max(-excess / slope);
+            self.lo = self.lo.larger(-excess / slope);
         } else if slope < T::zero() {
-            self.hi = self.hi.min(-excess / slope);
+            self.hi = self.hi.smaller(-excess / slope);
         } else if excess < T::zero() {
             return false;
         }

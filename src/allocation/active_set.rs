@@ -92,7 +92,7 @@ fn cholesky<T: Real>(h: &Matrix4<T>) -> Option<Matrix4<T>> {
                 if !(s > h[(i, i)] * T::default_epsilon() * c(16.0)) {
                     return None;
                 }
-                l[(i, i)] = s.sqrt();
+                l[(i, i)] = s.square_root();
             } else {
                 l[(i, j)] = s / l[(j, j)];
             }
@@ -133,13 +133,13 @@ impl<T: Real> ActiveSetAllocator<T> {
         let mut inverse_norm = [T::one(); 12];
         for k in 0..12 {
             let scaled = l_inv * problem.rows_in_coordinates[k].transpose();
-            let n = scaled.norm();
+            let n = crate::scalar::norm(&scaled);
             if n > T::zero() {
                 inverse_norm[k] = T::one() / n;
                 for j in 0..4 {
                     rows[k][j] = scaled[j] / n;
                 }
-            } else if problem.rows[k].amax() > T::zero() {
+            } else if crate::scalar::amax(&problem.rows[k]) > T::zero() {
                 return Err(AllocationError::SingularObjective);
             }
         }
@@ -228,7 +228,7 @@ impl<T: Real> ActiveSetAllocator<T> {
     /// back into the feasible set ([`Termination::Inaccurate`]), so every answer keeps every
     /// row to this tolerance.
     pub fn accuracy(&self, u: &Vector4<T>) -> T {
-        self.accuracy_factor * (T::one() + u.amax())
+        self.accuracy_factor * (T::one() + crate::scalar::amax(u))
     }
 
     /// The call's slacks at `u` when `u` meets every row to [`ActiveSetAllocator::accuracy`]
@@ -258,7 +258,7 @@ impl<T: Real> ActiveSetAllocator<T> {
         }
         let t = p
             .segment_interval(call, &start, &(target - start))
-            .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
+            .map_or(T::zero(), |(_, hi)| hi.larger(T::zero()).smaller(T::one()));
         (start + (target - start) * t, termination)
     }
 

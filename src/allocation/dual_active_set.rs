@@ -199,7 +199,7 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         ws.len = 0;
         for pos in 0..n {
             let (h, d) = ws.project(&self.row(idx[pos] as usize));
-            let rho = dot(&d, &d).sqrt();
+            let rho = dot(&d, &d).square_root();
             if !(rho > dependent) {
                 return false;
             }
@@ -279,7 +279,7 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
             return None;
         }
         for pos in 0..n {
-            ws.lambda[pos] = lambda[pos].max(T::zero());
+            ws.lambda[pos] = lambda[pos].larger(T::zero());
         }
         Some(z)
     }
@@ -299,7 +299,7 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         let scale = f
             .iter()
             .chain(b.iter())
-            .fold(T::one(), |m, x| m.max(x.abs()));
+            .fold(T::one(), |m, x| m.larger(x.abs()));
         // Violation tolerance (a distance: the rows are unit vectors); dependence threshold on
         // ‖d‖ (the sine between â_k and the span of W: below it, â_k is in that span to
         // rounding).
@@ -345,14 +345,14 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
                 // h = Qᵀ â_k, d = â_k − Q h; the dual direction r = R⁻¹ h (M_W r = Â_W â_k).
                 let (h, d) = ws.project(&a_k);
                 let along = dot(&d, &d);
-                let rho = along.sqrt();
+                let rho = along.square_root();
                 let r = ws.solve_r(&h);
                 let full = if rho > dependent {
                     Some(-slack / along)
                 } else {
                     None
                 };
-                let r_scale = (0..n).fold(T::one(), |m, pos| m.max(r[pos].abs()));
+                let r_scale = (0..n).fold(T::one(), |m, pos| m.larger(r[pos].abs()));
                 let mut partial: Option<(usize, T)> = None;
                 for pos in 0..n {
                     if r[pos] > eps * c(16.0) * r_scale {
@@ -375,7 +375,7 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
                     slack += t * along;
                 }
                 for pos in 0..n {
-                    ws.lambda[pos] = (ws.lambda[pos] - t * r[pos]).max(T::zero());
+                    ws.lambda[pos] = (ws.lambda[pos] - t * r[pos]).larger(T::zero());
                 }
                 lambda_k += t;
                 match drop {

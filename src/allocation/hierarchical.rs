@@ -117,8 +117,8 @@ impl<T: Real> HierarchicalAllocator<T> {
         self.polygon(&mut q, &mut scratch, &call, &base, &yaw, tol);
         if !q.is_empty() {
             let (lo, hi) = q.x_range();
-            let f = r[0].max(lo).min(hi);
-            let y = q.max_y_at(f).max(T::zero()).min(T::one());
+            let f = r[0].larger(lo).smaller(hi);
+            let y = q.max_y_at(f).larger(T::zero()).smaller(T::one());
             let w = Vector4::new(f, r[1], r[2], y * r[3]);
             return (
                 self.finish(request, &(p.basis * w), &call),
@@ -142,7 +142,7 @@ impl<T: Real> HierarchicalAllocator<T> {
             let out = if p.is_feasible_for(&u, &call, self.repair_tolerance(&u)) {
                 let t = p
                     .segment_interval(&call, &u, &(direct - u))
-                    .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
+                    .map_or(T::zero(), |(_, hi)| hi.larger(T::zero()).smaller(T::one()));
                 self.finish(request, &(u + (direct - u) * t), &call)
             } else {
                 p.finish(request, u, &call, 0, Termination::MarginsUnreachable)
@@ -150,13 +150,16 @@ impl<T: Real> HierarchicalAllocator<T> {
             return (out, ClampStep::HoldingMargin);
         }
         let (rho, lo, hi) = q.top(tol);
-        let (rho, f) = (rho.max(T::zero()).min(T::one()), r[0].max(lo).min(hi));
+        let (rho, f) = (
+            rho.larger(T::zero()).smaller(T::one()),
+            r[0].larger(lo).smaller(hi),
+        );
         let w = Vector4::new(f, rho * r[1], rho * r[2], T::zero());
         let u0 = p.basis * w;
         let dir = p.basis * yaw;
         let y = p
             .segment_interval(&call, &u0, &dir)
-            .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
+            .map_or(T::zero(), |(_, hi)| hi.larger(T::zero()).smaller(T::one()));
         (
             self.finish(request, &(u0 + dir * y), &call),
             ClampStep::RollPitch,
@@ -197,7 +200,7 @@ impl<T: Real> HierarchicalAllocator<T> {
     /// The violation the clamp accepts before it repairs: the polygons' own clipping
     /// tolerance, `16 ε (1 + span + ‖u‖∞)`.
     fn repair_tolerance(&self, u: &Vector4<T>) -> T {
-        T::default_epsilon() * c(16.0) * (T::one() + self.span + u.amax())
+        T::default_epsilon() * c(16.0) * (T::one() + self.span + crate::scalar::amax(u))
     }
 
     fn finish(
@@ -230,7 +233,7 @@ impl<T: Real> HierarchicalAllocator<T> {
             let d = clamped - start;
             let t = p
                 .segment_interval(call, &start, &d)
-                .map_or(T::zero(), |(_, hi)| hi.max(T::zero()).min(T::one()));
+                .map_or(T::zero(), |(_, hi)| hi.larger(T::zero()).smaller(T::one()));
             start + d * t
         };
         let mut out = p.finish(request, repaired, call, 0, termination);

@@ -50,15 +50,15 @@ impl<T: Real> HoldingMargin<T> {
         let b = &problem.bounds;
         let thrust_scale = (0..4)
             .fold(T::zero(), |m, i| {
-                m.max(b.lower[i].abs()).max(b.upper[i].abs())
+                m.larger(b.lower[i].abs()).larger(b.upper[i].abs())
             })
-            .max(c(1e-6));
+            .larger(c(1e-6));
         let g = &problem.folding;
         let margin_scale = (0..4)
             .fold(T::zero(), |m, i| {
-                m.max((0..4).fold(T::zero(), |s, j| s + g[(i, j)].abs()) * thrust_scale)
+                m.larger((0..4).fold(T::zero(), |s, j| s + g[(i, j)].abs()) * thrust_scale)
             })
-            .max(c(1e-9));
+            .larger(c(1e-9));
         let mut raw = [[T::zero(); 5]; 13];
         for i in 0..4 {
             raw[i][i] = T::one();
@@ -72,7 +72,10 @@ impl<T: Real> HoldingMargin<T> {
         let mut inverse_norm = [T::one(); 13];
         let mut rows = raw;
         for k in 0..13 {
-            let n = raw[k].iter().fold(T::zero(), |s, x| s + *x * *x).sqrt();
+            let n = raw[k]
+                .iter()
+                .fold(T::zero(), |s, x| s + *x * *x)
+                .square_root();
             if n > T::zero() {
                 inverse_norm[k] = T::one() / n;
                 for j in 0..5 {
@@ -84,8 +87,8 @@ impl<T: Real> HoldingMargin<T> {
         // z = −f, of size 1/√ε, and ends near √ε, so rounding costs ε_machine/ε of the scaled
         // variables; this keeps that below 1e-5 in f32 while ε stays small enough for the
         // regularised solution to be an LP solution on the experimental vehicle.
-        let eps = T::default_epsilon().sqrt().sqrt();
-        let root_eps = eps.sqrt();
+        let eps = T::default_epsilon().square_root().square_root();
+        let root_eps = eps.square_root();
         // q = −e_t − ε ū (scaled), f = q / √ε.
         let mut linear = [T::zero(); 5];
         for j in 0..4 {

@@ -85,9 +85,9 @@ impl<T: Real> Polygon<T> {
     /// `[min x, max x]` over the polygon (`(0, 0)` when empty).
     pub fn x_range(&self) -> (T, T) {
         let first = self.vertices().first().map_or(T::zero(), |p| p[0]);
-        self.vertices()
-            .iter()
-            .fold((first, first), |(lo, hi), p| (lo.min(p[0]), hi.max(p[0])))
+        self.vertices().iter().fold((first, first), |(lo, hi), p| {
+            (lo.smaller(p[0]), hi.larger(p[0]))
+        })
     }
 
     /// Largest `y` of the polygon on the vertical line at `x` (which must cross it; else the
@@ -96,7 +96,7 @@ impl<T: Real> Polygon<T> {
         let vertices = self.vertices();
         let first = vertices.first().copied();
         let mut best: Option<T> = None;
-        let mut take = |y: T| best = Some(best.map_or(y, |b: T| b.max(y)));
+        let mut take = |y: T| best = Some(best.map_or(y, |b: T| b.larger(y)));
         for (k, p) in vertices.iter().copied().enumerate() {
             let Some(q) = vertices.get(k + 1).copied().or(first) else {
                 break;
@@ -123,7 +123,7 @@ impl<T: Real> Polygon<T> {
     /// Largest `y`, and the `x` range of the vertices within `tol` of it.
     pub fn top(&self, tol: T) -> (T, T, T) {
         let first = self.vertices().first().copied().unwrap_or([T::zero(); 2]);
-        let ymax = self.vertices().iter().fold(first[1], |m, p| m.max(p[1]));
+        let ymax = self.vertices().iter().fold(first[1], |m, p| m.larger(p[1]));
         let (mut lo, mut hi) = (first[0], first[0]);
         let mut any = false;
         for p in self.vertices() {
@@ -133,8 +133,8 @@ impl<T: Real> Polygon<T> {
                     hi = p[0];
                     any = true;
                 }
-                lo = lo.min(p[0]);
-                hi = hi.max(p[0]);
+                lo = lo.smaller(p[0]);
+                hi = hi.larger(p[0]);
             }
         }
         (ymax, lo, hi)
@@ -150,7 +150,7 @@ impl<T: Real> Polygon<T> {
         vertices.iter().enumerate().all(|(k, a)| {
             let b = vertices.get(k + 1).unwrap_or(first);
             let cross = (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0]);
-            let len = ((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1])).sqrt();
+            let len = ((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1])).square_root();
             cross >= -tol * len
         })
     }

@@ -332,7 +332,7 @@ impl<T: Real> AllocationProblem<T> {
                 zero_torque(&fallback_bounds, T::zero()).unwrap_or((T::zero(), T::zero()))
             }
         };
-        let t = safe_target.max(interval.0).min(interval.1);
+        let t = safe_target.larger(interval.0).smaller(interval.1);
         problem.safe_thrusts = problem.bounds.clamp(&(direction * t));
         problem.build_rows();
         Ok(problem)
@@ -396,13 +396,13 @@ impl<T: Real> AllocationProblem<T> {
     pub fn within_reach(&self, request: &Vector4<T>) -> Vector4<T> {
         let mut r = *request;
         let limit = self.reach;
-        let lim = |x: T, reach: T| x.max(-reach).min(reach);
+        let lim = |x: T, reach: T| x.larger(-reach).smaller(reach);
         r[0] = lim(r[0], limit[0]);
         r[3] = lim(r[3], limit[3]);
         let mut k = T::one();
         for i in 1..3 {
             if r[i].abs() > limit[i] {
-                k = k.min(limit[i] / r[i].abs());
+                k = k.smaller(limit[i] / r[i].abs());
             }
         }
         r[1] *= k;
@@ -457,7 +457,7 @@ impl<T: Real> AllocationProblem<T> {
 
     /// Tolerance for "active" and for feasibility checks: `10³ ε (1 + ‖u‖∞)`.
     pub fn tolerance(&self, u: &Vector4<T>) -> T {
-        T::default_epsilon() * c(1e3) * (T::one() + u.amax())
+        T::default_epsilon() * c(1e3) * (T::one() + crate::scalar::amax(u))
     }
 
     /// Whether `u` satisfies every constraint (without offsets) within `tol`.
@@ -501,7 +501,7 @@ impl<T: Real> AllocationProblem<T> {
         if !self.thrust_commanded {
             shortfall[0] = T::zero();
         }
-        let exact_tol = T::default_epsilon().sqrt() * c(10.0);
+        let exact_tol = T::default_epsilon().square_root() * c(10.0);
         let mut axes = AxisSet::EMPTY;
         for k in 0..4 {
             if !(shortfall[k].abs() <= exact_tol * (T::one() + request[k].abs())) {
@@ -524,7 +524,7 @@ impl<T: Real> AllocationProblem<T> {
                 active = active.with(k);
             }
             if k >= 8 {
-                worst = worst.min(*s);
+                worst = worst.smaller(*s);
                 if *s < -tol {
                     folding_violated = folding_violated.with(k - 8);
                 }
@@ -545,7 +545,7 @@ impl<T: Real> AllocationProblem<T> {
             active,
             clipped: ArmSet::NONE,
             folding_violated,
-            holding_shortfall: (-worst).max(T::zero()),
+            holding_shortfall: (-worst).larger(T::zero()),
             margin_relaxed: self.margin_relaxed,
         }
     }
@@ -570,7 +570,7 @@ pub fn is_finite_request<T: Real>(v: &Vector4<T>) -> bool {
 /// scaled to `Σ n = 1` (or unit length when its entries sum to zero).
 fn null_vector<T: Real>(m: &nalgebra::Matrix3x4<T>) -> Option<Vector4<T>> {
     let n = crate::mixer::cofactors(m);
-    let norm = n.norm();
+    let norm = crate::scalar::norm(&n);
     if !(norm > T::zero()) {
         return None;
     }
@@ -584,7 +584,7 @@ fn null_vector<T: Real>(m: &nalgebra::Matrix3x4<T>) -> Option<Vector4<T>> {
 
 /// Sets entries below `10³ ε max|x|` to exactly zero (rounding noise of structural zeros).
 fn snap_structural_zeros<T: Real>(m: Matrix4<T>) -> Matrix4<T> {
-    let scale = m.amax();
+    let scale = crate::scalar::amax(&m);
     let tiny = scale * T::default_epsilon() * c(1e3);
     m.map(|x| if x.abs() <= tiny { T::zero() } else { x })
 }
