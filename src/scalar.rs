@@ -13,15 +13,17 @@ use nalgebra::RealField;
 /// that a flight controller and a host agree bit for bit):
 /// - [`Real::square_root`]: correctly rounded `√x` — `VSQRT.F32` on the Cortex-M4F (libm's
 ///   software `sqrtf` there costs tens of instructions), the native instruction elsewhere;
-/// - [`Real::larger`] / [`Real::smaller`]: IEEE `maxNum`/`minNum` (a NaN operand loses, as
-///   `f32::max`), written as comparisons so that they compile to a compare and a conditional
-///   move instead of a call to `fmaxf`/`fminf` on targets without `VMAXNM`.
+/// - [`Real::larger`] / [`Real::smaller`]: a compare and a select (`if a > b { a } else { b }`),
+///   which compile to a compare and a conditional move instead of a call to `fmaxf`/`fminf`
+///   on targets without `VMAXNM`. Unlike `f32::max` a NaN is not dropped: if either operand
+///   is NaN the result is `other` (the hot path only sees finite numbers; non-finite
+///   requests are answered before any arithmetic).
 pub trait Real: RealField + Copy {
     /// `√x`, correctly rounded (NaN for negative `x`).
     fn square_root(self) -> Self;
-    /// The larger of `self` and `other`; if one is NaN, the other.
+    /// `self` if it is larger than `other`, else `other` (so `other` when either is NaN).
     fn larger(self, other: Self) -> Self;
-    /// The smaller of `self` and `other`; if one is NaN, the other.
+    /// `self` if it is smaller than `other`, else `other` (so `other` when either is NaN).
     fn smaller(self, other: Self) -> Self;
 }
 
@@ -42,7 +44,7 @@ impl Real for f32 {
 
     #[inline(always)]
     fn larger(self, other: Self) -> Self {
-        if self > other || other.is_nan() {
+        if self > other {
             self
         } else {
             other
@@ -51,7 +53,7 @@ impl Real for f32 {
 
     #[inline(always)]
     fn smaller(self, other: Self) -> Self {
-        if self < other || other.is_nan() {
+        if self < other {
             self
         } else {
             other
@@ -89,7 +91,7 @@ impl Real for f64 {
 
     #[inline(always)]
     fn larger(self, other: Self) -> Self {
-        if self > other || other.is_nan() {
+        if self > other {
             self
         } else {
             other
@@ -98,7 +100,7 @@ impl Real for f64 {
 
     #[inline(always)]
     fn smaller(self, other: Self) -> Self {
-        if self < other || other.is_nan() {
+        if self < other {
             self
         } else {
             other
@@ -118,10 +120,10 @@ pub fn norm<T: Real, const R: usize, const C: usize>(v: &nalgebra::SMatrix<T, R,
     v.norm_squared().square_root()
 }
 
-/// `max_k |v_k|` over every entry with [`Real::larger`] (0 for an all-NaN matrix).
+/// `max_k |v_k|` over every entry with [`Real::larger`] (NaN entries are skipped).
 #[inline(always)]
 pub fn amax<T: Real, const R: usize, const C: usize>(v: &nalgebra::SMatrix<T, R, C>) -> T {
-    v.iter().fold(T::zero(), |m, x| m.larger(x.abs()))
+    v.iter().fold(T::zero(), |m, x| x.abs().larger(m))
 }
 
 /// Converts a working scalar into `f64` (for error reports and host output).
@@ -129,4 +131,40 @@ pub fn amax<T: Real, const R: usize, const C: usize>(v: &nalgebra::SMatrix<T, R,
 pub fn to_f64<T: Real>(value: T) -> f64 {
     // `f32`/`f64` always convert; the fallback only exists for exotic `RealField` types.
     nalgebra::try_convert(value).unwrap_or(f64::NAN)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn square_root_is_the_correctly_rounded_root() {
+        for k in 0..2000 {
+            let x = (k as f32) * 0.37 + 1e-3 * k as f32 * k as f32;
+            assert_eq!(x.square_root().to_bits(), x.sqrt().to_bits(), "{x}");
+            let y = f64::from(x) * 1.1;
+            assert_eq!(y.square_root().to_bits(), y.sqrt().to_bits(), "{y}");
+        }
+        assert!((-1.0f32).square_root().is_nan());
+        assert_eq!(0.0f64.square_root(), 0.0);
+    }
+
+    #[test]
+    fn larger_and_smaller_select_and_return_other_for_nan() {
+        assert_eq!(2.0f32.larger(1.0), 2.0);
+        assert_eq!(1.0f32.larger(2.0), 2.0);
+        assert_eq!(2.0f64.smaller(1.0), 1.0);
+        assert_eq!(f32::NAN.larger(1.0), 1.0);
+        assert!(1.0f32.larger(f32::NAN).is_nan());
+        assert_eq!(f64::NAN.smaller(-3.0), -3.0);
+        assert_eq!(f64::INFINITY.smaller(5.0), 5.0);
+    }
+
+    #[test]
+    fn amax_and_norm_of_a_vector() {
+        let v = nalgebra::Vector4::new(1.0f64, -7.5, 3.0, f64::NAN);
+        assert_eq!(amax(&v), 7.5);
+        let w = nalgebra::Vector3::new(3.0f32, 4.0, 0.0);
+        assert_eq!(norm(&w), 5.0);
+    }
 }

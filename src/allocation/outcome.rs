@@ -54,6 +54,10 @@ pub struct ArmSet(u8);
 impl ArmSet {
     /// No arm.
     pub const NONE: ArmSet = ArmSet(0);
+    /// The arms whose bits (`1 << i`) are set in `bits` (higher bits ignored).
+    pub(crate) const fn from_bits(bits: u8) -> Self {
+        ArmSet(bits & 0x0f)
+    }
     /// All four arms.
     pub const ALL: ArmSet = ArmSet(0x0f);
 
@@ -105,6 +109,14 @@ pub struct ConstraintSet(u16);
 impl ConstraintSet {
     /// Number of constraints.
     pub const COUNT: usize = 12;
+    /// The set of the rows whose bits (`1 << k`) are set in `bits` (higher bits ignored).
+    pub(crate) const fn from_bits(bits: u16) -> Self {
+        ConstraintSet(bits & 0x0fff)
+    }
+    /// The rows as bits `1 << k`.
+    pub(crate) const fn bits(self) -> u16 {
+        self.0
+    }
     /// No constraint.
     pub const EMPTY: ConstraintSet = ConstraintSet(0);
 

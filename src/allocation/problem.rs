@@ -422,18 +422,18 @@ impl<T: Real> AllocationProblem<T> {
     /// Slacks of one call's rows (disabled rows: `+∞`, never violated).
     pub fn call_slacks(&self, u: &Vector4<T>, call: &CallBounds<T>) -> [T; 12] {
         // The rows are `e_i`, `−e_i` and `G_i` (as built by `build_rows`): the box slacks
-        // need no products, the folding ones are `G u`.
+        // need no products, the folding ones are `G u`; the box rows always apply.
         let gu = self.folding * u;
         let mut out = [T::zero(); 12];
+        let enabled = call.enabled.bits();
         for i in 0..4 {
             out[i] = u[i] - call.rhs[i];
             out[i + 4] = -u[i] - call.rhs[i + 4];
-            out[i + 8] = gu[i] - call.rhs[i + 8];
-        }
-        for (k, o) in out.iter_mut().enumerate() {
-            if !call.enabled.contains(k) {
-                *o = c(f64::INFINITY);
-            }
+            out[i + 8] = if enabled & (1 << (8 + i)) != 0 {
+                gu[i] - call.rhs[i + 8]
+            } else {
+                c(f64::INFINITY)
+            };
         }
         out
     }
@@ -501,6 +501,7 @@ impl<T: Real> AllocationProblem<T> {
         if !self.thrust_commanded {
             shortfall[0] = T::zero();
         }
+        // √ε · 10, a constant the optimiser folds.
         let exact_tol = T::default_epsilon().square_root() * c(10.0);
         let mut axes = AxisSet::EMPTY;
         for k in 0..4 {
@@ -509,27 +510,36 @@ impl<T: Real> AllocationProblem<T> {
             }
         }
         let tol = self.tolerance(&u);
+        let computed;
         let slacks = match raw_slacks {
-            Some(s) if u == raw => *s,
-            _ => self.call_slacks(&u, call),
+            Some(s) if u == raw => s,
+            _ => {
+                computed = self.call_slacks(&u, call);
+                &computed
+            }
         };
-        let mut active = ConstraintSet::EMPTY;
-        let mut folding_violated = ArmSet::NONE;
+        // The box rows always apply; a disabled folding row has slack +∞ (never active).
+        let mut active_bits = 0u16;
+        let mut violated_bits = 0u8;
         let mut worst = c::<T>(f64::INFINITY);
-        for (k, s) in slacks.iter().enumerate() {
-            if !call.enabled.contains(k) {
-                continue;
+        for i in 0..4 {
+            if slacks[i].abs() <= tol {
+                active_bits |= 1 << i;
             }
+            if slacks[i + 4].abs() <= tol {
+                active_bits |= 1 << (i + 4);
+            }
+            let s = slacks[i + 8];
             if s.abs() <= tol {
-                active = active.with(k);
+                active_bits |= 1 << (i + 8);
             }
-            if k >= 8 {
-                worst = worst.smaller(*s);
-                if *s < -tol {
-                    folding_violated = folding_violated.with(k - 8);
-                }
+            worst = s.smaller(worst);
+            if s < -tol {
+                violated_bits |= 1 << i;
             }
         }
+        let active = ConstraintSet::from_bits(active_bits);
+        let folding_violated = ArmSet::from_bits(violated_bits);
         Allocation {
             thrusts: u,
             raw_thrusts: raw,

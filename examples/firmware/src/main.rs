@@ -339,8 +339,50 @@ fn hover_state(tilt: f32, rate: f32) -> VehicleState<f32> {
     }
 }
 
+/// `--features profile`: only `allocate` of one allocator on one configuration's hover
+/// requests, for an instruction trace (`qemu-system-arm -d in_asm,exec,nochain`).
+#[cfg(feature = "profile")]
+fn profile() -> ! {
+    let model = VehicleModel::<f32>::with_settings(
+        VehicleParams::experimental(),
+        FoldingBoundSettings::EXACT,
+    )
+    .ok();
+    if let Some(model) = model {
+        let cfg = Configuration::Unfolded;
+        if let Ok(p) = AllocationProblem::new(&model, cfg, &AllocationSettings::default()) {
+            let weight = model.params.gravity * 0.624;
+            let reqs = unsafe { &mut *addr_of_mut!(REQUESTS) };
+            requests(&p, weight, Kind::Hover, reqs);
+            if let Ok(mut a) = ActiveSetAllocator::new(p, QpSettings::recommended(cfg)) {
+                let mut pinv = PseudoinverseAllocator::new(p);
+                marker(1);
+                for v in reqs.iter().take(20) {
+                    core::hint::black_box(pinv.allocate(core::hint::black_box(v)));
+                }
+                marker(2);
+                for v in reqs.iter().take(20) {
+                    core::hint::black_box(a.allocate(core::hint::black_box(v)));
+                }
+                marker(3);
+            }
+        }
+    }
+    debug::exit(debug::EXIT_SUCCESS);
+    loop {}
+}
+
+/// A recognisable call in the trace.
+#[cfg(feature = "profile")]
+#[inline(never)]
+fn marker(k: u32) {
+    core::hint::black_box(k);
+}
+
 #[entry]
 fn main() -> ! {
+    #[cfg(feature = "profile")]
+    profile();
     let mut core = cortex_m::Peripherals::take().unwrap();
     let counter = Counter::new(&mut core.SYST);
     let nops = counter.instructions(hundred_nops);
