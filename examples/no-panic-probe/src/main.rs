@@ -10,7 +10,7 @@
 //! every transition. Built for `thumbv7em-none-eabihf` (Cortex-M4F) by `.ci/run`:
 //!
 //! ```sh
-//! cargo build --release --manifest-path examples/no-panic-probe/Cargo.toml
+//! cd examples/no-panic-probe && cargo build --release
 //! ```
 #![no_std]
 #![no_main]
