@@ -86,7 +86,9 @@ fn hundred_nops() {
     // SAFETY: no-ops.
     unsafe {
         core::arch::asm!(
-            ".rept 99", "nop", ".endr",
+            ".rept 99",
+            "nop",
+            ".endr",
             options(nomem, nostack, preserves_flags)
         );
     }
@@ -150,15 +152,51 @@ struct Budget {
 
 /// Every budget the firmware checks (f32, instructions per call unless bytes).
 const BUDGETS: &[Budget] = &[
-    Budget { what: "active set: median on hover, any configuration", limit: 2_200, target: 1_000 },
-    Budget { what: "active set: median on the hardest kind", limit: 6_000, target: 6_000 },
-    Budget { what: "active set: max", limit: 8_500, target: 8_000 },
-    Budget { what: "hierarchical: median on hover, any configuration", limit: 6_000, target: 1_000 },
-    Budget { what: "hierarchical: max", limit: 9_800, target: 6_000 },
-    Budget { what: "control step: max", limit: 7_300, target: 3_000 },
-    Budget { what: "FlightState<f32> bytes", limit: 4_096, target: 4_096 },
-    Budget { what: "stack of a control step or transition, bytes", limit: 4_096, target: 4_096 },
-    Budget { what: "stack to build the flight state, bytes", limit: 16_384, target: 16_384 },
+    Budget {
+        what: "active set: median on hover, any configuration",
+        limit: 2_200,
+        target: 1_000,
+    },
+    Budget {
+        what: "active set: median on the hardest kind",
+        limit: 6_000,
+        target: 6_000,
+    },
+    Budget {
+        what: "active set: max",
+        limit: 8_500,
+        target: 8_000,
+    },
+    Budget {
+        what: "hierarchical: median on hover, any configuration",
+        limit: 6_000,
+        target: 1_000,
+    },
+    Budget {
+        what: "hierarchical: max",
+        limit: 9_800,
+        target: 6_000,
+    },
+    Budget {
+        what: "control step: max",
+        limit: 7_300,
+        target: 3_000,
+    },
+    Budget {
+        what: "FlightState<f32> bytes",
+        limit: 4_096,
+        target: 4_096,
+    },
+    Budget {
+        what: "stack of a control step or transition, bytes",
+        limit: 4_096,
+        target: 4_096,
+    },
+    Budget {
+        what: "stack to build the flight state, bytes",
+        limit: 16_384,
+        target: 16_384,
+    },
 ];
 
 // ---------------------------------------------------------------------------------------
@@ -282,9 +320,8 @@ impl Report {
         let folding = enforcing;
         let u = if enforcing { a.raw_thrusts } else { a.thrusts };
         let finite = a.thrusts.iter().all(|x| x.is_finite());
-        let in_box = (0..4).all(|i| {
-            u[i] >= p.bounds.lower[i] - BOX_TOL && u[i] <= p.bounds.upper[i] + BOX_TOL
-        });
+        let in_box = (0..4)
+            .all(|i| u[i] >= p.bounds.lower[i] - BOX_TOL && u[i] <= p.bounds.upper[i] + BOX_TOL);
         let g = p.folding * a.thrusts;
         let holds = !folding
             || a.termination == hinged_quad::allocation::Termination::MarginsUnreachable
@@ -396,8 +433,14 @@ fn main() -> ! {
         "hinged-quad firmware on {} (QEMU netduinoplus2, -icount shift=5)",
         "STM32F405"
     );
-    hprintln!("calibration: 100 instructions counted as {} (call and return included: 102)", nops);
-    let mut report = Report { violations: 0, failed_budgets: 0 };
+    hprintln!(
+        "calibration: 100 instructions counted as {} (call and return included: 102)",
+        nops
+    );
+    let mut report = Report {
+        violations: 0,
+        failed_budgets: 0,
+    };
 
     // Sizes.
     hprintln!(
@@ -427,7 +470,9 @@ fn main() -> ! {
             continue;
         };
         let weight = model.params.gravity
-            * model.configuration(cfg).map_or(0.0, |m| m.geometry.total_mass);
+            * model
+                .configuration(cfg)
+                .map_or(0.0, |m| m.geometry.total_mass);
         let Ok(active_set) = ActiveSetAllocator::new(p, QpSettings::recommended(cfg)) else {
             report.violations += 1;
             continue;
@@ -481,11 +526,9 @@ fn main() -> ! {
             }
         }
         // With the exact bound's offsets at a yaw rate: the same solver, offset rows.
-        let offsets = FoldingOffsets::new(
-            model
-                .configuration(cfg)
-                .map_or(Vector4::zeros(), |m| m.folding_bounds.offsets(&Vector3::new(0.5, -0.3, 4.0))),
-        );
+        let offsets = FoldingOffsets::new(model.configuration(cfg).map_or(Vector4::zeros(), |m| {
+            m.folding_bounds.offsets(&Vector3::new(0.5, -0.3, 4.0))
+        }));
         let reqs = unsafe { &mut *addr_of_mut!(REQUESTS) };
         requests(&p, weight, Kind::Aggressive, reqs);
         for v in reqs.iter() {
@@ -515,7 +558,11 @@ fn main() -> ! {
     });
     let built_ok = |_: u32| ok;
     let build_stack = stack_used(sp);
-    hprintln!("flight context built: {} instructions, {} B of stack", built, build_stack);
+    hprintln!(
+        "flight context built: {} instructions, {} B of stack",
+        built,
+        build_stack
+    );
     if !built_ok(built) {
         hprintln!("the flight context failed to build");
         debug::exit(debug::EXIT_FAILURE);
@@ -529,9 +576,9 @@ fn main() -> ! {
     let mut control_max = 0u32;
     let mut step_stack = 0usize;
     let fly = |flight: &mut FlightState<'_, f32, ActiveSetAllocator<f32>>,
-                   steps: usize,
-                   control_max: &mut u32,
-                   step_stack: &mut usize| {
+               steps: usize,
+               control_max: &mut u32,
+               step_stack: &mut usize| {
         for k in 0..steps {
             let s = hover_state(0.05 * (k as f32 * 0.1).sin(), 2.0 * (k as f32 * 0.05).cos());
             let sp = paint_stack();
@@ -550,8 +597,8 @@ fn main() -> ! {
         hprintln!("VIOLATION: non-finite control output");
     }
     let transition = |flight: FlightState<'static, f32, ActiveSetAllocator<f32>>,
-                          name: &str,
-                          step_stack: &mut usize|
+                      name: &str,
+                      step_stack: &mut usize|
      -> FlightState<'static, f32, ActiveSetAllocator<f32>> {
         let sp = paint_stack();
         let mut next = None;
@@ -588,7 +635,11 @@ fn main() -> ! {
         flight = transition(flight, name, &mut step_stack);
     }
     fly(&mut flight, 200, &mut control_max, &mut step_stack);
-    hprintln!("control step: max {} instructions, stack {} B", control_max, step_stack);
+    hprintln!(
+        "control step: max {} instructions, stack {} B",
+        control_max,
+        step_stack
+    );
 
     report.budget(0, as_hover_worst);
     report.budget(1, as_hard_worst);
@@ -596,7 +647,10 @@ fn main() -> ! {
     report.budget(3, h_hover_worst);
     report.budget(4, h_max);
     report.budget(5, control_max);
-    report.budget(6, size_of::<FlightState<'static, f32, ActiveSetAllocator<f32>>>() as u32);
+    report.budget(
+        6,
+        size_of::<FlightState<'static, f32, ActiveSetAllocator<f32>>>() as u32,
+    );
     report.budget(7, step_stack as u32);
     report.budget(8, build_stack as u32);
     hprintln!(
