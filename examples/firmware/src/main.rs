@@ -434,7 +434,7 @@ fn main() -> ! {
         "STM32F405"
     );
     hprintln!(
-        "calibration: 100 instructions counted as {} (call and return included: 102)",
+        "calibration: a call to 99 NOPs (103 instructions with the call, frame and return) counted as {}",
         nops
     );
     let mut report = Report {
