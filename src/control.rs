@@ -186,13 +186,14 @@ pub fn position_control<T: Real>(
     a.z = a.z.larger(gains.min_vertical_acceleration);
     // Tilt limit: |a_xy| ≤ a_z tan(max_tilt), keeping the horizontal direction.
     let horizontal = (a.x * a.x + a.y * a.y).square_root();
-    let limit = a.z * gains.max_tilt.tan();
+    let (sin_tilt, cos_tilt) = gains.max_tilt.sine_cosine();
+    let limit = a.z * sin_tilt / cos_tilt;
     if horizontal > limit && horizontal > T::zero() {
         let k = limit / horizontal;
         a.x *= k;
         a.y *= k;
     }
-    let z_desired = a.normalize();
+    let z_desired = a / crate::scalar::norm(&a);
     let z_current = state.attitude * Vector3::z();
     ThrustCommand {
         total_thrust: (a.dot(&z_current) * mass).larger(T::zero()),
@@ -203,26 +204,39 @@ pub fn position_control<T: Real>(
 
 /// The attitude whose `z_B` is `z` and whose `x_B` lies in the vertical plane of heading `yaw`.
 pub fn attitude_from_thrust_direction<T: Real>(z: &Vector3<T>, yaw: T) -> UnitQuaternion<T> {
-    let (s, co) = yaw.sin_cos();
+    let (s, co) = yaw.sine_cosine();
     let heading = Vector3::new(co, s, T::zero());
     let y = z.cross(&heading);
-    let y = if crate::scalar::norm(&y) > c(1e-6) {
-        y.normalize()
+    let length = crate::scalar::norm(&y);
+    let y = if length > c(1e-6) {
+        y / length
     } else {
         // z horizontal along the heading: fall back on the perpendicular heading.
-        z.cross(&Vector3::new(-s, co, T::zero())).normalize()
+        let y = z.cross(&Vector3::new(-s, co, T::zero()));
+        y / crate::scalar::norm(&y)
     };
     let x = y.cross(z);
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, *z]))
 }
 
 /// The rotation vector `(φ_e, θ_e, ψ_e)` of the rotation from the desired attitude to the
-/// current one, in frame `B` (`sec:attCtrl`): `r = log(R_dᵀ R)`.
+/// current one, in frame `B` (`sec:attCtrl`): `r = log(R_dᵀ R)`. With `q = q_d⁻¹ q` taken
+/// the short way (`w ≥ 0`) and `v` its vector part, `r = v · 2 atan2(‖v‖, w) / ‖v‖` (`2v` as
+/// `‖v‖ → 0`).
 pub fn attitude_error<T: Real>(
     current: &UnitQuaternion<T>,
     desired: &UnitQuaternion<T>,
 ) -> Vector3<T> {
-    (desired.inverse() * current).scaled_axis()
+    let q = desired.inverse() * current;
+    let (w, v) = (q.scalar(), q.vector().into_owned());
+    let (w, v) = if w < T::zero() { (-w, -v) } else { (w, v) };
+    let s = crate::scalar::norm(&v);
+    let two = T::one() + T::one();
+    if s > T::default_epsilon() {
+        v * (two * s.arctangent2(w) / s)
+    } else {
+        v * two
+    }
 }
 
 /// The attitude controller: `τ = −K (r, ω − ω_d)` with `r` from [`attitude_error`].
@@ -254,13 +268,14 @@ pub fn yaw_feedforward<T: Real>(
 
 /// An angle wrapped to (−π, π], rad.
 pub fn wrap_angle<T: Real>(a: T) -> T {
-    a.sin().atan2(a.cos())
+    let (s, c) = a.sine_cosine();
+    s.arctangent2(c)
 }
 
 /// Yaw (heading of `x_B` about `z_E`) of an attitude, rad.
 pub fn yaw_of<T: Real>(attitude: &UnitQuaternion<T>) -> T {
     let x = attitude * Vector3::x();
-    x.y.atan2(x.x)
+    x.y.arctangent2(x.x)
 }
 
 #[cfg(test)]

@@ -25,9 +25,113 @@ pub trait Real: RealField + Copy {
     fn larger(self, other: Self) -> Self;
     /// `self` if it is smaller than `other`, else `other` (so `other` when either is NaN).
     fn smaller(self, other: Self) -> Self;
+    /// `(sin x, cos x)`. In `f32`, Cephes' single-precision kernels after a three-part
+    /// Cody–Waite reduction by π/4, all in `f32` (within 2 ulp of the correctly rounded
+    /// values for |x| ≤ 8192, libm beyond): libm's `sinf`/`cosf` evaluate their kernels in
+    /// `f64`, which the Cortex-M4F emulates in software (≈ 40 instructions per operation).
+    fn sine_cosine(self) -> (Self, Self);
+    /// `atan2(self, x)`, the angle of `(x, self)` in (−π, π]. In `f32`, Cephes' `atanf`
+    /// kernel in `f32` (within 3 ulp: the quotient `y/x` and the quadrant's `±π` each round).
+    fn arctangent2(self, x: Self) -> Self;
+}
+
+/// `(sin x, cos x)` in `f32` arithmetic only (see [`Real::sine_cosine`]).
+fn sine_cosine_f32(x: f32) -> (f32, f32) {
+    if !(x.abs() <= 8192.0) {
+        return nalgebra::ComplexField::sin_cos(x);
+    }
+    const FOUR_OVER_PI: f32 = 1.273_239_5;
+    const DP1: f32 = 0.785_156_25;
+    const DP2: f32 = 2.418_756_5e-4;
+    const DP3: f32 = 3.774_895e-8;
+    let a = x.abs();
+    // The octant j (even: the reduction is about the nearest multiple of π/4 with j even).
+    let mut j = (a * FOUR_OVER_PI) as u32;
+    let mut y = j as f32;
+    if j & 1 == 1 {
+        j += 1;
+        y += 1.0;
+    }
+    let r = ((a - y * DP1) - y * DP2) - y * DP3;
+    let z = r * r;
+    let sin_r = ((-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1) * z * r + r;
+    let cos_r =
+        ((2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2) * z * z - 0.5 * z + 1.0;
+    let (mut s, mut c) = match (j >> 1) & 3 {
+        0 => (sin_r, cos_r),
+        1 => (cos_r, -sin_r),
+        2 => (-sin_r, -cos_r),
+        _ => (-cos_r, sin_r),
+    };
+    if x < 0.0 {
+        s = -s;
+    }
+    if c == 0.0 {
+        c = 0.0;
+    }
+    (s, c)
+}
+
+/// `atan(x)` in `f32` arithmetic only (Cephes `atanf`).
+fn arctangent_f32(x: f32) -> f32 {
+    const T3P8: f32 = 2.414_213_6;
+    const TP8: f32 = 0.414_213_57;
+    let a = x.abs();
+    let (offset, t) = if a > T3P8 {
+        (core::f32::consts::FRAC_PI_2, -1.0 / a)
+    } else if a > TP8 {
+        (core::f32::consts::FRAC_PI_4, (a - 1.0) / (a + 1.0))
+    } else {
+        (0.0, a)
+    };
+    let z = t * t;
+    let r =
+        (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1) * z * t
+            + t
+            + offset;
+    if x < 0.0 {
+        -r
+    } else {
+        r
+    }
+}
+
+/// `atan2(y, x)` in `f32` arithmetic only.
+fn arctangent2_f32(y: f32, x: f32) -> f32 {
+    use core::f32::consts::{FRAC_PI_2, PI};
+    if !(x.is_finite() && y.is_finite()) {
+        return nalgebra::RealField::atan2(y, x);
+    }
+    if x == 0.0 {
+        return if y > 0.0 {
+            FRAC_PI_2
+        } else if y < 0.0 {
+            -FRAC_PI_2
+        } else {
+            nalgebra::RealField::atan2(y, x)
+        };
+    }
+    let base = arctangent_f32(y / x);
+    if x > 0.0 {
+        base
+    } else if y >= 0.0 {
+        base + PI
+    } else {
+        base - PI
+    }
 }
 
 impl Real for f32 {
+    #[inline]
+    fn sine_cosine(self) -> (Self, Self) {
+        sine_cosine_f32(self)
+    }
+
+    #[inline]
+    fn arctangent2(self, x: Self) -> Self {
+        arctangent2_f32(self, x)
+    }
+
     #[inline(always)]
     fn square_root(self) -> Self {
         #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
@@ -90,6 +194,16 @@ impl Real for f64 {
     }
 
     #[inline(always)]
+    fn sine_cosine(self) -> (Self, Self) {
+        nalgebra::ComplexField::sin_cos(self)
+    }
+
+    #[inline(always)]
+    fn arctangent2(self, x: Self) -> Self {
+        nalgebra::RealField::atan2(self, x)
+    }
+
+    #[inline(always)]
     fn larger(self, other: Self) -> Self {
         if self > other {
             self
@@ -147,6 +261,68 @@ mod tests {
         }
         assert!((-1.0f32).square_root().is_nan());
         assert_eq!(0.0f64.square_root(), 0.0);
+    }
+
+    /// Units in the last place between `a` and `b` (same sign assumed near 0 by the offset).
+    fn ulps(a: f32, b: f32) -> u32 {
+        let k = |x: f32| {
+            let i = x.to_bits() as i32;
+            if i < 0 {
+                i32::MIN - i
+            } else {
+                i
+            }
+        };
+        k(a).abs_diff(k(b))
+    }
+
+    #[test]
+    fn sine_cosine_is_within_two_ulp_of_the_correctly_rounded_values() {
+        let mut worst = 0;
+        for k in -200_000..=200_000 {
+            let x = k as f32 * 1.0e-4 * 3.3; // −66 … 66 rad, through every octant
+            let (s, c) = x.sine_cosine();
+            let (ds, dc) = f64::from(x).sin_cos();
+            // Near a zero of sin or cos an ulp of the result is tiny: compare absolutely there.
+            for (got, exact) in [(s, ds), (c, dc)] {
+                if exact.abs() > 1e-3 {
+                    worst = worst.max(ulps(got, exact as f32));
+                } else {
+                    assert!(
+                        (f64::from(got) - exact).abs() < 1e-9,
+                        "{x}: {got} vs {exact}"
+                    );
+                }
+            }
+        }
+        assert!(worst <= 2, "{worst} ulp");
+        assert_eq!(
+            9000.0f32.sine_cosine(),
+            nalgebra::ComplexField::sin_cos(9000.0f32)
+        );
+        let (s, c) = f32::NAN.sine_cosine();
+        assert!(s.is_nan() && c.is_nan());
+    }
+
+    #[test]
+    fn arctangent2_is_within_three_ulp_and_has_the_quadrants() {
+        let mut worst = 0;
+        for i in -300..=300 {
+            for j in -300..=300 {
+                let (y, x) = (i as f32 * 0.0173, j as f32 * 0.0291);
+                let got = y.arctangent2(x);
+                let exact = f64::from(y).atan2(f64::from(x));
+                if exact.abs() > 1e-3 {
+                    worst = worst.max(ulps(got, exact as f32));
+                } else {
+                    assert!((f64::from(got) - exact).abs() < 1e-9, "{y}, {x}");
+                }
+            }
+        }
+        assert!(worst <= 3, "{worst} ulp");
+        assert_eq!(1.0f32.arctangent2(0.0), core::f32::consts::FRAC_PI_2);
+        assert_eq!((-1.0f32).arctangent2(0.0), -core::f32::consts::FRAC_PI_2);
+        assert!(f32::NAN.arctangent2(1.0).is_nan());
     }
 
     #[test]

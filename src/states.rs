@@ -48,7 +48,7 @@
 
 use core::marker::PhantomData;
 
-use nalgebra::{UnitQuaternion, Vector3, Vector4};
+use nalgebra::{UnitQuaternion, Vector4};
 
 use crate::allocation::{
     ActiveSetAllocator, Allocation, AllocationError, AllocationProblem, AllocationSettings,
@@ -949,7 +949,10 @@ impl<'c, T: Real, A: Allocator<T>> Sustained<'c, T, A, FourArms> {
         if let Some(fault) = check_inputs(state, setpoint) {
             return self.ctx.fault(Configuration::FourArmsFolded, fault);
         }
-        let level = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), setpoint.yaw);
+        let half = setpoint.yaw * c(0.5);
+        let (s, co) = half.sine_cosine();
+        let level =
+            UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(co, T::zero(), T::zero(), s));
         let collective = self.ctx.settings.transitions.fold_four_thrust * c(4.0);
         self.ctx.attitude_step(
             Configuration::FourArmsFolded,
@@ -1531,6 +1534,7 @@ impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     fn hover() -> (VehicleState<f64>, PositionSetpoint<f64>) {
         let s = VehicleState {

@@ -179,7 +179,7 @@ const BUDGETS: &[Budget] = &[
     },
     Budget {
         what: "control step: max",
-        limit: 7_300,
+        limit: 4_000,
         target: 3_000,
     },
     Budget {
@@ -409,6 +409,20 @@ fn profile() -> ! {
                 }
                 marker(3);
             }
+        }
+        let gains = Configuration::ALL.map(AttitudeGains::experimental);
+        if let Ok(ctx) = FlightContext::with_qp(model, gains, &AllocationSettings::default()) {
+            unsafe { (*addr_of_mut!(CONTEXT)).write(ctx) };
+            let ctx: &'static mut FlightContext<f32, ActiveSetAllocator<f32>> =
+                unsafe { (*addr_of_mut!(CONTEXT)).assume_init_mut() };
+            let mut flight = FlightState::start(ctx);
+            let setpoint = PositionSetpoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.3);
+            let s = hover_state(0.02, 1.0);
+            marker(4);
+            for _ in 0..20 {
+                core::hint::black_box(flight.control(core::hint::black_box(&s), &setpoint));
+            }
+            marker(5);
         }
     }
     debug::exit(debug::EXIT_SUCCESS);
