@@ -118,6 +118,10 @@ fn lower_inverse<T: Real>(l: &Matrix4<T>) -> Matrix4<T> {
 
 impl<T: Real> ActiveSetAllocator<T> {
     /// The solver for `problem` with `settings`.
+    ///
+    /// Not inlined: set-up code, and inlined into a context's builder its temporaries
+    /// would share one frame with every other configuration's (39 KB of stack on the M4F).
+    #[inline(never)]
     pub fn new(
         problem: AllocationProblem<T>,
         settings: QpSettings<T>,
@@ -290,8 +294,27 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
         let p = &self.problem;
         let v = p.within_reach(request);
         let f = self.request_map * v + self.reference_term;
-        let f_arr = [f[0], f[1], f[2], f[3]];
         let call = p.call_bounds(offsets);
+        // The unconstrained minimiser `u* = −B L⁻ᵀ f`, when it keeps every row, is the
+        // optimum (the QP is strictly convex): the dual solver's first check, done in thrust
+        // space without it. The flight's common case (hover, gentle manoeuvres); tried when
+        // the last call ended with no active row (otherwise the warm start is the better
+        // guess).
+        if self.working.indices().is_empty() {
+            let free = -(self.from_scaled * f);
+            let free_slacks = p.call_slacks(&free, &call);
+            if free_slacks.iter().all(|s| *s >= T::zero()) {
+                return p.finish_reusing(
+                    request,
+                    free,
+                    &call,
+                    0,
+                    Termination::Optimal,
+                    Some(&free_slacks),
+                );
+            }
+        }
+        let f_arr = [f[0], f[1], f[2], f[3]];
         let (b, enabled) = self.scaled_bounds(&call);
         let (z, outcome, iterations) = self.qp.solve_qp(
             &f_arr,
