@@ -2,6 +2,8 @@
 //! core and nothing in the core depends on them.
 
 pub mod analysis;
+#[cfg(feature = "certify")]
+pub mod certificate;
 #[cfg(all(feature = "clarabel", feature = "lqr"))]
 pub mod comparison;
 #[cfg(feature = "lqr")]

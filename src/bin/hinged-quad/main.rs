@@ -2,6 +2,7 @@
 
 mod allocate;
 mod analyze;
+mod certify;
 mod compare;
 
 use std::path::PathBuf;
@@ -34,6 +35,9 @@ enum Command {
     /// Allocate thrusts for requests read as JSON lines on stdin
     /// (`{"f_sigma": N, "tau": [x, y, z]}`), one JSON line out per request.
     Allocate(allocate::AllocateArgs),
+    /// Prove a vehicle's design claims in exact arithmetic (hover margin, authority with and
+    /// without the folding bounds, arm angle, aggregate bound), or check a certificate file.
+    Certify(certify::CertifyArgs),
 }
 
 /// Exit code for an output that cannot be written.
@@ -74,6 +78,7 @@ fn main() -> ExitCode {
         Command::Analyze(a) => analyze::run_analyze(&a),
         Command::Gains(a) => analyze::run_gains(&a),
         Command::Allocate(a) => allocate::allocate(&a),
+        Command::Certify(a) => certify::certify(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,1 @@
+//! Certificates of single allocations (filled in below).

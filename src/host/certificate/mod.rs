@@ -1,0 +1,68 @@
+//! Exact certificates (feature `certify`): a vehicle's design claims and every allocation,
+//! proven in rational arithmetic and re-checkable by an independent checker.
+//!
+//! - [`rational`]: the exact number type, decimal conversions, dense linear algebra and
+//!   proven enclosures of `√x`, `sin x`, `π`.
+//! - [`exact_model`]: the vehicle model (geometry, mixers `M`, folding bounds `G` at `ω = 0`)
+//!   over the rationals, from the vehicle file's decimals.
+//! - [`claims`]: each design claim as an exact LP (hover margin `δ*`, hover authority per
+//!   axis with and without the folding bounds).
+//! - [`lp`]: the producer: exact vertex enumeration with primal, dual and Farkas certificates.
+//! - [`design`]: the whole design certificate document (LPs, arm-angle conditions,
+//!   `eq:aggregateThrustBound`) and its summary.
+//! - [`checker`]: verifies a certificate document without the producer's solver.
+//! - [`allocation`]: certified distance of an allocation from the QP's true optimum.
+//!
+//! What is proven, and from which assumptions: the locked-arm rigid-body model of
+//! `sec:foldingBounds` at zero angular velocity (the paper's `G`, or the full thrust vector),
+//! the vehicle file's decimals taken as exact, and the hinge rotation replaced by a rational
+//! rotation within a proven `angle_error_bound_rad` (< 1e-40 rad) of the file's angle.
+
+pub mod allocation;
+pub mod checker;
+pub mod claims;
+pub mod design;
+pub mod exact_model;
+pub mod lp;
+pub mod rational;
+
+/// Why a certificate could not be produced or read.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CertifyError {
+    /// A parameter is NaN or infinite.
+    NotFinite {
+        /// The vehicle-file field.
+        field: &'static str,
+    },
+    /// The vehicle's whole-body inertias are derived from the geometry; certificates need
+    /// the measured ones (`[inertia] source = "measured"`).
+    DerivedInertia,
+    /// The arm angle is outside `|θ| ≤ 1` rad, where the enclosures are proven.
+    ArmAngleRange,
+    /// A configuration's `J_Σ` is singular.
+    SingularInertia(crate::Configuration),
+    /// A certificate document field is missing or malformed.
+    Malformed(String),
+    /// An internal step found no certificate (a bug or a degenerate vehicle).
+    Internal(&'static str),
+}
+
+impl core::fmt::Display for CertifyError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            CertifyError::NotFinite { field } => write!(f, "{field} is not finite"),
+            CertifyError::DerivedInertia => write!(
+                f,
+                "inertia.source is \"derived\": certificates need the measured inertias"
+            ),
+            CertifyError::ArmAngleRange => {
+                write!(f, "body.arm_angle_rad is outside [-1, 1] rad")
+            }
+            CertifyError::SingularInertia(c) => write!(f, "the inertia of {c} is singular"),
+            CertifyError::Malformed(field) => write!(f, "{field}: missing or malformed"),
+            CertifyError::Internal(what) => write!(f, "no certificate found: {what}"),
+        }
+    }
+}
+
+impl std::error::Error for CertifyError {}
