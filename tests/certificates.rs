@@ -282,6 +282,28 @@ fn every_active_set_allocation_is_certified_near_the_true_optimum() {
 }
 
 #[test]
+fn a_degenerate_answer_near_zero_thrust_is_certified_exactly() {
+    // u* at the vertex u = 0 of the unfolded box where the folding rows meet it too (eight
+    // rows tight, four variables): found once by the full run.
+    let model = VehicleModel::<f64>::experimental();
+    let cfg = Configuration::Unfolded;
+    let problem = AllocationProblem::new(&model, cfg, &AllocationSettings::default()).unwrap();
+    let settings = QpSettings::recommended(cfg);
+    let mut active = ActiveSetAllocator::new(problem, settings).unwrap();
+    let qp = CertifiedQp::new(&problem, &settings, &FoldingOffsets::none()).unwrap();
+    let v = nalgebra::Vector4::new(
+        0.0000000015764442228117674,
+        -0.00000000003392437524424138,
+        0.000000000021008953907938938,
+        0.000000000018416643959279088,
+    );
+    let a = active.allocate(&v);
+    let c = qp.certify(&v, &a.thrusts).unwrap();
+    assert!(c.optimum_exact, "{c:?}");
+    assert!(c.distance_bound <= ACTIVE_SET_DISTANCE * 7.8, "{c:?}");
+}
+
+#[test]
 #[ignore = "10⁵ requests per configuration: minutes; output in tests/logs/allocation_certificates.log"]
 fn every_active_set_allocation_is_certified_on_the_full_differential_set() {
     println!("certified distance to the QP's optimum, 10⁵ differential requests per configuration");

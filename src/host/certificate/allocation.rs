@@ -220,7 +220,7 @@ impl CertifiedQp {
         // Refinement: the exact KKT point of that active set, corrected by at most eight
         // exact active-set steps (drop the most negative multiplier, add the most violated
         // row). A point with multipliers ⪰ 0 that keeps every row *is* the optimum u*.
-        let mut working = tight;
+        let mut working = tight.clone();
         let (mut kkt_u, mut mu) = self.kkt_point(&q, &working);
         for _ in 0..8 {
             let Some(star) = &kkt_u else {
@@ -257,6 +257,29 @@ impl CertifiedQp {
                 }
             }
             (kkt_u, mu) = self.kkt_point(&q, &working);
+        }
+        // Degenerate vertices (more tight rows than variables, e.g. u = 0 where the box and
+        // the folding rows meet): every subset of at most four tight rows, largest first.
+        if tight.len() > 4 {
+            for size in (0..=4).rev() {
+                for subset in subsets(&tight, size) {
+                    let (star, m) = self.kkt_point(&q, &subset);
+                    let Some(star) = star else { continue };
+                    if m.iter().all(|x| !x.is_negative())
+                        && self.rows.iter().all(|(a, b)| dot(a, &star) >= *b)
+                    {
+                        let step: Vector = u.iter().zip(&star).map(|(a, b)| a - b).collect();
+                        let d = sqrt_enclosure(&dot(&step, &step), 60)
+                            .ok_or(CertifyError::Internal("√"))?;
+                        return Ok(AllocationCertificate {
+                            infeasibility,
+                            duality_gap: Q::zero(),
+                            distance_bound: round_up_f64(&d.hi),
+                            optimum_exact: true,
+                        });
+                    }
+                }
+            }
         }
         for m in mu.iter_mut() {
             if m.is_negative() {
@@ -325,6 +348,21 @@ impl CertifiedQp {
             None => (None, mu),
         }
     }
+}
+
+/// Every `size`-subset of `items`.
+fn subsets(items: &[usize], size: usize) -> Vec<Vec<usize>> {
+    if size == 0 {
+        return vec![vec![]];
+    }
+    let mut out = Vec::new();
+    for (i, &first) in items.iter().enumerate() {
+        for mut rest in subsets(&items[i + 1..], size - 1) {
+            rest.insert(0, first);
+            out.push(rest);
+        }
+    }
+    out
 }
 
 /// The smallest `f64` not below `x`.
