@@ -341,3 +341,50 @@ fn the_committed_certificate_of_the_embedded_vehicle_checks_and_is_current() {
         "the committed certificate is stale: regenerate it"
     );
 }
+
+mod perturbed {
+    use super::*;
+    use hinged_quad::testing::{configuration, perturbed_vehicle, request_for, RequestKind};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// On perturbed vehicles, with a folding margin δ ∈ [0, 10 mN m] and an idle margin,
+        /// a warm-started sequence of 16 requests of every kind: every answer the active set
+        /// calls optimal is certified within 1e-12 f_max of the exact optimum.
+        #[test]
+        fn active_set_answers_are_certified_optimal_on_perturbed_vehicles_and_margins(
+            p in perturbed_vehicle(),
+            cfg in configuration(),
+            delta in 0.0f64..0.01,
+            idle in 0.0f64..0.2,
+            units in prop::collection::vec(prop::array::uniform9(0.0f64..1.0), 16),
+        ) {
+            let Ok(model) = VehicleModel::<f64>::new(p) else { return Ok(()) };
+            let settings = AllocationSettings { folding_margin: delta, idle_margin: idle, ..Default::default() };
+            let Ok(problem) = AllocationProblem::new(&model, cfg, &settings) else { return Ok(()) };
+            let qp_settings = QpSettings::recommended(cfg);
+            let Ok(qp) = CertifiedQp::new(&problem, &qp_settings, &FoldingOffsets::none()) else {
+                return Ok(()); // no interior (δ beyond what the box allows): nothing to certify
+            };
+            let mut active = ActiveSetAllocator::new(problem, qp_settings).unwrap();
+            let f_max = model.params.propeller.thrust_max;
+            const KINDS: [RequestKind; 4] = [
+                RequestKind::Inside, RequestKind::Boundary, RequestKind::FarOutside, RequestKind::NearZero,
+            ];
+            for (k, unit) in units.iter().enumerate() {
+                let v = request_for(&problem, KINDS[k % 4], unit);
+                let a = active.allocate(&v);
+                if a.termination != Termination::Optimal {
+                    continue;
+                }
+                let c = qp.certify(&v, &a.thrusts).unwrap();
+                prop_assert!(
+                    c.distance_bound <= 1e-12 * f_max,
+                    "{cfg} request {k} {v}: certified distance {:e} N", c.distance_bound
+                );
+            }
+        }
+    }
+}
