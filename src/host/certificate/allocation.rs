@@ -243,17 +243,7 @@ impl CertifiedQp {
                 match violated {
                     Some((k, _)) if !working.contains(&k) => working.push(k),
                     Some(_) => break,
-                    None => {
-                        let step: Vector = u.iter().zip(star).map(|(a, b)| a - b).collect();
-                        let d = sqrt_enclosure(&dot(&step, &step), 60)
-                            .ok_or(CertifyError::Internal("√"))?;
-                        return Ok(AllocationCertificate {
-                            infeasibility,
-                            duality_gap: Q::zero(),
-                            distance_bound: round_up_f64(&d.hi),
-                            optimum_exact: true,
-                        });
-                    }
+                    None => return at_exact_optimum(&u, star, infeasibility),
                 }
             }
             (kkt_u, mu) = self.kkt_point(&q, &working);
@@ -268,15 +258,7 @@ impl CertifiedQp {
                     if m.iter().all(|x| !x.is_negative())
                         && self.rows.iter().all(|(a, b)| dot(a, &star) >= *b)
                     {
-                        let step: Vector = u.iter().zip(&star).map(|(a, b)| a - b).collect();
-                        let d = sqrt_enclosure(&dot(&step, &step), 60)
-                            .ok_or(CertifyError::Internal("√"))?;
-                        return Ok(AllocationCertificate {
-                            infeasibility,
-                            duality_gap: Q::zero(),
-                            distance_bound: round_up_f64(&d.hi),
-                            optimum_exact: true,
-                        });
+                        return at_exact_optimum(&u, &star, infeasibility);
                     }
                 }
             }
@@ -348,6 +330,22 @@ impl CertifiedQp {
             None => (None, mu),
         }
     }
+}
+
+/// The certificate of `u` when the exact optimum `star` is known: the exact distance.
+fn at_exact_optimum(
+    u: &[Q],
+    star: &[Q],
+    infeasibility: Q,
+) -> Result<AllocationCertificate, CertifyError> {
+    let step: Vector = u.iter().zip(star).map(|(a, b)| a - b).collect();
+    let d = sqrt_enclosure(&dot(&step, &step), 60).ok_or(CertifyError::Internal("√"))?;
+    Ok(AllocationCertificate {
+        infeasibility,
+        duality_gap: Q::zero(),
+        distance_bound: round_up_f64(&d.hi),
+        optimum_exact: true,
+    })
 }
 
 /// Every `size`-subset of `items`.
