@@ -388,3 +388,46 @@ mod perturbed {
         }
     }
 }
+
+#[test]
+fn the_f64_hover_authority_agrees_with_the_exact_lps_in_every_hovering_configuration() {
+    // Two independent computations: the closed-form line reduction of `analysis::agility`
+    // (f64, along M⁻¹'s columns) and the exact vertex-enumeration LPs of the certificate.
+    use hinged_quad::analysis::agility::hover_authority;
+    use hinged_quad::thrust_bounds::ThrustBounds;
+    let model = VehicleModel::<f64>::experimental();
+    let s = summary(certificate(), true);
+    for cfg in [
+        Configuration::Unfolded,
+        Configuration::TwoArmsFolded24,
+        Configuration::TwoArmsFolded13,
+        Configuration::TwoArmsFolded24Payload,
+    ] {
+        let c = model.configuration(cfg).unwrap();
+        let bounds = ThrustBounds::for_configuration(cfg, &model.params.propeller, 0.0);
+        for (with, key) in [(false, "thrust_only"), (true, "with_folding")] {
+            let a = hover_authority(c, &bounds, with, model.params.gravity).unwrap();
+            let ex = |group: &str, axis: &str| {
+                hinged_quad::certificate::rational::to_f64(&exact(
+                    &s["configurations"][cfg.name()][group][axis][key],
+                ))
+            };
+            let pairs = [
+                (a.ranges[1].high, ex("authority", "tau_x")),
+                (a.ranges[1].low, ex("authority_negative", "tau_x")),
+                (a.ranges[2].high, ex("authority", "tau_y")),
+                (a.ranges[2].low, ex("authority_negative", "tau_y")),
+                (a.ranges[3].high, ex("authority", "tau_z")),
+                (a.ranges[3].low, ex("authority_negative", "tau_z")),
+                (a.f_sigma_max, ex("authority", "f_sigma")),
+                (a.f_sigma_min, ex("authority_negative", "f_sigma")),
+            ];
+            for (k, (f64_value, exact_value)) in pairs.iter().enumerate() {
+                assert!(
+                    (f64_value - exact_value).abs() <= 1e-12 * (1.0 + exact_value.abs()),
+                    "{cfg} {key} #{k}: f64 {f64_value} vs exact {exact_value}"
+                );
+            }
+        }
+    }
+}

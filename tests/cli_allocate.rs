@@ -132,6 +132,43 @@ fn f32_and_options_are_accepted() {
         u.iter().all(|x| *x <= 0.0),
         "folded propellers stay reversed: {u:?}"
     );
+    // The options took effect: f32 arithmetic (every thrust an f32 value), and the 1 mN m
+    // margin makes folding rows active that the default (δ = 0) leaves free.
+    assert!(
+        u.iter().all(|x| (*x as f32) as f64 == *x),
+        "not f32 values: {u:?}"
+    );
+    let active = |line: &serde_json::Value| -> Vec<String> {
+        line["active"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert!(
+        active(&lines[0]).iter().any(|r| r.starts_with("fold")),
+        "{}",
+        lines[0]
+    );
+    let (code, default_lines, err) = allocate(
+        &[
+            "--method",
+            "qp-active-set",
+            "--configuration",
+            "four_arms_folded",
+        ],
+        "{\"f_sigma\": 0, \"tau\": [0.01, 0.0, 0.0]}\n",
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        !active(&default_lines[0])
+            .iter()
+            .any(|r| r.starts_with("fold")),
+        "{}",
+        default_lines[0]
+    );
+    assert_ne!(lines[0]["thrusts"], default_lines[0]["thrusts"]);
 }
 
 #[test]

@@ -135,8 +135,16 @@ fn design_arm_angle_is_11_9_degrees_and_two_arms_hover_is_feasible() {
     let m = shipped_model();
     let a = arm_angle_analysis(&m).unwrap();
     let design = a.design_deg.unwrap();
-    assert!((design - 11.9).abs() <= 0.1, "design angle {design}");
-    assert!((a.vehicle_deg - 11.87).abs() < 0.01);
+    // The paper prints 11.9°: within half a unit of the last digit.
+    assert!((design - 11.9).abs() <= 0.05, "design angle {design}");
+    // The file's θ (chosen by the authors) and the design formula (from κ⁺, m_Σ g, the
+    // derived l and f_des) are independent: they agree to the printed precision (0.037°;
+    // proven exactly by `hinged-quad certify`).
+    assert!(
+        (design - a.vehicle_deg).abs() <= 0.05,
+        "{design} vs {}",
+        a.vehicle_deg
+    );
     assert!(a.two_arms.feasible && a.two_arms.exact_hover_feasible);
     // The exact hover thrusts: f_1 = f_3 = m g / 2 and f_2 = f_4 balancing yaw, close to f_des.
     let u = a.two_arms.exact_hover_thrusts_n.unwrap();
@@ -174,6 +182,14 @@ fn two_arms_mixer_equals_the_closed_form_of_eq_two_arms_folded_mixer() {
         -kp, -pz, -kp, -pz,
     );
     let ours = cfg.mixer.matrix;
+    // The README's finding: the derived lever arm 0.03486 m against the closed form's
+    // 0.03491 m (each to its printed digits).
+    assert!(
+        (-ours[(3, 1)] - 0.03486).abs() <= 5e-6,
+        "derived p_z {}",
+        -ours[(3, 1)]
+    );
+    assert!((pz - 0.03491).abs() <= 5e-6, "closed-form p_z {pz}");
     for i in 0..4 {
         for j in 0..4 {
             let uses_l = (i == 1 || i == 2) && j % 2 == 0 || (i == 3 && j % 2 == 1);
