@@ -22,9 +22,23 @@ pub trait Real: RealField + Copy {
     /// `√x`, correctly rounded (NaN for negative `x`).
     fn square_root(self) -> Self;
     /// `self` if it is larger than `other`, else `other` (so `other` when either is NaN).
-    fn larger(self, other: Self) -> Self;
+    #[inline(always)]
+    fn larger(self, other: Self) -> Self {
+        if self > other {
+            self
+        } else {
+            other
+        }
+    }
     /// `self` if it is smaller than `other`, else `other` (so `other` when either is NaN).
-    fn smaller(self, other: Self) -> Self;
+    #[inline(always)]
+    fn smaller(self, other: Self) -> Self {
+        if self < other {
+            self
+        } else {
+            other
+        }
+    }
     /// `(sin x, cos x)`. In `f32`, Cephes' single-precision kernels after a three-part
     /// Cody–Waite reduction by π/4, all in `f32` (within 2 ulp of the correctly rounded
     /// values for |x| ≤ 8192, libm beyond): libm's `sinf`/`cosf` evaluate their kernels in
@@ -145,24 +159,6 @@ impl Real for f32 {
             nalgebra::ComplexField::sqrt(self)
         }
     }
-
-    #[inline(always)]
-    fn larger(self, other: Self) -> Self {
-        if self > other {
-            self
-        } else {
-            other
-        }
-    }
-
-    #[inline(always)]
-    fn smaller(self, other: Self) -> Self {
-        if self < other {
-            self
-        } else {
-            other
-        }
-    }
 }
 
 // VSQRT.F32 as a leaf function (the eabihf convention passes and returns an `f32` in s0):
@@ -201,24 +197,6 @@ impl Real for f64 {
     #[inline(always)]
     fn arctangent2(self, x: Self) -> Self {
         nalgebra::RealField::atan2(self, x)
-    }
-
-    #[inline(always)]
-    fn larger(self, other: Self) -> Self {
-        if self > other {
-            self
-        } else {
-            other
-        }
-    }
-
-    #[inline(always)]
-    fn smaller(self, other: Self) -> Self {
-        if self < other {
-            self
-        } else {
-            other
-        }
     }
 }
 

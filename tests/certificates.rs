@@ -25,6 +25,14 @@ use hinged_quad::testing::RequestGenerator;
 use hinged_quad::{Configuration, VehicleModel, VehicleParams};
 use serde_json::Value;
 
+/// The configurations that can hover (all but four arms folded).
+const HOVERING: [Configuration; 4] = [
+    Configuration::Unfolded,
+    Configuration::TwoArmsFolded24,
+    Configuration::TwoArmsFolded13,
+    Configuration::TwoArmsFolded24Payload,
+];
+
 fn certificate() -> &'static Value {
     static DOC: OnceLock<Value> = OnceLock::new();
     DOC.get_or_init(|| {
@@ -66,12 +74,7 @@ fn the_yaw_authority_reduction_is_proven_to_every_printed_digit() {
 #[test]
 fn hover_is_proven_feasible_in_every_hovering_configuration_and_impossible_with_four_arms() {
     let s = summary(certificate(), true);
-    for cfg in [
-        Configuration::Unfolded,
-        Configuration::TwoArmsFolded24,
-        Configuration::TwoArmsFolded13,
-        Configuration::TwoArmsFolded24Payload,
-    ] {
+    for cfg in HOVERING {
         let c = &s["configurations"][cfg.name()];
         assert_eq!(c["hover_feasible"], Value::Bool(true), "{cfg}: {c}");
         assert!(exact(&c["hover_margin_n_m"]) > q("0.05"), "{cfg}: {c}");
@@ -397,12 +400,7 @@ fn the_f64_hover_authority_agrees_with_the_exact_lps_in_every_hovering_configura
     use hinged_quad::thrust_bounds::ThrustBounds;
     let model = VehicleModel::<f64>::experimental();
     let s = summary(certificate(), true);
-    for cfg in [
-        Configuration::Unfolded,
-        Configuration::TwoArmsFolded24,
-        Configuration::TwoArmsFolded13,
-        Configuration::TwoArmsFolded24Payload,
-    ] {
+    for cfg in HOVERING {
         let c = model.configuration(cfg).unwrap();
         let bounds = ThrustBounds::for_configuration(cfg, &model.params.propeller, 0.0);
         for (with, key) in [(false, "thrust_only"), (true, "with_folding")] {

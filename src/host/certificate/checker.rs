@@ -17,7 +17,7 @@ use serde_json::Value;
 
 use super::claims::Claim;
 use super::design::{force_model_from_name, FORMAT};
-use super::exact_model::{ExactConfiguration, ExactModel, ExactParams};
+use super::exact_model::{ExactModel, ExactParams};
 use super::lp::{Lp, LpCertificate};
 use super::rational::{from_text, int, Q};
 use crate::configuration::Configuration;
@@ -376,10 +376,10 @@ fn check_aggregate(doc: &Value, model: &ExactModel, r: &mut CheckReport) {
         })
     });
     r.require(wm_is_g, || "aggregate_bound: W M ≠ G".into());
-    check_w_claims(a, &w, c, r);
+    check_w_claims(a, &w, r);
 }
 
-fn check_w_claims(a: Option<&Value>, w: &[Vec<Q>], _c: &ExactConfiguration, r: &mut CheckReport) {
+fn check_w_claims(a: Option<&Value>, w: &[Vec<Q>], r: &mut CheckReport) {
     let cf = w[0][0].clone();
     let mags: Vec<Q> = (1..4).map(|k| w[0][k].abs()).collect();
     let equal = w

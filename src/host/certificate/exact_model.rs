@@ -19,8 +19,8 @@
 use num_traits::{One, Signed, Zero};
 
 use super::rational::{
-    self, dot, from_f64_decimal, int, inverse, mat_mul, mat_vec, parse_decimal, round_down,
-    sin_cos_enclosure, sqrt_enclosure, to_text, transpose, Enclosure, Matrix, Vector, Q,
+    self, dot, from_f64_decimal, int, inverse, mat_mul, mat_vec, round_down, sin_cos_enclosure,
+    sqrt_enclosure, to_text, Matrix, Vector, Q,
 };
 use super::CertifyError;
 use crate::configuration::{Configuration, PropellerDirection};
@@ -359,8 +359,7 @@ fn matrix_to_m3(m: &Matrix) -> Option<[V3; 3]> {
 }
 
 fn transpose3(m: &[V3; 3]) -> [V3; 3] {
-    let t = transpose(&m3_to_matrix(m));
-    matrix_to_m3(&t).unwrap_or_else(|| m.clone())
+    core::array::from_fn(|i| core::array::from_fn(|j| m[j][i].clone()))
 }
 
 impl ExactModel {
@@ -548,27 +547,6 @@ fn build_configuration(
     })
 }
 
-/// The arm angle's enclosure of `sin θ` (for the arm-angle conditions).
-pub fn sin_enclosure(x: &Q) -> Option<Enclosure> {
-    sin_cos_enclosure(x, 40).map(|(s, _)| s)
-}
-
-/// `0.05°` in rad, enclosed (the printed precision of the paper's 11.9°).
-pub fn tenth_degree_half() -> Enclosure {
-    let pi = rational::pi_enclosure();
-    pi.scale(&Q::new(1.into(), 3600.into()))
-}
-
-/// A rational from a decimal literal in code (`None` never happens for the literals used).
-pub fn literal(s: &str) -> Q {
-    parse_decimal(s).unwrap_or_else(Q::zero)
-}
-
-/// Whether `x > 0`.
-pub fn positive(x: &Q) -> bool {
-    x.is_positive()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -585,7 +563,10 @@ mod tests {
         let m = exact(ForceModel::ThrustAlongBodyZ);
         let r = &m.rotation;
         assert_eq!(&r.cos * &r.cos + &r.sin * &r.sin, int(1));
-        assert!(r.angle_error_bound < literal("0.0000000000000000000000000000000000000001"));
+        assert!(
+            r.angle_error_bound
+                < rational::parse_decimal("0.0000000000000000000000000000000000000001").unwrap()
+        );
         let psi = 0.20717058f64 - std::f64::consts::FRAC_PI_4;
         assert!((rational::to_f64(&r.cos) - psi.cos()).abs() < 1e-16);
         assert!((rational::to_f64(&r.sin) - psi.sin()).abs() < 1e-16);

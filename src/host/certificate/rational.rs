@@ -59,17 +59,6 @@ impl Enclosure {
             hi: &self.hi + &other.hi,
         }
     }
-    /// `1 / self` for an enclosure that excludes zero.
-    pub fn recip(&self) -> Option<Enclosure> {
-        if self.lo.is_positive() || self.hi.is_negative() {
-            Some(Enclosure {
-                lo: self.hi.recip(),
-                hi: self.lo.recip(),
-            })
-        } else {
-            None
-        }
-    }
     /// Scaled by a rational.
     pub fn scale(&self, k: &Q) -> Enclosure {
         let (a, b) = (&self.lo * k, &self.hi * k);
