@@ -429,3 +429,33 @@ fn the_f64_hover_authority_agrees_with_the_exact_lps_in_every_hovering_configura
         }
     }
 }
+
+#[test]
+fn a_moved_answer_is_certified_at_least_as_far_from_the_optimum_as_it_was_moved() {
+    // Soundness, whichever path the certificate takes (exact optimum or dual bound): thrusts
+    // moved by d from the active set's optimal answer are certified at distance ≥ |d| − the
+    // answer's own certified distance.
+    let model = VehicleModel::<f64>::experimental();
+    let mut gen = RequestGenerator::new(0x5eed);
+    for cfg in Configuration::ALL {
+        let problem = AllocationProblem::new(&model, cfg, &AllocationSettings::default()).unwrap();
+        let settings = QpSettings::recommended(cfg);
+        let mut active = ActiveSetAllocator::new(problem, settings).unwrap();
+        let qp = CertifiedQp::new(&problem, &settings, &FoldingOffsets::none()).unwrap();
+        for k in 0..20 {
+            let (_, v) = gen.next_request(&problem);
+            let a = active.allocate(&v);
+            let own = qp.certify(&v, &a.thrusts).unwrap().distance_bound;
+            let step = 1e-3 * (1.0 + k as f64 % 3.0);
+            let d = nalgebra::Vector4::from_fn(|i, _| if (i + k) % 2 == 0 { step } else { -step });
+            let moved = problem.bounds.clamp(&(a.thrusts + d));
+            let c = qp.certify(&v, &moved).unwrap();
+            let true_move = (moved - a.thrusts).norm();
+            assert!(
+                c.distance_bound >= true_move - own - 1e-12,
+                "{cfg} #{k}: certified {:e} < moved {true_move:e}",
+                c.distance_bound
+            );
+        }
+    }
+}

@@ -187,7 +187,6 @@ impl CertifiedQp {
             .map(|(a, b)| -(a + b))
             .collect();
         let u = exact4(thrusts)?;
-        // The exactly feasible point.
         let slacks: Vec<Q> = self.rows.iter().map(|(a, b)| dot(a, &u) - b).collect();
         let infeasibility = slacks
             .iter()
@@ -195,19 +194,6 @@ impl CertifiedQp {
             .map(|s| -s.clone())
             .max()
             .unwrap_or_else(Q::zero);
-        let mut t = Q::zero();
-        let us = &self.strictly_feasible;
-        for ((a, b), s) in self.rows.iter().zip(&slacks) {
-            if s.is_negative() {
-                let s_ref = dot(a, us) - b;
-                // (1 − t) s + t s_ref ≥ 0  ⇔  t ≥ −s / (s_ref − s).
-                let need = -s / (&s_ref - s);
-                if need > t {
-                    t = need;
-                }
-            }
-        }
-        let u_f: Vector = u.iter().zip(us).map(|(x, y)| x + &t * (y - x)).collect();
         // The rows the answer holds with equality (to 1e-9): the solver's active set.
         let u64v = *thrusts;
         let tight: Vec<usize> = self
@@ -263,6 +249,20 @@ impl CertifiedQp {
                 }
             }
         }
+        // No exact optimum: the dual bound, from an exactly feasible point.
+        let mut t = Q::zero();
+        let us = &self.strictly_feasible;
+        for ((a, b), s) in self.rows.iter().zip(&slacks) {
+            if s.is_negative() {
+                let s_ref = dot(a, us) - b;
+                // (1 − t) s + t s_ref ≥ 0  ⇔  t ≥ −s / (s_ref − s).
+                let need = -s / (&s_ref - s);
+                if need > t {
+                    t = need;
+                }
+            }
+        }
+        let u_f: Vector = u.iter().zip(us).map(|(x, y)| x + &t * (y - x)).collect();
         for m in mu.iter_mut() {
             if m.is_negative() {
                 *m = Q::zero();
