@@ -8,17 +8,28 @@
 //! | [`Scenario::Tunnel`] | `sec:tunnel` | hover, fold arms 2 and 4, fly 2 m, unfold |
 //! | [`Scenario::VerticalGap`] | `sec:vertGap` | climb, fold all four arms (−1 N each), fall, unfold (+1 N), stop |
 //! | [`Scenario::Payload`] | `sec:experiments` (grasping) | carry the box between folded arms 2 and 4 |
+//! | [`Scenario::AttitudeRecovery`] | stress | start tilted (e.g. 60°) in a hovering configuration, recover, hold position |
+//! | [`Scenario::YawSpinUp`] | stress | two arms folded, spin up to a fast yaw rate, hold it, stop |
+//! | [`Scenario::PayloadDrop`] | stress | the payload falls out of folded arms 2 and 4 unannounced |
+//! | [`Scenario::ClimbAndStop`] | stress | an aggressive minimum-jerk climb and stop |
+//!
+//! The paper's four are the deterministic reproduction runs; the stress manoeuvres load roll,
+//! pitch and collective thrust (not only `τ_z`) and are what the campaigns
+//! ([`crate::comparison::campaign`]) fly. Every scenario is also data: [`Scenario`] reads
+//! from and writes to TOML/JSON with a `kind` tag (see [`ScenarioFile`]).
 //!
 //! Frames: positions and velocities in `E` (`z_E` up), m and m/s; yaw is the heading of
 //! `x_B` about `z_E`, rad.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
 
 use crate::configuration::Configuration;
 use crate::control::PositionSetpoint;
 
 /// One experiment.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Scenario {
     /// `eq:figEight`: `x = 0.75 sin ωt`, `y = 1.5 sin(ωt/2)`, `z = 1.5`, `ψ = atan2(ẏ, ẋ)`,
     /// flown for `cycles` periods `4π/ω` in the unfolded configuration.
@@ -41,6 +52,129 @@ pub enum Scenario {
     /// hover, carry it 1.1 m diagonally and 0.5 m up (minimum-jerk, 3 s), hover, bring it
     /// back.
     Payload,
+    /// Stress: hovering in `configuration` at 1 m, the vehicle starts tilted by `tilt_deg`
+    /// about the horizontal axis at `axis_deg` from `x_E` (at rest), recovers and holds its
+    /// position for [`RECOVERY_DURATION`]. Large tilts saturate roll and pitch.
+    AttitudeRecovery {
+        /// A hovering configuration (not four arms folded).
+        #[serde(with = "configuration_name")]
+        configuration: Configuration,
+        /// Initial tilt, deg, in `[0, 120]`.
+        tilt_deg: f64,
+        /// Direction of the tilt axis in the horizontal plane, deg from `x_E`.
+        #[serde(default = "default_axis_deg")]
+        axis_deg: f64,
+    },
+    /// Stress: arms 2 and 4 folded, hovering at 1 m; from [`SPIN_START`] the yaw rate ramps
+    /// (minimum-jerk, [`SPIN_RAMP`]) to `yaw_rate`, holds it [`SPIN_HOLD`], ramps back to
+    /// zero, and the vehicle hovers to the end ([`SPIN_DURATION`]).
+    YawSpinUp {
+        /// Peak yaw rate, rad/s, in `(0, 30]`.
+        yaw_rate: f64,
+    },
+    /// Stress: hovering at 1.5 m holding the payload between the folded arms 2 and 4; at
+    /// [`PAYLOAD_DROP_AT`] it falls away without the controller being told (its model keeps
+    /// the payload: the worst case of a drop).
+    PayloadDrop,
+    /// Stress: unfolded, hovering at 1 m; at 1 s a minimum-jerk climb of `height` m over
+    /// `duration` s, then hold for 3 s (a negative height descends).
+    ClimbAndStop {
+        /// Height change, m, in `[-10, 10]`, not zero.
+        height: f64,
+        /// Time of the climb, s, in `[0.2, 60]`.
+        duration: f64,
+    },
+}
+
+fn default_axis_deg() -> f64 {
+    30.0
+}
+
+/// Serde of a [`Configuration`] by its [`Configuration::name`].
+mod configuration_name {
+    use crate::configuration::Configuration;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(c: &Configuration, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(c.name())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Configuration, D::Error> {
+        let name = String::deserialize(d)?;
+        Configuration::from_name(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown configuration `{name}` (expected unfolded, two_arms_folded_24, two_arms_folded_13 or two_arms_folded_24_payload)"
+            ))
+        })
+    }
+}
+
+/// A scenario file: `[[scenario]]` tables, each with its `kind` and parameters, e.g.
+///
+/// ```toml
+/// [[scenario]]
+/// kind = "attitude_recovery"
+/// configuration = "two_arms_folded_24"
+/// tilt_deg = 60
+///
+/// [[scenario]]
+/// kind = "figure_eight"
+/// omega = 2.75
+/// cycles = 2
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// The scenarios, in order.
+    pub scenario: Vec<Scenario>,
+}
+
+impl ScenarioFile {
+    /// Parses and validates a scenario file's text; the error names the scenario (1-based),
+    /// the field and the value.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| e.to_string())?;
+        file.validate()?;
+        Ok(file)
+    }
+
+    /// Validates every scenario ([`Scenario::validate`]).
+    pub fn validate(&self) -> Result<(), String> {
+        if self.scenario.is_empty() {
+            return Err("no [[scenario]]: at least one is needed".into());
+        }
+        for (k, s) in self.scenario.iter().enumerate() {
+            s.validate().map_err(|(field, value)| {
+                format!("scenario {} ({}): {field} = {value} is out of range", k + 1, s.name())
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// Attitude recovery: length of the run, s.
+pub const RECOVERY_DURATION: f64 = 4.0;
+/// Yaw spin-up: start of the ramp, s.
+pub const SPIN_START: f64 = 1.0;
+/// Yaw spin-up: duration of each ramp, s.
+pub const SPIN_RAMP: f64 = 0.5;
+/// Yaw spin-up: time at the peak rate, s.
+pub const SPIN_HOLD: f64 = 2.0;
+/// Yaw spin-up: length of the run, s.
+pub const SPIN_DURATION: f64 = 6.0;
+/// Payload drop: when the payload falls away, s.
+pub const PAYLOAD_DROP_AT: f64 = 2.0;
+/// Payload drop: length of the run, s.
+pub const PAYLOAD_DROP_DURATION: f64 = 5.0;
+/// Climb and stop: start of the climb, s.
+pub const CLIMB_AT: f64 = 1.0;
+/// Climb and stop: hold after the climb, s.
+pub const CLIMB_HOLD: f64 = 3.0;
+
+/// `∫₀^τ s(σ) dσ` of the minimum-jerk blend `s = 10σ³ − 15σ⁴ + 6σ⁵`: `2.5τ⁴ − 3τ⁵ + τ⁶`.
+fn min_jerk_integral(tau: f64) -> f64 {
+    let t = tau.clamp(0.0, 1.0);
+    t * t * t * t * (2.5 - 3.0 * t + t * t)
 }
 
 /// Tunnel: time of the fold to two arms, s.
@@ -150,6 +284,38 @@ impl Scenario {
         all
     }
 
+    /// The stress manoeuvres of a campaign: 60° attitude recovery in each hovering
+    /// configuration without payload, a 6 rad/s yaw spin-up with two arms folded, the
+    /// payload drop, a 2 m climb in 1 s and stop, and two cycles of the figure eight at
+    /// `ω` = 2.75 (the campaign adds the gusts).
+    pub fn stress_set() -> Vec<Scenario> {
+        let mut v: Vec<Scenario> = [
+            Configuration::Unfolded,
+            Configuration::TwoArmsFolded24,
+            Configuration::TwoArmsFolded13,
+        ]
+        .into_iter()
+        .map(|configuration| Scenario::AttitudeRecovery {
+            configuration,
+            tilt_deg: 60.0,
+            axis_deg: default_axis_deg(),
+        })
+        .collect();
+        v.extend([
+            Scenario::YawSpinUp { yaw_rate: 6.0 },
+            Scenario::PayloadDrop,
+            Scenario::ClimbAndStop {
+                height: 2.0,
+                duration: 1.0,
+            },
+            Scenario::FigureEight {
+                omega: 2.75,
+                cycles: 2,
+            },
+        ]);
+        v
+    }
+
     /// Parses one `--scenario` value: `figure-eight` (the paper's two), `figure-eight:Ω`
     /// (one `ω`, rad/s), `sweep`, `tunnel`, `gap`, `payload`, `all`.
     pub fn parse(text: &str) -> Result<Vec<Scenario>, String> {
@@ -174,22 +340,58 @@ impl Scenario {
             "gap" => Ok(vec![Scenario::VerticalGap]),
             "payload" => Ok(vec![Scenario::Payload]),
             "all" => Ok(Self::default_set()),
+            "stress" => Ok(Self::stress_set()),
             other => Err(format!(
-                "unknown scenario `{other}` (expected figure-eight, figure-eight:Ω, sweep, tunnel, gap, payload or all)"
+                "unknown scenario `{other}` (expected figure-eight, figure-eight:Ω, sweep, tunnel, gap, payload, stress or all)"
             )),
         }
     }
 
     /// Checks a scenario built by hand: a figure eight needs `0 < ω ≤ 20` rad/s and at least
-    /// one cycle, and no run may be longer than an hour. `Err((field, value))`.
+    /// one cycle; the stress manoeuvres' parameters their stated ranges (an attitude recovery
+    /// a hovering configuration); no run may be longer than an hour. `Err((field, value))`.
     pub fn validate(&self) -> Result<(), (&'static str, f64)> {
-        if let Scenario::FigureEight { omega, cycles } = self {
-            if !(*omega > 0.0 && *omega <= 20.0) {
-                return Err(("figure_eight.omega", *omega));
+        let within = |field, v: f64, lo: f64, hi: f64| {
+            if v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err((field, v))
             }
-            if *cycles == 0 {
-                return Err(("figure_eight.cycles", 0.0));
+        };
+        match *self {
+            Scenario::FigureEight { omega, cycles } => {
+                if !(omega > 0.0 && omega <= 20.0) {
+                    return Err(("figure_eight.omega", omega));
+                }
+                if cycles == 0 {
+                    return Err(("figure_eight.cycles", 0.0));
+                }
             }
+            Scenario::AttitudeRecovery {
+                configuration,
+                tilt_deg,
+                axis_deg,
+            } => {
+                if !configuration.requires_invertible_mixer() {
+                    return Err(("attitude_recovery.configuration", 3.0));
+                }
+                within("attitude_recovery.tilt_deg", tilt_deg, 0.0, 120.0)?;
+                within("attitude_recovery.axis_deg", axis_deg, -360.0, 360.0)?;
+            }
+            Scenario::YawSpinUp { yaw_rate } => {
+                if !(yaw_rate > 0.0 && yaw_rate <= 30.0) {
+                    return Err(("yaw_spin_up.yaw_rate", yaw_rate));
+                }
+            }
+            Scenario::ClimbAndStop { height, duration } => {
+                if !(height != 0.0) {
+                    return Err(("climb_and_stop.height", height));
+                }
+                within("climb_and_stop.height", height, -10.0, 10.0)?;
+                within("climb_and_stop.duration", duration, 0.2, 60.0)?;
+            }
+            Scenario::Tunnel | Scenario::VerticalGap | Scenario::Payload => {}
+            Scenario::PayloadDrop => {}
         }
         let d = self.duration();
         if !(d > 0.0 && d <= 3600.0) {
@@ -205,7 +407,48 @@ impl Scenario {
             Scenario::Tunnel => "tunnel".into(),
             Scenario::VerticalGap => "vertical_gap".into(),
             Scenario::Payload => "payload".into(),
+            Scenario::AttitudeRecovery {
+                configuration,
+                tilt_deg,
+                axis_deg,
+            } => {
+                let axis = if *axis_deg == default_axis_deg() {
+                    String::new()
+                } else {
+                    format!("_a{axis_deg:.0}")
+                };
+                format!(
+                    "attitude_recovery_{}_t{tilt_deg:.0}{axis}",
+                    configuration.name()
+                )
+            }
+            Scenario::YawSpinUp { yaw_rate } => format!("yaw_spin_up_r{yaw_rate:.1}"),
+            Scenario::PayloadDrop => "payload_drop".into(),
+            Scenario::ClimbAndStop { height, duration } => {
+                format!("climb_and_stop_h{height:.1}_d{duration:.1}")
+            }
         }
+    }
+
+    /// The attitude the vehicle starts in, `R^{EB}`: level at the reference's yaw, or the
+    /// attitude recovery's tilt.
+    pub fn initial_attitude(&self) -> UnitQuaternion<f64> {
+        let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.reference(0.0).yaw);
+        match *self {
+            Scenario::AttitudeRecovery {
+                tilt_deg, axis_deg, ..
+            } => {
+                let a = axis_deg.to_radians();
+                let axis = nalgebra::Unit::new_normalize(Vector3::new(a.cos(), a.sin(), 0.0));
+                UnitQuaternion::from_axis_angle(&axis, tilt_deg.to_radians()) * yaw
+            }
+            _ => yaw,
+        }
+    }
+
+    /// When the payload falls away, s (the payload drop only).
+    pub fn payload_drop_time(&self) -> Option<f64> {
+        matches!(self, Scenario::PayloadDrop).then_some(PAYLOAD_DROP_AT)
     }
 
     /// `ω` of a figure eight.
@@ -219,14 +462,17 @@ impl Scenario {
     /// The configuration the vehicle starts (and, for the figure eight, stays) in.
     pub fn start_configuration(&self) -> Configuration {
         match self {
-            Scenario::Payload => Configuration::TwoArmsFolded24Payload,
+            Scenario::Payload | Scenario::PayloadDrop => Configuration::TwoArmsFolded24Payload,
+            Scenario::AttitudeRecovery { configuration, .. } => *configuration,
+            Scenario::YawSpinUp { .. } => Configuration::TwoArmsFolded24,
             _ => Configuration::Unfolded,
         }
     }
 
-    /// Whether the scenario needs folding arms (a conventional quadcopter cannot fly it).
+    /// Whether the scenario needs folding arms: it changes configuration or flies folded (a
+    /// conventional quadcopter cannot fly it).
     pub fn changes_shape(&self) -> bool {
-        !matches!(self, Scenario::FigureEight { .. })
+        !self.actions().is_empty() || self.start_configuration() != Configuration::Unfolded
     }
 
     /// Length of the run, s (the gap's is the longest it may take; the harness ends it
@@ -239,6 +485,10 @@ impl Scenario {
             Scenario::Tunnel => 12.0,
             Scenario::VerticalGap => GAP_FOLD_AT + 3.0 + GAP_RECOVERY,
             Scenario::Payload => 12.0,
+            Scenario::AttitudeRecovery { .. } => RECOVERY_DURATION,
+            Scenario::YawSpinUp { .. } => SPIN_DURATION,
+            Scenario::PayloadDrop => PAYLOAD_DROP_DURATION,
+            Scenario::ClimbAndStop { duration, .. } => CLIMB_AT + duration + CLIMB_HOLD,
         }
     }
 
@@ -338,8 +588,40 @@ impl Scenario {
                 };
                 setpoint(p, 0.0)
             }
+            Scenario::AttitudeRecovery { .. } | Scenario::YawSpinUp { .. } => {
+                let yaw = match *self {
+                    Scenario::YawSpinUp { yaw_rate } => spin_yaw(t, yaw_rate),
+                    _ => 0.0,
+                };
+                let p = Vector3::new(0.0, 0.0, 1.0);
+                setpoint((p, Vector3::zeros(), Vector3::zeros()), yaw)
+            }
+            Scenario::PayloadDrop => {
+                let p = Vector3::new(0.0, 0.0, 1.5);
+                setpoint((p, Vector3::zeros(), Vector3::zeros()), 0.0)
+            }
+            Scenario::ClimbAndStop { height, duration } => {
+                let a = Vector3::new(0.0, 0.0, 1.0);
+                let b = Vector3::new(0.0, 0.0, 1.0 + height);
+                setpoint(move_between(t, a, b, CLIMB_AT, *duration), 0.0)
+            }
         }
     }
+}
+
+/// The spin-up's yaw at `t` (wrapped), rad: the integral of the rate profile `r s(τ)` up,
+/// `r` held, `r (1 − s(τ))` down.
+fn spin_yaw(t: f64, rate: f64) -> f64 {
+    let up = ((t - SPIN_START) / SPIN_RAMP).clamp(0.0, 1.0);
+    let hold_from = SPIN_START + SPIN_RAMP;
+    let held = (t - hold_from).clamp(0.0, SPIN_HOLD);
+    let down_from = hold_from + SPIN_HOLD;
+    let down = ((t - down_from) / SPIN_RAMP).clamp(0.0, 1.0);
+    let angle = rate
+        * (SPIN_RAMP * min_jerk_integral(up)
+            + held
+            + SPIN_RAMP * (down - min_jerk_integral(down)));
+    crate::control::wrap_angle(angle)
 }
 
 #[cfg(test)]

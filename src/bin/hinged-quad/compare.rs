@@ -51,6 +51,67 @@ pub struct CompareArgs {
     /// Motor time constant of the simulator, s (default 0.02).
     #[arg(long, default_value_t = 0.02)]
     motor_time_constant: f64,
+    /// Scenario file (TOML, `[[scenario]]` tables with a `kind`): its scenarios are flown
+    /// too (in a campaign: instead of the campaign's).
+    #[arg(long)]
+    scenario_file: Option<PathBuf>,
+    /// Flight conditions of the deterministic runs: exact (the paper runs, default), lab
+    /// (the paper's laboratory: estimate noise, loop rates, latency, model error, drag) or
+    /// outdoor (lab with wind, turbulence and a gust).
+    #[arg(long, default_value = "exact")]
+    conditions: String,
+    /// Monte Carlo: draw this many runs of the campaign (default campaign: the stress
+    /// manoeuvres under the lab conditions with model error and air drawn per run).
+    #[arg(long)]
+    monte_carlo: Option<usize>,
+    /// Seed of the draws (campaign) or of the noise (deterministic runs); default 1.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Campaign file (TOML): runs, seed, allocators, conditions, uncertainty, scenarios.
+    #[arg(long)]
+    campaign: Option<PathBuf>,
+    /// Fly only shard K of N of the campaign (K/N, 1-based); `hinged-quad merge` combines
+    /// the shards' campaign.json files.
+    #[arg(long)]
+    shard: Option<String>,
+}
+
+/// `hinged-quad merge`: combine the shards of a campaign into its report.
+#[derive(Args)]
+pub struct MergeArgs {
+    /// The shards' campaign.json files (their timing.json beside them is merged too).
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Report directory (created).
+    #[arg(long, default_value = "campaign")]
+    out: PathBuf,
+    /// Skip the SVG figures.
+    #[arg(long)]
+    no_plots: bool,
+}
+
+fn parse_conditions(s: &str) -> Result<comparison::FlightConditions, String> {
+    match s {
+        "exact" => Ok(comparison::FlightConditions::default()),
+        "lab" => Ok(comparison::FlightConditions::paper_lab()),
+        "outdoor" => Ok(comparison::FlightConditions::outdoor()),
+        other => Err(format!(
+            "--conditions: unknown conditions `{other}` (expected exact, lab or outdoor)"
+        )),
+    }
+}
+
+fn read_scenario_file(path: &std::path::Path) -> Result<Vec<hinged_quad::scenario::Scenario>, ExitCode> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        eprintln!("error: {}: {e}", path.display());
+        ExitCode::from(EXIT_USAGE)
+    })?;
+    hinged_quad::scenario::ScenarioFile::parse(&text)
+        .map(|f| f.scenario)
+        .map_err(|e| {
+            eprintln!("error: {}: {e}", path.display());
+            ExitCode::from(EXIT_USAGE)
+        })
 }
 
 fn parse_inertia(s: &str) -> Result<hinged_quad::InertiaSource, String> {
@@ -65,6 +126,17 @@ fn parse_inertia(s: &str) -> Result<hinged_quad::InertiaSource, String> {
 
 /// Runs `compare`.
 pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
+    if args.monte_carlo.is_some() || args.campaign.is_some() {
+        return run_campaign(args);
+    }
+    if args.shard.is_some() {
+        eprintln!("error: --shard splits a campaign: use it with --monte-carlo N or --campaign FILE");
+        return Err(ExitCode::from(EXIT_USAGE));
+    }
+    let conditions = parse_conditions(&args.conditions).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_USAGE)
+    })?;
     let mut settings = hinged_quad::comparison::RunSettings::default();
     if let Some(bad) = args.margin.iter().find(|m| !(**m >= 0.0 && m.is_finite())) {
         eprintln!("error: --margin = {bad}: must be a finite δ ≥ 0 (N m)");
@@ -90,22 +162,161 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
             bounds.push(parsed);
         }
     }
+    let extra = match &args.scenario_file {
+        Some(p) => read_scenario_file(p)?,
+        None => Vec::new(),
+    };
     run_compare(
         args.vehicle.as_ref(),
         &args.out,
-        (&args.scenario, &args.allocator, &args.margin, &bounds),
+        (&args.scenario, &extra, &args.allocator, &args.margin, &bounds),
         args.inertia,
         args.jobs,
         !args.no_plots,
         &settings,
+        (&conditions, args.seed.unwrap_or(1)),
     )
 }
 
+/// The comparison vehicle of the arguments (embedded, or a file's with synthesised gains).
+fn comparison_vehicle(
+    vehicle_path: Option<&PathBuf>,
+    inertia: Option<hinged_quad::InertiaSource>,
+) -> Result<comparison::ComparisonVehicle, ExitCode> {
+    match (vehicle_path, inertia) {
+        (None, None | Some(hinged_quad::InertiaSource::Measured)) => {
+            Ok(comparison::ComparisonVehicle::experimental())
+        }
+        _ => {
+            let mut v = vehicle(vehicle_path)?;
+            if let Some(source) = inertia {
+                v.params.inertia.source = source;
+            }
+            comparison::ComparisonVehicle::new(&v).map_err(|e| {
+                eprintln!("error: invalid vehicle for the comparison: {e}");
+                ExitCode::from(EXIT_BAD_VEHICLE)
+            })
+        }
+    }
+}
+
+/// `compare --monte-carlo N` / `--campaign FILE` (optionally `--shard K/N`).
+fn run_campaign(args: &CompareArgs) -> Result<(), ExitCode> {
+    use comparison::campaign::{self, Campaign, Shard};
+    let misuse = |msg: String| {
+        eprintln!("error: {msg}");
+        ExitCode::from(EXIT_USAGE)
+    };
+    let mut c = match &args.campaign {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| misuse(format!("{}: {e}", p.display())))?;
+            Campaign::parse(&text).map_err(|e| misuse(format!("{}: {e}", p.display())))?
+        }
+        None => Campaign::default(),
+    };
+    if let Some(n) = args.monte_carlo {
+        c.runs = n;
+    }
+    if let Some(s) = args.seed {
+        c.seed = s;
+    }
+    if !args.allocator.is_empty() {
+        c.allocators = args.allocator.clone();
+    }
+    let mut scenarios = Vec::new();
+    for a in &args.scenario {
+        scenarios.extend(
+            hinged_quad::scenario::Scenario::parse(a)
+                .map_err(|e| misuse(format!("--scenario: {e}")))?,
+        );
+    }
+    if let Some(p) = &args.scenario_file {
+        scenarios.extend(read_scenario_file(p)?);
+    }
+    if !scenarios.is_empty() {
+        c.scenario = scenarios;
+    }
+    c.validate().map_err(|e| misuse(format!("campaign: {e}")))?;
+    let shard = match &args.shard {
+        Some(s) => Some(Shard::parse(s).map_err(misuse)?),
+        None => None,
+    };
+    if args.jobs == Some(0) {
+        return Err(misuse("--jobs = 0: need at least one".into()));
+    }
+    let cv = comparison_vehicle(args.vehicle.as_ref(), args.inertia)?;
+    let jobs = args.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    let mut settings = comparison::RunSettings::default();
+    settings.simulator.motor_time_constant = args.motor_time_constant;
+    let flyers = c.flyers().map_err(misuse)?.len();
+    eprintln!(
+        "hinged-quad compare: campaign `{}`, {} draws{} × {flyers} allocators, {jobs} parallel",
+        c.name,
+        c.runs,
+        shard.map_or(String::new(), |s| format!(" (shard {}/{})", s.index, s.count)),
+    );
+    let started = std::time::Instant::now();
+    let bar = progress_bar(started);
+    let (output, timing) = campaign::run_campaign(&cv, &c, shard, &settings, jobs, &bar)
+        .map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_COMPARE_FAILED)
+        })?;
+    write_campaign(&args.out, &output, &timing, !args.no_plots)?;
+    eprintln!("{} draws in {:.1} s", output.runs, started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn write_campaign(
+    out: &std::path::Path,
+    output: &comparison::campaign::CampaignOutput,
+    timing: &[comparison::campaign::TimingRecord],
+    plots: bool,
+) -> Result<(), ExitCode> {
+    let files = comparison::campaign::report::write_campaign_report(out, output, timing, plots)
+        .map_err(|e| {
+            eprintln!("error: cannot write the report: {e}");
+            ExitCode::from(EXIT_IO)
+        })?;
+    println!("{}", comparison::campaign::report::campaign_markdown(output, timing));
+    println!(
+        "report: {} ({} files; campaign.json, campaign.md, timing.json, plots/)",
+        out.display(),
+        files.len()
+    );
+    Ok(())
+}
+
+/// `hinged-quad merge`.
+pub fn merge(args: &MergeArgs) -> Result<(), ExitCode> {
+    use comparison::campaign;
+    let mut shards = Vec::new();
+    let mut timing = Vec::new();
+    for p in &args.inputs {
+        let (s, t) = campaign::report::read_shard(p).map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_USAGE)
+        })?;
+        shards.push(s);
+        timing.extend(t);
+    }
+    let output = campaign::merge(shards).map_err(|e| {
+        eprintln!("error: cannot merge: {e}");
+        ExitCode::from(EXIT_USAGE)
+    })?;
+    write_campaign(&args.out, &output, &timing, !args.no_plots)
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run_compare(
     vehicle_path: Option<&PathBuf>,
     out: &std::path::Path,
-    (scenario_args, allocator_args, margins, bounds): (
+    (scenario_args, extra_scenarios, allocator_args, margins, bounds): (
         &[String],
+        &[hinged_quad::scenario::Scenario],
         &[String],
         &[f64],
         &[hinged_quad::FoldingBoundSettings],
@@ -114,6 +325,7 @@ fn run_compare(
     jobs: Option<usize>,
     plots: bool,
     settings: &hinged_quad::comparison::RunSettings,
+    (conditions, seed): (&comparison::FlightConditions, u64),
 ) -> Result<(), ExitCode> {
     use hinged_quad::comparison::{ComparisonVehicle, Flyer};
     use hinged_quad::scenario::Scenario;
@@ -128,6 +340,11 @@ fn run_compare(
             if !scenarios.contains(&s) {
                 scenarios.push(s);
             }
+        }
+    }
+    for s in extra_scenarios {
+        if !scenarios.contains(s) {
+            scenarios.push(*s);
         }
     }
     if scenarios.is_empty() {
@@ -148,21 +365,7 @@ fn run_compare(
     }
     // The embedded vehicle comes with its generated gains; a file's (or other inertias')
     // are synthesised.
-    let cv = match (vehicle_path, inertia) {
-        (None, None | Some(hinged_quad::InertiaSource::Measured)) => {
-            ComparisonVehicle::experimental()
-        }
-        _ => {
-            let mut v = vehicle(vehicle_path)?;
-            if let Some(source) = inertia {
-                v.params.inertia.source = source;
-            }
-            ComparisonVehicle::new(&v).map_err(|e| {
-                eprintln!("error: invalid vehicle for the comparison: {e}");
-                ExitCode::from(EXIT_BAD_VEHICLE)
-            })?
-        }
-    };
+    let cv: ComparisonVehicle = comparison_vehicle(vehicle_path, inertia)?;
     let plan = comparison::plan(&scenarios, &allocators, margins, bounds);
     if plan.is_empty() {
         return Err(misuse(
@@ -180,7 +383,7 @@ fn run_compare(
     );
     let started = std::time::Instant::now();
     let progress = progress_line(started);
-    let results = comparison::run_all(&cv, &plan, settings, jobs, &progress);
+    let results = comparison::run_all_in(&cv, &plan, settings, conditions, seed, jobs, &progress);
     let wall = started.elapsed().as_secs_f64();
     let mut ok = Vec::new();
     let mut failed_setup = false;
@@ -208,12 +411,21 @@ fn run_compare(
 pub fn progress_line(
     started: std::time::Instant,
 ) -> impl Fn(usize, usize, &Result<comparison::RunResult, comparison::ComparisonError>) + Sync {
-    let tty = std::io::stderr().is_terminal();
+    let bar = progress_bar(started);
     move |done, total, r| {
         let what = match r {
             Ok(r) => format!("{} / {}", r.summary.scenario, r.summary.label()),
             Err(e) => format!("error: {e}"),
         };
+        bar(done, total, &what);
+    }
+}
+
+/// A progress bar on a terminal (a line per finished run otherwise; every 1 % of a long
+/// campaign).
+pub fn progress_bar(started: std::time::Instant) -> impl Fn(usize, usize, &str) + Sync {
+    let tty = std::io::stderr().is_terminal();
+    move |done, total, what| {
         if tty {
             let width = 30;
             let filled = width * done / total.max(1);
@@ -226,8 +438,11 @@ pub fn progress_line(
             if done == total {
                 eprintln!();
             }
-        } else {
-            eprintln!("[{done}/{total}] {what}");
+        } else if total <= 200 || done % (total / 100).max(1) == 0 || done == total {
+            eprintln!(
+                "[{done}/{total}] {:.1} s {what}",
+                started.elapsed().as_secs_f64()
+            );
         }
     }
 }

@@ -28,6 +28,9 @@ enum Command {
     /// The main job: fly the paper's experiments in the multibody simulator with every
     /// allocator and write the comparison report (summary table, CSV per run, plots).
     Compare(compare::CompareArgs),
+    /// Merge the campaign.json files of a campaign's shards (`compare --shard K/N`) into the
+    /// campaign's report, the same as one unsharded run.
+    Merge(compare::MergeArgs),
     /// Mixers, folding bounds, hover agility and arm-angle conditions of a vehicle.
     Analyze(analyze::AnalyzeArgs),
     /// LQR attitude gains K (τ = −K x) of every configuration.
@@ -75,6 +78,7 @@ fn vehicle_and_model(path: Option<&PathBuf>) -> Result<(Vehicle, VehicleModel<f6
 fn main() -> ExitCode {
     let result = match Cli::parse().command {
         Command::Compare(a) => compare::compare(&a),
+        Command::Merge(a) => compare::merge(&a),
         Command::Analyze(a) => analyze::run_analyze(&a),
         Command::Gains(a) => analyze::run_gains(&a),
         Command::Allocate(a) => allocate::allocate(&a),

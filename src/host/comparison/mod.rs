@@ -25,6 +25,8 @@
 //! the stop its configuration puts it on, outside a change — events, total time, largest
 //! angle. Allocation time per call.
 
+pub mod campaign;
+pub mod conditions;
 pub mod metrics;
 pub mod pilot;
 pub mod plots;
@@ -34,7 +36,7 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Instant;
 
-use nalgebra::{UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Vector3, Vector4};
 use serde::Serialize;
 
 use crate::allocation::{
@@ -52,6 +54,7 @@ use crate::states::{ContextError, ControllerSettings, FlightContext, StateKind};
 use crate::validation::{ParameterError, Problem};
 use crate::vehicle_file::Vehicle;
 
+pub use conditions::FlightConditions;
 pub use metrics::TransitionRecord;
 use metrics::{BoundActivity, Step, Tracking, Transitions, UnintendedHingeMotion};
 use pilot::{IllegalAction, Pilot};
@@ -194,6 +197,8 @@ pub enum ComparisonError {
     /// A run setting or scenario parameter is out of range (NaN, infinite, non-positive, or
     /// a run longer than an hour).
     Setting(ParameterError),
+    /// A campaign definition is invalid (the message names the field).
+    Campaign(String),
 }
 
 impl core::fmt::Display for ComparisonError {
@@ -217,6 +222,7 @@ impl core::fmt::Display for ComparisonError {
             ),
             ComparisonError::Interrupted => write!(f, "the run's worker thread stopped early"),
             ComparisonError::Setting(e) => write!(f, "{e}"),
+            ComparisonError::Campaign(e) => write!(f, "campaign: {e}"),
         }
     }
 }
@@ -627,28 +633,52 @@ fn validate(spec: &RunSpec, settings: &RunSettings) -> Result<(), ComparisonErro
     Ok(())
 }
 
+/// The simulated vehicles of a run: the vehicle's, or built from the parameters the
+/// conditions' model error perturbs.
+struct Plants {
+    plain: MultibodyModel,
+    with_payload: Option<MultibodyModel>,
+}
+
+impl Plants {
+    fn new(vehicle: &ComparisonVehicle, conditions: &FlightConditions) -> Result<Self, ComparisonError> {
+        if conditions.model_error == conditions::ModelError::default() {
+            return Ok(Plants {
+                plain: vehicle.plant.clone(),
+                with_payload: vehicle.plant_with_payload.clone(),
+            });
+        }
+        let params = conditions.plant_params(&vehicle.plant.params);
+        Ok(Plants {
+            plain: MultibodyModel::new(&params).ok_or(ComparisonError::NonPhysicalBodyInertia)?,
+            with_payload: MultibodyModel::with_payload(&params),
+        })
+    }
+}
+
 /// The simulator at the start of a run: at rest (or on the figure eight's initial velocity)
-/// on the reference, level, at the start configuration's hover thrust.
+/// on the reference, in the scenario's initial attitude, at the start configuration's hover
+/// thrust.
 fn start_simulator(
-    vehicle: &ComparisonVehicle,
+    plants: &Plants,
     spec: &RunSpec,
     settings: &RunSettings,
     hover: Vector4<f64>,
 ) -> Result<Simulator, ComparisonError> {
     let start = spec.scenario.start_configuration();
     let plant = if start.holds_payload() {
-        vehicle
-            .plant_with_payload
+        plants
+            .with_payload
             .clone()
             .ok_or(ComparisonError::NoPayload)?
     } else {
-        vehicle.plant.clone()
+        plants.plain.clone()
     };
     let mut sim_settings = settings.simulator;
     sim_settings.hinges_locked = spec.flyer == Flyer::Conventional;
     let r0 = spec.scenario.reference(0.0);
     let mut s0 = SimState::at_rest(Vector3::zeros(), start.fold_pattern(), hover.into());
-    s0.attitude = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), r0.yaw);
+    s0.attitude = spec.scenario.initial_attitude();
     s0.position = r0.position_e - s0.attitude * plant.vehicle_com(&s0.hinge_angle);
     s0.velocity = r0.velocity_e;
     Ok(Simulator::new(plant, sim_settings, s0))
@@ -662,15 +692,30 @@ fn four_arms(kind: StateKind) -> bool {
     )
 }
 
-/// Flies `spec` and measures it: the pilot applies the script, the controller steps, the
-/// observers watch, the simulator integrates.
+/// Flies `spec` and measures it on the exact state (the paper runs): the pilot applies the
+/// script, the controller steps, the observers watch, the simulator integrates.
 pub fn run(
     vehicle: &ComparisonVehicle,
     spec: &RunSpec,
     settings: &RunSettings,
 ) -> Result<RunResult, ComparisonError> {
+    run_in(vehicle, spec, settings, &FlightConditions::default(), 0)
+}
+
+/// [`run`] under `conditions` ([`conditions`]: estimate, timing, model error, air), its
+/// random processes drawn from `seed`. With [`FlightConditions::default`] it is [`run`]
+/// exactly. The tracking errors and hinge motion are the true ones, not the estimate's.
+pub fn run_in(
+    vehicle: &ComparisonVehicle,
+    spec: &RunSpec,
+    settings: &RunSettings,
+    conditions: &FlightConditions,
+    seed: u64,
+) -> Result<RunResult, ComparisonError> {
     let wall = Instant::now();
     validate(spec, settings)?;
+    conditions.validate()?;
+    let plants = Plants::new(vehicle, conditions)?;
     let mut allocation = settings.allocation;
     allocation.folding_margin = spec.folding_margin;
     let start = spec.scenario.start_configuration();
@@ -679,8 +724,14 @@ pub fn run(
     let hover = ctx
         .allocator(start)
         .map_or(Vector4::zeros(), |a| a.problem().safe_thrusts);
-    let mut sim = start_simulator(vehicle, spec, settings, hover)?;
+    let mut sim = start_simulator(&plants, spec, settings, hover)?;
+    sim.settings.thrust_rate_limit = conditions.thrust_rate_limit.unwrap_or(f64::INFINITY);
     let h = sim.settings.step;
+    let mut realism =
+        (!conditions.is_exact()).then(|| conditions::ConditionsState::new(conditions, h, seed, hover));
+    let mut held: Option<crate::states::ControlOutput<f64>> = None;
+    let drop_at = spec.scenario.payload_drop_time();
+    let mut dropped = false;
     // Every scenario starts airborne: unfolded, or (the payload run) already holding the
     // payload, as a controller restarting in flight resumes.
     let mut flight = if start == Configuration::Unfolded {
@@ -701,10 +752,24 @@ pub fn run(
         flight = pilot
             .fly(flight, t, h, &sim)
             .map_err(|(_, action)| ComparisonError::IllegalAction(action))?;
+        if drop_at.is_some_and(|at| t + 0.5 * h >= at) && !dropped {
+            sim.replace_model(plants.plain.clone());
+            dropped = true;
+        }
         let vs = sim.vehicle_state();
         let kind = flight.kind();
         let sp = pilot.setpoint(t, kind);
-        let out = flight.control(&vs, &sp);
+        let out = match realism.as_mut() {
+            None => flight.control(&vs, &sp),
+            Some(r) => {
+                let estimate = r.estimate(&vs);
+                match held {
+                    Some(o) if !r.computes_command() => o,
+                    _ => flight.control(&estimate, &sp),
+                }
+            }
+        };
+        held = Some(out);
         let yaw_reference = sp.yaw + flight.yaw_offset();
         let tracked = kind
             .configuration()
@@ -753,7 +818,15 @@ pub fn run(
             ));
             break;
         }
-        sim.step(&out.thrusts.into());
+        match realism.as_mut() {
+            None => sim.step(&out.thrusts.into()),
+            Some(r) => {
+                let wind = r.wind(t);
+                sim.external_force_e = r.drag(&sim.state.attitude, &sim.state.velocity, &wind);
+                let command = r.actuate(&out.thrusts);
+                sim.step(&command);
+            }
+        }
         flight = flight.advance(h);
         k += 1;
     }
@@ -889,33 +962,88 @@ pub fn run_all(
     jobs: usize,
     progress: &ProgressFn<'_>,
 ) -> Vec<Result<RunResult, ComparisonError>> {
+    run_all_in(vehicle, plan, settings, &FlightConditions::default(), 0, jobs, progress)
+}
+
+/// [`run_all`] under `conditions`, every run's random processes from `seed`
+/// ([`run_in`]).
+pub fn run_all_in(
+    vehicle: &ComparisonVehicle,
+    plan: &[RunSpec],
+    settings: &RunSettings,
+    conditions: &FlightConditions,
+    seed: u64,
+    jobs: usize,
+    progress: &ProgressFn<'_>,
+) -> Vec<Result<RunResult, ComparisonError>> {
+    parallel_map(
+        plan,
+        jobs,
+        |spec| run_in(vehicle, spec, settings, conditions, seed),
+        progress,
+    )
+}
+
+/// The relative cost of a run, for scheduling the longest first: its simulated time, twenty
+/// times for Clarabel.
+fn cost(r: &RunSpec) -> f64 {
+    r.scenario.duration()
+        * if r.flyer == Flyer::Hinged(Method::QpClarabel) {
+            20.0
+        } else {
+            1.0
+        }
+}
+
+/// Something [`parallel_map`] can schedule by cost.
+pub trait Costed {
+    /// Relative cost (longest first).
+    fn cost(&self) -> f64;
+}
+
+impl Costed for RunSpec {
+    fn cost(&self) -> f64 {
+        cost(self)
+    }
+}
+
+impl Costed for (usize, Flyer) {
+    fn cost(&self) -> f64 {
+        if self.1 == Flyer::Hinged(Method::QpClarabel) {
+            20.0
+        } else {
+            1.0
+        }
+    }
+}
+
+/// Flies `f` over `items` on `jobs` threads (at least one), longest first, calling
+/// `progress(done, total, result)` as items finish; results come back in `items` order.
+pub fn parallel_map<I: Costed + Sync, F>(
+    items: &[I],
+    jobs: usize,
+    f: F,
+    progress: &ProgressFn<'_>,
+) -> Vec<Result<RunResult, ComparisonError>>
+where
+    F: Fn(&I) -> Result<RunResult, ComparisonError> + Sync,
+{
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<RunResult, ComparisonError>>>> =
-        Mutex::new((0..plan.len()).map(|_| None).collect());
-    // Longest runs first: the figure eights at small ω are the longest.
-    let mut order: Vec<usize> = (0..plan.len()).collect();
-    order.sort_by(|a, b| {
-        let cost = |r: &RunSpec| {
-            r.scenario.duration()
-                * if r.flyer == Flyer::Hinged(Method::QpClarabel) {
-                    20.0
-                } else {
-                    1.0
-                }
-        };
-        cost(&plan[*b]).total_cmp(&cost(&plan[*a]))
-    });
+        Mutex::new((0..items.len()).map(|_| None).collect());
+    let mut order: Vec<usize> = (0..items.len()).collect();
+    order.sort_by(|a, b| items[*b].cost().total_cmp(&items[*a].cost()));
     std::thread::scope(|scope| {
-        for _ in 0..jobs.max(1).min(plan.len().max(1)) {
+        for _ in 0..jobs.max(1).min(items.len().max(1)) {
             scope.spawn(|| loop {
                 let j = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&i) = order.get(j) else { break };
-                let r = run(vehicle, &plan[i], settings);
+                let r = f(&items[i]);
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                progress(n, plan.len(), &r);
+                progress(n, items.len(), &r);
                 if let Ok(mut all) = results.lock() {
                     all[i] = Some(r);
                 }

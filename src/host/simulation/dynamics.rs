@@ -59,8 +59,8 @@ impl Simulator {
         } else {
             Vector3::zeros()
         };
-        let mut force = g_b * c.mass;
-        let mut torque = c.first.cross(&g_b);
+        let mut force = g_b * c.mass + r.transpose() * self.external_force_e;
+        let mut torque = c.first.cross(&g_b) + self.external_torque_b;
         let mut prop_torque = [Vector3::zeros(); 4];
         for (i, arm) in c.arms.iter().enumerate() {
             let f = arm.thrust_axis * s.thrust[i];
@@ -250,6 +250,10 @@ impl Simulator {
             let mut force = g * k.mass[b] - k.bias[b].0 * k.mass[b];
             let mut torque =
                 -(k.inertia[b] * k.bias[b].1) - k.omega[b].cross(&(k.inertia[b] * k.omega[b]));
+            if b == 0 {
+                force += self.external_force_e;
+                torque += s.attitude * self.external_torque_b;
+            }
             if (1..=4).contains(&b) {
                 let i = b - 1;
                 let z = k.arm_rot[i].column(2).into_owned();

@@ -90,6 +90,9 @@ pub struct SimulatorSettings {
     /// Time a propeller needs to change its direction of rotation: its thrust stays at zero
     /// this long before following a command of the other sign, s (default 0.1).
     pub reversal_delay: f64,
+    /// Largest rate of change of a motor's thrust, N/s (default `f64::INFINITY`: the
+    /// first-order lag alone). A finite value models the ESC's and rotor's slew limit.
+    pub thrust_rate_limit: f64,
     /// Gravity on (default true).
     pub gravity: bool,
     /// All hinges welded (a rigid vehicle, the paper's conventional-quadcopter baseline).
@@ -106,6 +109,7 @@ impl Default for SimulatorSettings {
             step: 1e-3,
             motor_time_constant: 0.02,
             reversal_delay: 0.1,
+            thrust_rate_limit: f64::INFINITY,
             gravity: true,
             hinges_locked: false,
             composite_rigid_body: true,
@@ -168,6 +172,11 @@ pub struct Simulator {
     /// The body's angular acceleration over the last step, `(ω_k − ω_{k−1}) / h` (frame `B`,
     /// rad/s²): what a rate-gyro estimator gives; zero before the first step.
     pub angular_acceleration: Vector3<f64>,
+    /// External force on the central body at its centre of mass `B` (frame `E`, N): wind
+    /// and rotor drag, set by the caller before each step (default zero).
+    pub external_force_e: Vector3<f64>,
+    /// External torque on the central body (frame `B`, N m), default zero.
+    pub external_torque_b: Vector3<f64>,
     /// The composite rigid body of the current hinge pattern, when every arm is held.
     composite: Option<Composite>,
 }
@@ -181,8 +190,17 @@ impl Simulator {
             state,
             stop_torque: [0.0; 4],
             angular_acceleration: Vector3::zeros(),
+            external_force_e: Vector3::zeros(),
+            external_torque_b: Vector3::zeros(),
             composite: None,
         }
+    }
+
+    /// Replaces the simulated vehicle mid-flight at the same state of the central body and
+    /// arms (e.g. a payload that falls away: its momentum leaves with it).
+    pub fn replace_model(&mut self, model: MultibodyModel) {
+        self.model = model;
+        self.composite = None;
     }
 
     /// Whether every arm is a stop-contact candidate (resting on a stop, or welded).
@@ -282,9 +300,10 @@ impl Simulator {
             } else if s.reversal_wait[i] > 0.0 {
                 s.reversal_wait[i] = (s.reversal_wait[i] - h).max(0.0);
             } else {
-                // The exact step response of the first-order lag over the step.
+                // The exact step response of the first-order lag over the step, slew-limited.
                 let follow = 1.0 - (-h / self.settings.motor_time_constant).exp();
-                s.thrust[i] = f + (target - f) * follow;
+                let limit = self.settings.thrust_rate_limit * h;
+                s.thrust[i] = f + ((target - f) * follow).clamp(-limit, limit);
             }
         }
     }
