@@ -54,7 +54,8 @@ pub enum Scenario {
     Payload,
     /// Stress: hovering in `configuration` at 1 m, the vehicle starts tilted by `tilt_deg`
     /// about the horizontal axis at `axis_deg` from `x_E` (at rest), recovers and holds its
-    /// position for [`RECOVERY_DURATION`]. Large tilts saturate roll and pitch.
+    /// position to `duration_s` (default [`RECOVERY_DURATION`]). Large tilts saturate roll
+    /// and pitch; with no tilt it is a plain hover.
     AttitudeRecovery {
         /// A hovering configuration (not four arms folded).
         #[serde(with = "configuration_name")]
@@ -64,6 +65,9 @@ pub enum Scenario {
         /// Direction of the tilt axis in the horizontal plane, deg from `x_E`.
         #[serde(default = "default_axis_deg")]
         axis_deg: f64,
+        /// Length of the run, s, in `[0.5, 600]`.
+        #[serde(default = "default_recovery_duration")]
+        duration_s: f64,
     },
     /// Stress: arms 2 and 4 folded, hovering at 1 m; from [`SPIN_START`] the yaw rate ramps
     /// (minimum-jerk, [`SPIN_RAMP`]) to `yaw_rate`, holds it [`SPIN_HOLD`], ramps back to
@@ -88,6 +92,10 @@ pub enum Scenario {
 
 fn default_axis_deg() -> f64 {
     30.0
+}
+
+fn default_recovery_duration() -> f64 {
+    RECOVERY_DURATION
 }
 
 /// Serde of a [`Configuration`] by its [`Configuration::name`].
@@ -145,7 +153,15 @@ impl ScenarioFile {
         }
         for (k, s) in self.scenario.iter().enumerate() {
             s.validate().map_err(|(field, value)| {
-                format!("scenario {} ({}): {field} = {value} is out of range", k + 1, s.name())
+                if field.ends_with(".configuration") {
+                    format!(
+                        "scenario {}: {field} = {}: not a hovering configuration (expected unfolded, two_arms_folded_24, two_arms_folded_13 or two_arms_folded_24_payload)",
+                        k + 1,
+                        s.start_configuration().name()
+                    )
+                } else {
+                    format!("scenario {} ({}): {field} = {value} is out of range", k + 1, s.name())
+                }
             })?;
         }
         Ok(())
@@ -299,6 +315,7 @@ impl Scenario {
             configuration,
             tilt_deg: 60.0,
             axis_deg: default_axis_deg(),
+            duration_s: RECOVERY_DURATION,
         })
         .collect();
         v.extend([
@@ -371,12 +388,14 @@ impl Scenario {
                 configuration,
                 tilt_deg,
                 axis_deg,
+                duration_s,
             } => {
                 if !configuration.requires_invertible_mixer() {
                     return Err(("attitude_recovery.configuration", 3.0));
                 }
                 within("attitude_recovery.tilt_deg", tilt_deg, 0.0, 120.0)?;
                 within("attitude_recovery.axis_deg", axis_deg, -360.0, 360.0)?;
+                within("attitude_recovery.duration_s", duration_s, 0.5, 600.0)?;
             }
             Scenario::YawSpinUp { yaw_rate } => {
                 if !(yaw_rate > 0.0 && yaw_rate <= 30.0) {
@@ -411,12 +430,16 @@ impl Scenario {
                 configuration,
                 tilt_deg,
                 axis_deg,
+                duration_s,
             } => {
-                let axis = if *axis_deg == default_axis_deg() {
+                let mut axis = if *axis_deg == default_axis_deg() {
                     String::new()
                 } else {
                     format!("_a{axis_deg:.0}")
                 };
+                if *duration_s != RECOVERY_DURATION {
+                    axis.push_str(&format!("_d{duration_s:.0}"));
+                }
                 format!(
                     "attitude_recovery_{}_t{tilt_deg:.0}{axis}",
                     configuration.name()
@@ -485,7 +508,7 @@ impl Scenario {
             Scenario::Tunnel => 12.0,
             Scenario::VerticalGap => GAP_FOLD_AT + 3.0 + GAP_RECOVERY,
             Scenario::Payload => 12.0,
-            Scenario::AttitudeRecovery { .. } => RECOVERY_DURATION,
+            Scenario::AttitudeRecovery { duration_s, .. } => *duration_s,
             Scenario::YawSpinUp { .. } => SPIN_DURATION,
             Scenario::PayloadDrop => PAYLOAD_DROP_DURATION,
             Scenario::ClimbAndStop { duration, .. } => CLIMB_AT + duration + CLIMB_HOLD,

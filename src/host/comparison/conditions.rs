@@ -31,7 +31,8 @@
 //! reaches the motors [`Timing::actuation_latency_s`] later.
 //!
 //! **Model error.** The plant is built from perturbed parameters, the controller keeps the
-//! nominal ones: central body mass, unfolded inertia (and so every configuration's), the
+//! nominal ones: central body mass, the central body's inertia (and so every
+//! configuration's), the
 //! reaction-torque coefficients `κ±`, the arm angle `θ`, and a per-motor thrust gain (the
 //! propeller constant: thrust = `(1 + e_i)` × command, saturating at the same `f_max`).
 //!
@@ -41,14 +42,15 @@
 //! stated simplification), time constant `L/V` with `V = max(‖mean‖, 1 m/s)`; the gust is the
 //! standard `1 − cos` shape. The air acts through linear rotor drag (Faessler, Franchi,
 //! Scaramuzza, "Differential flatness of quadrotor dynamics subject to rotor drag", RA-L 2018):
-//! `F_B = −D R^{BE} (v − w)` on the central body, `D = diag(d_h, d_h, d_v)`.
+//! `F_B = −D R^{BE} (v − w)` at the vehicle's centre of mass (with `v` its velocity; the
+//! model has no drag moment), `D = diag(d_h, d_h, d_v)`.
 
 use nalgebra::{UnitQuaternion, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::VehicleState;
 use crate::validation::{ParameterError, Problem};
-use crate::vehicle::VehicleParams;
+use crate::simulation::MultibodyModel;
 
 /// A deterministic random stream: xoshiro256++ seeded by SplitMix64 (the generators of
 /// Blackman and Vigna), with Box–Muller normals. A run's stream depends only on its seed.
@@ -190,7 +192,8 @@ impl Default for Timing {
 pub struct ModelError {
     /// Relative error of the central body's mass (plant = `(1 + e)` × nominal).
     pub body_mass: f64,
-    /// Relative error of the unfolded inertia (all configurations' follow).
+    /// Relative error of the central body's own inertia `J_B` (every configuration's
+    /// whole-vehicle inertia follows).
     pub inertia: f64,
     /// Relative error of the reaction-torque coefficients `κ±`.
     pub kappa: f64,
@@ -417,17 +420,25 @@ impl FlightConditions {
         Ok(())
     }
 
-    /// The plant's parameters: `nominal` with [`ModelError`] applied (the thrust gains act
-    /// on the commands, [`ConditionsState::actuate`]).
-    pub fn plant_params(&self, nominal: &VehicleParams<f64>) -> VehicleParams<f64> {
+    /// The plant: `nominal`'s bodies with [`ModelError`] applied — arm angle and `κ±` in
+    /// its parameters, the central body's mass and inertia `J_B` scaled after its inertia
+    /// is derived (so no error makes it non-physical); `with_payload` holds the payload.
+    /// The thrust gains act on the commands ([`ConditionsState::actuate`]). `None` if the
+    /// perturbed geometry leaves no positive-definite body.
+    pub fn plant(&self, nominal: &MultibodyModel, with_payload: bool) -> Option<MultibodyModel> {
         let m = &self.model_error;
-        let mut p = *nominal;
-        p.body_mass *= 1.0 + m.body_mass;
-        p.inertia.unfolded *= 1.0 + m.inertia;
+        let mut p = nominal.params;
         p.propeller.kappa_forward *= 1.0 + m.kappa;
         p.propeller.kappa_reverse *= 1.0 + m.kappa;
         p.arm_angle += m.arm_angle_deg.to_radians();
-        p
+        let mut model = if with_payload {
+            MultibodyModel::with_payload(&p)?
+        } else {
+            MultibodyModel::new(&p)?
+        };
+        model.body_inertia = nominal.body_inertia * (1.0 + m.inertia);
+        model.params.body_mass *= 1.0 + m.body_mass;
+        Some(model)
     }
 }
 

@@ -648,10 +648,11 @@ impl Plants {
                 with_payload: vehicle.plant_with_payload.clone(),
             });
         }
-        let params = conditions.plant_params(&vehicle.plant.params);
         Ok(Plants {
-            plain: MultibodyModel::new(&params).ok_or(ComparisonError::NonPhysicalBodyInertia)?,
-            with_payload: MultibodyModel::with_payload(&params),
+            plain: conditions
+                .plant(&vehicle.plant, false)
+                .ok_or(ComparisonError::NonPhysicalBodyInertia)?,
+            with_payload: conditions.plant(&vehicle.plant, true),
         })
     }
 }
@@ -821,8 +822,14 @@ pub fn run_in(
         match realism.as_mut() {
             None => sim.step(&out.thrusts.into()),
             Some(r) => {
+                // Rotor drag at the vehicle's centre of mass (the model has no drag moment):
+                // the force on the central body with the moment of its offset from `B`.
                 let wind = r.wind(t);
-                sim.external_force_e = r.drag(&sim.state.attitude, &sim.state.velocity, &wind);
+                let force = r.drag(&sim.state.attitude, &vs.velocity_e, &wind);
+                let to_body = sim.state.attitude.inverse();
+                let com_b = to_body * (vs.position_e - sim.state.position);
+                sim.external_force_e = force;
+                sim.external_torque_b = com_b.cross(&(to_body * force));
                 let command = r.actuate(&out.thrusts);
                 sim.step(&command);
             }

@@ -690,7 +690,9 @@ fn statistics(labels: &[String], records: &[DrawRecord]) -> Statistics {
     let mut paired = Vec::new();
     for (i, a) in labels.iter().enumerate() {
         for b in labels.iter().skip(i + 1) {
-            for scope in std::iter::once(None).chain(scenarios.iter().map(|s| Some(*s))) {
+            // Per scenario only when there is more than one (else it repeats `all`).
+            let per_scenario = if scenarios.len() > 1 { &scenarios[..] } else { &[] };
+            for scope in std::iter::once(None).chain(per_scenario.iter().map(|s| Some(*s))) {
                 for (metric, _) in METRICS {
                     let pairs: Vec<(f64, f64)> = records
                         .iter()
