@@ -3,12 +3,12 @@
 //! stress scenarios' references, shards that merge into the unsharded output, and the
 //! finding the default campaign reports (the allocators differ on the climb and stop).
 
+use hinged_quad::allocation::Method;
 use hinged_quad::comparison::campaign::{self, report, Campaign, Shard, Spread, Uncertainty};
 use hinged_quad::comparison::{
     run_in, ComparisonVehicle, FlightConditions, Flyer, RunResult, RunSettings, RunSpec,
 };
 use hinged_quad::scenario::{Scenario, ScenarioFile, SPIN_HOLD, SPIN_RAMP, SPIN_START};
-use hinged_quad::allocation::Method;
 use hinged_quad::{Configuration, FoldingBoundSettings};
 
 fn vehicle() -> ComparisonVehicle {
@@ -65,24 +65,33 @@ fn a_dropped_payload_leaves_the_vehicle_above_its_reference_by_the_lost_weight_o
     // The controller keeps the payload's mass m_Σ + m_D: thrust (m_Σ + m_D)(g + K_p e) on
     // m_Σ balances at e = −m_D g / ((m_Σ + m_D) K_p) = −0.083 × 9.81 / (0.707 × 4) = −0.288 m
     // (the vehicle is above the reference: e = p − p_ref > 0).
-    let run = fly(Scenario::PayloadDrop, &FlightConditions {
-        // Any non-exact condition selects the realistic path; a tiny drag changes nothing.
-        air: hinged_quad::comparison::conditions::Air {
-            drag_vertical: 1e-9,
-            ..Default::default()
+    let run = fly(
+        Scenario::PayloadDrop,
+        &FlightConditions {
+            // Any non-exact condition selects the realistic path; a tiny drag changes nothing.
+            air: hinged_quad::comparison::conditions::Air {
+                drag_vertical: 1e-9,
+                ..Default::default()
+            },
+            ..FlightConditions::default()
         },
-        ..FlightConditions::default()
-    });
+    );
     let before = run
         .samples
         .iter()
         .find(|s| (s.time - 1.9).abs() < 1e-9)
         .unwrap();
-    assert!((before.position - before.reference).norm() < 1e-3, "hovering before the drop");
+    assert!(
+        (before.position - before.reference).norm() < 1e-3,
+        "hovering before the drop"
+    );
     let e = final_offset(&run);
     let want = 0.083 * 9.81 / (0.707 * 4.0);
     assert!((e.z - want).abs() < 0.05 * want, "offset {e} vs {want}");
-    assert_eq!(run.summary.unintended_hinge_events, 0, "the folded arms stay folded");
+    assert_eq!(
+        run.summary.unintended_hinge_events, 0,
+        "the folded arms stay folded"
+    );
 }
 
 #[test]
@@ -107,8 +116,16 @@ fn latency_and_estimate_noise_cost_tracking_and_the_default_conditions_cost_noth
     noisy.sensing.position_error = 0.02;
     noisy.sensing.position_error_correlation_s = 0.2;
     let noisy = fly(hover(Configuration::Unfolded, 4.0), &noisy).summary;
-    let still = fly(hover(Configuration::Unfolded, 4.0), &FlightConditions::default()).summary;
-    assert!(still.position_error_max_m < 1e-9, "{}", still.position_error_max_m);
+    let still = fly(
+        hover(Configuration::Unfolded, 4.0),
+        &FlightConditions::default(),
+    )
+    .summary;
+    assert!(
+        still.position_error_max_m < 1e-9,
+        "{}",
+        still.position_error_max_m
+    );
     assert!(
         noisy.position_error_mean_m > 0.003,
         "2 cm of estimate error moves the vehicle: {}",
@@ -128,7 +145,10 @@ fn the_stress_scenarios_start_and_move_as_stated() {
     let z = s.initial_attitude() * nalgebra::Vector3::z();
     assert!((z.z.acos().to_degrees() - 60.0).abs() < 1e-9);
     assert_eq!(s.start_configuration(), Configuration::TwoArmsFolded13);
-    assert!(s.changes_shape(), "a conventional quadcopter cannot fly folded");
+    assert!(
+        s.changes_shape(),
+        "a conventional quadcopter cannot fly folded"
+    );
     // Yaw spin-up: the peak rate mid-hold, and the total angle r (hold + ramp).
     let rate = 6.0;
     let spin = Scenario::YawSpinUp { yaw_rate: rate };
@@ -136,7 +156,10 @@ fn the_stress_scenarios_start_and_move_as_stated() {
     let (r, a) = spin.yaw_rate_and_acceleration(mid);
     assert!((r - rate).abs() < 1e-6 && a.abs() < 1e-3, "{r} {a}");
     let (r_up, _) = spin.yaw_rate_and_acceleration(SPIN_START + 0.5 * SPIN_RAMP);
-    assert!((r_up - 0.5 * rate).abs() < 1e-6, "half-way up the ramp: {r_up}");
+    assert!(
+        (r_up - 0.5 * rate).abs() < 1e-6,
+        "half-way up the ramp: {r_up}"
+    );
     let total = rate * (SPIN_HOLD + SPIN_RAMP);
     let end = spin.reference(spin.duration()).yaw;
     let wrapped = hinged_quad::control::wrap_angle(total);
@@ -161,7 +184,10 @@ fn scenario_files_round_trip_and_bad_ones_name_the_scenario_and_field() {
     assert_eq!(ScenarioFile::parse(&text).unwrap(), file);
     let bad = "[[scenario]]\nkind = \"yaw_spin_up\"\nyaw_rate = 6\n\n[[scenario]]\nkind = \"climb_and_stop\"\nheight = 2\nduration = 0.01\n";
     let e = ScenarioFile::parse(bad).unwrap_err();
-    assert!(e.contains("scenario 2") && e.contains("climb_and_stop.duration"), "{e}");
+    assert!(
+        e.contains("scenario 2") && e.contains("climb_and_stop.duration"),
+        "{e}"
+    );
     let e = ScenarioFile::parse("[[scenario]]\nkind = \"loop\"\n").unwrap_err();
     assert!(e.contains("loop"), "{e}");
     let e = ScenarioFile::parse(
@@ -210,16 +236,28 @@ fn shards_merged_equal_the_unsharded_campaign_byte_for_byte() {
     }
     shards.reverse();
     let merged = campaign::merge(shards).unwrap();
-    assert_eq!(report::campaign_json(&merged), report::campaign_json(&whole));
+    assert_eq!(
+        report::campaign_json(&merged),
+        report::campaign_json(&whole)
+    );
     assert_eq!(whole.runs, 9);
     assert_eq!(whole.draws.len(), 9);
     // The deterministic output does not depend on the number of threads.
     let (serial, _) = campaign::run_campaign(&v, &c, None, &settings, 1, &quiet).unwrap();
-    assert_eq!(report::campaign_json(&serial), report::campaign_json(&whole));
+    assert_eq!(
+        report::campaign_json(&serial),
+        report::campaign_json(&whole)
+    );
     // A missing shard is refused.
-    let (one, _) =
-        campaign::run_campaign(&v, &c, Some(Shard { index: 1, count: 2 }), &settings, 2, &quiet)
-            .unwrap();
+    let (one, _) = campaign::run_campaign(
+        &v,
+        &c,
+        Some(Shard { index: 1, count: 2 }),
+        &settings,
+        2,
+        &quiet,
+    )
+    .unwrap();
     let text = report::campaign_json(&one);
     let e = campaign::merge(vec![serde_json::from_str(&text).unwrap()]).unwrap_err();
     assert_eq!(e, campaign::MergeError::Missing { draw: 1 });
@@ -274,13 +312,19 @@ fn the_qp_tracks_the_climb_and_stop_better_than_the_hierarchical_clamp() {
             .unwrap()
     };
     let pos = find("position_error_max_m");
-    assert_eq!((pos.a.as_str(), pos.b.as_str()), ("qp_active_set", "hierarchical"));
+    assert_eq!(
+        (pos.a.as_str(), pos.b.as_str()),
+        ("qp_active_set", "hierarchical")
+    );
     assert!(pos.p_value < 1e-4, "{pos:?}");
     assert_eq!(pos.better.as_deref(), Some("qp_active_set"), "{pos:?}");
     assert!(pos.median_difference < -0.2, "{pos:?}");
     let qp = &out.statistics.allocators["qp_active_set"];
     let hier = &out.statistics.allocators["hierarchical"];
-    assert!(qp.lost_tracking_share < hier.lost_tracking_share, "{qp:?} {hier:?}");
+    assert!(
+        qp.lost_tracking_share < hier.lost_tracking_share,
+        "{qp:?} {hier:?}"
+    );
 }
 
 #[test]
@@ -317,7 +361,20 @@ cycles = 1
     assert_eq!(c.uncertainty.kappa, Spread::Fixed);
     assert_eq!(c.uncertainty.body_mass, Spread::Normal(0.03));
     assert_eq!(c.conditions.timing.position_loop_hz, Some(50.0));
-    assert_eq!(c.uncertainty.inertia, Uncertainty::default().inertia, "unset spreads keep their defaults");
+    assert_eq!(
+        c.uncertainty.inertia,
+        Uncertainty::default().inertia,
+        "unset spreads keep their defaults"
+    );
+    // Unset conditions keep the lab's, at every depth.
+    let lab = FlightConditions::paper_lab();
+    assert_eq!(c.conditions.sensing, lab.sensing);
+    assert_eq!(c.conditions.air.drag_vertical, lab.air.drag_vertical);
+    assert_eq!(
+        c.conditions.timing.position_latency_s,
+        lab.timing.position_latency_s
+    );
+    assert_eq!(c.conditions.air.turbulence_sigma, [1.52, 1.52, 0.77]);
     let e = Campaign::parse("runs = 3\n[conditions.sensing]\ngyro_bias = -1\n").unwrap_err();
     assert!(e.contains("sensing.gyro_bias"), "{e}");
     let e = Campaign::parse("bounds = \"tight\"\n").unwrap_err();

@@ -641,9 +641,7 @@ fn spin_yaw(t: f64, rate: f64) -> f64 {
     let down_from = hold_from + SPIN_HOLD;
     let down = ((t - down_from) / SPIN_RAMP).clamp(0.0, 1.0);
     let angle = rate
-        * (SPIN_RAMP * min_jerk_integral(up)
-            + held
-            + SPIN_RAMP * (down - min_jerk_integral(down)));
+        * (SPIN_RAMP * min_jerk_integral(up) + held + SPIN_RAMP * (down - min_jerk_integral(down)));
     crate::control::wrap_angle(angle)
 }
 

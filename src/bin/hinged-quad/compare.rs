@@ -101,7 +101,9 @@ fn parse_conditions(s: &str) -> Result<comparison::FlightConditions, String> {
     }
 }
 
-fn read_scenario_file(path: &std::path::Path) -> Result<Vec<hinged_quad::scenario::Scenario>, ExitCode> {
+fn read_scenario_file(
+    path: &std::path::Path,
+) -> Result<Vec<hinged_quad::scenario::Scenario>, ExitCode> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         eprintln!("error: {}: {e}", path.display());
         ExitCode::from(EXIT_USAGE)
@@ -130,7 +132,9 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
         return run_campaign(args);
     }
     if args.shard.is_some() {
-        eprintln!("error: --shard splits a campaign: use it with --monte-carlo N or --campaign FILE");
+        eprintln!(
+            "error: --shard splits a campaign: use it with --monte-carlo N or --campaign FILE"
+        );
         return Err(ExitCode::from(EXIT_USAGE));
     }
     let conditions = parse_conditions(&args.conditions).map_err(|e| {
@@ -169,7 +173,13 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
     run_compare(
         args.vehicle.as_ref(),
         &args.out,
-        (&args.scenario, &extra, &args.allocator, &args.margin, &bounds),
+        (
+            &args.scenario,
+            &extra,
+            &args.allocator,
+            &args.margin,
+            &bounds,
+        ),
         args.inertia,
         args.jobs,
         !args.no_plots,
@@ -209,8 +219,8 @@ fn run_campaign(args: &CompareArgs) -> Result<(), ExitCode> {
     };
     let mut c = match &args.campaign {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| misuse(format!("{}: {e}", p.display())))?;
+            let text =
+                std::fs::read_to_string(p).map_err(|e| misuse(format!("{}: {e}", p.display())))?;
             Campaign::parse(&text).map_err(|e| misuse(format!("{}: {e}", p.display())))?
         }
         None => Campaign::default(),
@@ -256,17 +266,24 @@ fn run_campaign(args: &CompareArgs) -> Result<(), ExitCode> {
         "hinged-quad compare: campaign `{}`, {} draws{} × {flyers} allocators, {jobs} parallel",
         c.name,
         c.runs,
-        shard.map_or(String::new(), |s| format!(" (shard {}/{})", s.index, s.count)),
+        shard.map_or(String::new(), |s| format!(
+            " (shard {}/{})",
+            s.index, s.count
+        )),
     );
     let started = std::time::Instant::now();
     let bar = progress_bar(started);
-    let (output, timing) = campaign::run_campaign(&cv, &c, shard, &settings, jobs, &bar)
-        .map_err(|e| {
+    let (output, timing) =
+        campaign::run_campaign(&cv, &c, shard, &settings, jobs, &bar).map_err(|e| {
             eprintln!("error: {e}");
             ExitCode::from(EXIT_COMPARE_FAILED)
         })?;
     write_campaign(&args.out, &output, &timing, !args.no_plots)?;
-    eprintln!("{} draws in {:.1} s", output.runs, started.elapsed().as_secs_f64());
+    eprintln!(
+        "{} draws in {:.1} s",
+        output.runs,
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
@@ -281,7 +298,10 @@ fn write_campaign(
             eprintln!("error: cannot write the report: {e}");
             ExitCode::from(EXIT_IO)
         })?;
-    println!("{}", comparison::campaign::report::campaign_markdown(output, timing));
+    println!(
+        "{}",
+        comparison::campaign::report::campaign_markdown(output, timing)
+    );
     println!(
         "report: {} ({} files; campaign.json, campaign.md, timing.json, plots/)",
         out.display(),
@@ -310,17 +330,21 @@ pub fn merge(args: &MergeArgs) -> Result<(), ExitCode> {
     write_campaign(&args.out, &output, &timing, !args.no_plots)
 }
 
+/// What the deterministic comparison flies: `--scenario` values, scenario-file scenarios,
+/// `--allocator` values, margins, bounds.
+type Selection<'a> = (
+    &'a [String],
+    &'a [hinged_quad::scenario::Scenario],
+    &'a [String],
+    &'a [f64],
+    &'a [hinged_quad::FoldingBoundSettings],
+);
+
 #[allow(clippy::too_many_arguments)]
 fn run_compare(
     vehicle_path: Option<&PathBuf>,
     out: &std::path::Path,
-    (scenario_args, extra_scenarios, allocator_args, margins, bounds): (
-        &[String],
-        &[hinged_quad::scenario::Scenario],
-        &[String],
-        &[f64],
-        &[hinged_quad::FoldingBoundSettings],
-    ),
+    (scenario_args, extra_scenarios, allocator_args, margins, bounds): Selection<'_>,
     inertia: Option<hinged_quad::InertiaSource>,
     jobs: Option<usize>,
     plots: bool,

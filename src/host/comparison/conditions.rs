@@ -49,8 +49,8 @@ use nalgebra::{UnitQuaternion, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::control::VehicleState;
-use crate::validation::{ParameterError, Problem};
 use crate::simulation::MultibodyModel;
+use crate::validation::{ParameterError, Problem};
 
 /// A deterministic random stream: xoshiro256++ seeded by SplitMix64 (the generators of
 /// Blackman and Vigna), with Box–Muller normals. A run's stream depends only on its seed.
@@ -374,9 +374,17 @@ impl FlightConditions {
         for (k, g) in m.thrust_gain.iter().enumerate() {
             if !(g.is_finite() && *g > -1.0 && *g < 1.0) {
                 return Err(ParameterError {
-                    field: ["model_error.thrust_gain[0]", "model_error.thrust_gain[1]", "model_error.thrust_gain[2]", "model_error.thrust_gain[3]"][k],
+                    field: [
+                        "model_error.thrust_gain[0]",
+                        "model_error.thrust_gain[1]",
+                        "model_error.thrust_gain[2]",
+                        "model_error.thrust_gain[3]",
+                    ][k],
                     value: *g,
-                    problem: Problem::OutOfRange { low: -1.0, high: 1.0 },
+                    problem: Problem::OutOfRange {
+                        low: -1.0,
+                        high: 1.0,
+                    },
                 });
             }
         }
@@ -413,8 +421,14 @@ impl FlightConditions {
         if self.timing.position_latency_s > 1.0 || self.timing.actuation_latency_s > 1.0 {
             return Err(ParameterError {
                 field: "timing.*_latency_s",
-                value: self.timing.position_latency_s.max(self.timing.actuation_latency_s),
-                problem: Problem::OutOfRange { low: 0.0, high: 1.0 },
+                value: self
+                    .timing
+                    .position_latency_s
+                    .max(self.timing.actuation_latency_s),
+                problem: Problem::OutOfRange {
+                    low: 0.0,
+                    high: 1.0,
+                },
             });
         }
         Ok(())
@@ -581,8 +595,7 @@ impl ConditionsState {
         let h = self.h;
         // Position and velocity: delayed, sampled, noisy.
         let age = steps(self.conditions.timing.position_latency_s, h);
-        self.history
-            .push_back((truth.position_e, truth.velocity_e));
+        self.history.push_back((truth.position_e, truth.velocity_e));
         while self.history.len() > age + 1 {
             self.history.pop_front();
         }
@@ -591,7 +604,11 @@ impl ConditionsState {
             self.velocity_error.step(&mut self.rng),
         );
         if self.step.is_multiple_of(self.position_every) || self.held_position.is_none() {
-            let (p, v) = self.history.front().copied().unwrap_or((truth.position_e, truth.velocity_e));
+            let (p, v) = self
+                .history
+                .front()
+                .copied()
+                .unwrap_or((truth.position_e, truth.velocity_e));
             self.held_position = Some((p + p_err, v + v_err));
         }
         let (position_e, velocity_e) = self
@@ -614,7 +631,12 @@ impl ConditionsState {
         };
         if let Some(p) = previous {
             let raw = (rate - p) / h;
-            low_pass(&mut self.acceleration, &raw, s.angular_acceleration_filter_s, h);
+            low_pass(
+                &mut self.acceleration,
+                &raw,
+                s.angular_acceleration_filter_s,
+                h,
+            );
         }
         self.rate = Some(rate);
         VehicleState {
@@ -697,7 +719,11 @@ mod tests {
         let xs: Vec<f64> = (0..400_000).map(|_| p.step(&mut rng).x).collect();
         let var = xs.iter().map(|x| x * x).sum::<f64>() / xs.len() as f64;
         let cov = xs.windows(lag + 1).map(|w| w[0] * w[lag]).sum::<f64>() / (xs.len() - lag) as f64;
-        assert!((var.sqrt() - sigma).abs() < 0.02 * sigma * 5.0, "{}", var.sqrt());
+        assert!(
+            (var.sqrt() - sigma).abs() < 0.02 * sigma * 5.0,
+            "{}",
+            var.sqrt()
+        );
         // Correlation at one correlation time: e^{-1}.
         assert!((cov / var - (-1.0f64).exp()).abs() < 0.05, "{}", cov / var);
     }
@@ -713,7 +739,10 @@ mod tests {
         assert_eq!(bad.validate().unwrap_err().field, "sensing.gyro_bias");
         let mut bad = FlightConditions::paper_lab();
         bad.model_error.thrust_gain[2] = -1.5;
-        assert_eq!(bad.validate().unwrap_err().field, "model_error.thrust_gain[2]");
+        assert_eq!(
+            bad.validate().unwrap_err().field,
+            "model_error.thrust_gain[2]"
+        );
         let mut bad = FlightConditions::paper_lab();
         bad.timing.attitude_loop_hz = Some(0.0);
         assert_eq!(bad.validate().unwrap_err().field, "timing.attitude_loop_hz");
@@ -725,7 +754,9 @@ mod tests {
         c.timing.actuation_latency_s = 0.003;
         c.model_error.thrust_gain = [0.1, 0.0, -0.1, 0.0];
         let mut s = ConditionsState::new(&c, 1e-3, 1, Vector4::repeat(1.0));
-        let outs: Vec<[f64; 4]> = (0..5).map(|k| s.actuate(&Vector4::repeat(2.0 + k as f64))).collect();
+        let outs: Vec<[f64; 4]> = (0..5)
+            .map(|k| s.actuate(&Vector4::repeat(2.0 + k as f64)))
+            .collect();
         assert_eq!(outs[0], [1.1, 1.0, 0.9, 1.0]);
         assert_eq!(outs[2][1], 1.0);
         assert_eq!(outs[3][1], 2.0, "the command of step 0 arrives at step 3");

@@ -641,7 +641,10 @@ struct Plants {
 }
 
 impl Plants {
-    fn new(vehicle: &ComparisonVehicle, conditions: &FlightConditions) -> Result<Self, ComparisonError> {
+    fn new(
+        vehicle: &ComparisonVehicle,
+        conditions: &FlightConditions,
+    ) -> Result<Self, ComparisonError> {
         if conditions.model_error == conditions::ModelError::default() {
             return Ok(Plants {
                 plain: vehicle.plant.clone(),
@@ -728,8 +731,8 @@ pub fn run_in(
     let mut sim = start_simulator(&plants, spec, settings, hover)?;
     sim.settings.thrust_rate_limit = conditions.thrust_rate_limit.unwrap_or(f64::INFINITY);
     let h = sim.settings.step;
-    let mut realism =
-        (!conditions.is_exact()).then(|| conditions::ConditionsState::new(conditions, h, seed, hover));
+    let mut realism = (!conditions.is_exact())
+        .then(|| conditions::ConditionsState::new(conditions, h, seed, hover));
     let mut held: Option<crate::states::ControlOutput<f64>> = None;
     let drop_at = spec.scenario.payload_drop_time();
     let mut dropped = false;
@@ -969,7 +972,15 @@ pub fn run_all(
     jobs: usize,
     progress: &ProgressFn<'_>,
 ) -> Vec<Result<RunResult, ComparisonError>> {
-    run_all_in(vehicle, plan, settings, &FlightConditions::default(), 0, jobs, progress)
+    run_all_in(
+        vehicle,
+        plan,
+        settings,
+        &FlightConditions::default(),
+        0,
+        jobs,
+        progress,
+    )
 }
 
 /// [`run_all`] under `conditions`, every run's random processes from `seed`

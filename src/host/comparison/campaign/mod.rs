@@ -208,7 +208,8 @@ impl Shard {
     }
 }
 
-/// A campaign's metrics: name and meaning (every one smaller-is-better).
+/// A campaign's metrics: name and meaning. Smaller is better for all but the three bound
+/// activities ([`DESCRIPTIVE`]), which describe how an allocator works, not how well.
 pub const METRICS: [(&str, &str); 12] = [
     ("position_error_mean_m", "mean position error, m"),
     ("position_error_max_m", "largest position error, m"),
@@ -234,12 +235,22 @@ pub const METRICS: [(&str, &str); 12] = [
         "folding_bound_active_fraction",
         "share of steps with a folding bound active",
     ),
-    ("reduced_fraction", "share of steps with the request reduced"),
+    (
+        "reduced_fraction",
+        "share of steps with the request reduced",
+    ),
     ("lost_tracking", "1 if tracking was lost (error > 0.5 m)"),
     (
         "unintended_hinge_motion",
         "1 if any arm left its stop outside a change",
     ),
+];
+
+/// The metrics that are neither better nor worse when smaller (bound activity).
+pub const DESCRIPTIVE: [&str; 3] = [
+    "thrust_bound_active_fraction",
+    "folding_bound_active_fraction",
+    "reduced_fraction",
 ];
 
 /// One allocator's metrics on one draw.
@@ -311,7 +322,10 @@ pub struct PairedDifference {
     pub p_value: f64,
     /// `p_value` below the Bonferroni-corrected level of [`Statistics::alpha`].
     pub significant: bool,
-    /// The better allocator (smaller values) when significant.
+    /// The allocator with the smaller values, when significant.
+    pub lower: Option<String>,
+    /// The better allocator: [`PairedDifference::lower`] unless the metric is
+    /// [`DESCRIPTIVE`].
     pub better: Option<String>,
 }
 
@@ -432,9 +446,17 @@ impl Campaign {
         Ok(())
     }
 
-    /// Parses and validates a campaign file (TOML).
+    /// Parses and validates a campaign file (TOML). The file is laid over the default
+    /// campaign key by key at every depth: whatever it does not set keeps its default (a
+    /// `[conditions.air]` table changes the air and leaves the lab's sensing and timing; an
+    /// array such as `[[scenario]]` replaces the default's). Unknown keys are errors.
     pub fn parse(text: &str) -> Result<Self, String> {
-        let c: Campaign = toml::from_str(text).map_err(|e| e.to_string())?;
+        let file: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+        let mut merged = toml::Table::try_from(Campaign::default()).map_err(|e| e.to_string())?;
+        overlay(&mut merged, file);
+        let c: Campaign = toml::Value::Table(merged)
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string())?;
         c.validate()?;
         Ok(c)
     }
@@ -456,7 +478,10 @@ impl Campaign {
         m.kappa += record("kappa", u.kappa.draw(&mut rng));
         m.arm_angle_deg += record("arm_angle_deg", u.arm_angle_deg.draw(&mut rng));
         for (k, g) in m.thrust_gain.iter_mut().enumerate() {
-            *g += record(&format!("thrust_gain_{}", k + 1), u.thrust_gain.draw(&mut rng));
+            *g += record(
+                &format!("thrust_gain_{}", k + 1),
+                u.thrust_gain.draw(&mut rng),
+            );
         }
         let scenario = self.scenario[index % self.scenario.len()];
         let wind = u.mean_wind_speed.draw(&mut rng).abs();
@@ -489,6 +514,18 @@ impl Campaign {
             conditions: c,
             seed,
             parameters: p,
+        }
+    }
+}
+
+/// Lays `top` over `base`: tables merge recursively, every other value replaces.
+fn overlay(base: &mut toml::Table, top: toml::Table) {
+    for (k, v) in top {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            (_, v) => {
+                base.insert(k, v);
+            }
         }
     }
 }
@@ -553,22 +590,27 @@ pub fn run_campaign(
             }
         }
     }
-    let results = super::parallel_map(&work, jobs, |&(d, flyer)| {
-        let draw = &draws[d];
-        let spec = RunSpec {
-            scenario: draw.scenario,
-            flyer,
-            folding_margin: campaign.folding_margin_nm,
-            folding_bounds: bounds,
-        };
-        run_in(vehicle, &spec, settings, &draw.conditions, draw.seed)
-    }, &|done, total, r: &Result<RunResult, ComparisonError>| {
-        let what = match r {
-            Ok(r) => format!("{} / {}", r.summary.scenario, r.summary.label()),
-            Err(e) => format!("error: {e}"),
-        };
-        progress(done, total, &what);
-    });
+    let results = super::parallel_map(
+        &work,
+        jobs,
+        |&(d, flyer)| {
+            let draw = &draws[d];
+            let spec = RunSpec {
+                scenario: draw.scenario,
+                flyer,
+                folding_margin: campaign.folding_margin_nm,
+                folding_bounds: bounds,
+            };
+            run_in(vehicle, &spec, settings, &draw.conditions, draw.seed)
+        },
+        &|done, total, r: &Result<RunResult, ComparisonError>| {
+            let what = match r {
+                Ok(r) => format!("{} / {}", r.summary.scenario, r.summary.label()),
+                Err(e) => format!("error: {e}"),
+            };
+            progress(done, total, &what);
+        },
+    );
     let mut records: Vec<DrawRecord> = draws
         .iter()
         .map(|d| DrawRecord {
@@ -691,14 +733,21 @@ fn statistics(labels: &[String], records: &[DrawRecord]) -> Statistics {
     for (i, a) in labels.iter().enumerate() {
         for b in labels.iter().skip(i + 1) {
             // Per scenario only when there is more than one (else it repeats `all`).
-            let per_scenario = if scenarios.len() > 1 { &scenarios[..] } else { &[] };
+            let per_scenario = if scenarios.len() > 1 {
+                &scenarios[..]
+            } else {
+                &[]
+            };
             for scope in std::iter::once(None).chain(per_scenario.iter().map(|s| Some(*s))) {
                 for (metric, _) in METRICS {
                     let pairs: Vec<(f64, f64)> = records
                         .iter()
                         .filter(|r| scope.is_none_or(|s| r.scenario == s))
                         .filter_map(|r| {
-                            Some((*r.results.get(a)?.get(metric)?, *r.results.get(b)?.get(metric)?))
+                            Some((
+                                *r.results.get(a)?.get(metric)?,
+                                *r.results.get(b)?.get(metric)?,
+                            ))
                         })
                         .collect();
                     if pairs.is_empty() {
@@ -718,6 +767,7 @@ fn statistics(labels: &[String], records: &[DrawRecord]) -> Statistics {
                         mean_difference: d.mean,
                         p_value: test.p_value,
                         significant: false,
+                        lower: None,
                         better: None,
                     });
                 }
@@ -735,7 +785,14 @@ fn statistics(labels: &[String], records: &[DrawRecord]) -> Statistics {
             } else {
                 p.mean_difference
             };
-            p.better = Some(if shift < 0.0 { p.a.clone() } else { p.b.clone() });
+            p.lower = Some(if shift < 0.0 {
+                p.a.clone()
+            } else {
+                p.b.clone()
+            });
+            if !DESCRIPTIVE.contains(&p.metric.as_str()) {
+                p.better = p.lower.clone();
+            }
         }
     }
     Statistics {
@@ -848,7 +905,10 @@ mod tests {
             let d = c.draw(i);
             assert!(d.parameters["body_mass"].abs() <= 0.09 + 1e-15);
             assert!(d.parameters["inertia"].abs() <= 0.30 + 1e-15);
-            assert!(d.parameters.get("mean_wind_speed").is_none_or(|w| *w <= 1.0));
+            assert!(d
+                .parameters
+                .get("mean_wind_speed")
+                .is_none_or(|w| *w <= 1.0));
             assert!(d.conditions.validate().is_ok());
             assert_eq!(d.scenario, c.scenario[i % c.scenario.len()]);
         }

@@ -11,11 +11,15 @@ use super::{CampaignOutput, PairedDifference, ShardFile, TimingRecord, METRICS};
 use crate::svg::{figure_svg, line, Panel};
 
 /// Colours of the allocators in the figures, in campaign order.
-const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
+const COLORS: [&str; 6] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
+];
 
 /// The metrics the figures and the summary table show.
-const SHOWN: [&str; 6] = [
+const SHOWN: [&str; 8] = [
+    "position_error_mean_m",
     "position_error_max_m",
+    "yaw_error_mean_deg",
     "yaw_error_max_deg",
     "settling_time_s",
     "unintended_hinge_max_deg",
@@ -25,22 +29,24 @@ const SHOWN: [&str; 6] = [
 
 /// `campaign.json` as written (pretty JSON, newline at the end).
 pub fn campaign_json(output: &CampaignOutput) -> String {
-    let mut s = serde_json::to_string_pretty(output).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    let mut s =
+        serde_json::to_string_pretty(output).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
     s.push('\n');
     s
 }
 
 /// Reads a `campaign.json` (and the `timing.json` beside it, if any) for [`super::merge`].
 pub fn read_shard(path: &Path) -> Result<(ShardFile, Vec<TimingRecord>), String> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let shard: ShardFile =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     let timing_path = path.with_file_name("timing.json");
     let timing = match std::fs::read_to_string(&timing_path) {
-        Ok(t) => serde_json::from_str::<TimingFile>(&t)
-            .map_err(|e| format!("{}: {e}", timing_path.display()))?
-            .runs,
+        Ok(t) => {
+            serde_json::from_str::<TimingFile>(&t)
+                .map_err(|e| format!("{}: {e}", timing_path.display()))?
+                .runs
+        }
         Err(_) => Vec::new(),
     };
     Ok((shard, timing))
@@ -66,10 +72,15 @@ fn fmt(v: f64) -> String {
 }
 
 fn finding(p: &PairedDifference) -> String {
-    let better = p.better.as_deref().unwrap_or("neither");
-    let worse = if better == p.a { &p.b } else { &p.a };
+    let lower = p.lower.as_deref().unwrap_or("neither");
+    let other = if lower == p.a { &p.b } else { &p.a };
+    let verdict = if p.better.is_some() {
+        format!("{lower} better than {other}")
+    } else {
+        format!("lower for {lower} than for {other}")
+    };
     format!(
-        "- **{}** ({}): {better} better than {worse}; median of {} − {} = {}, mean {}, {} of {} pairs differ, p = {:.1e}",
+        "- **{}** ({}): {verdict}; median of {} − {} = {}, mean {}, {} of {} pairs differ, p = {:.1e}",
         p.metric,
         p.scenario,
         p.a,
@@ -98,9 +109,10 @@ pub fn campaign_markdown(output: &CampaignOutput, timing: &[TimingRecord]) -> St
         c.allocators.join(", "),
         c.bounds,
         c.folding_margin_nm,
-        output
-            .shard
-            .map_or(String::new(), |sh| format!(" **Shard {}/{}** (merge the shards for the campaign).", sh.index, sh.count))
+        output.shard.map_or(String::new(), |sh| format!(
+            " **Shard {}/{}** (merge the shards for the campaign).",
+            sh.index, sh.count
+        ))
     );
     let _ = writeln!(s, "## Pooled over every scenario (median / p95 / worst)\n");
     let _ = write!(s, "| allocator | runs | lost tracking | hinge motion |");
@@ -109,7 +121,9 @@ pub fn campaign_markdown(output: &CampaignOutput, timing: &[TimingRecord]) -> St
     }
     let _ = writeln!(s);
     let _ = writeln!(s, "|---|---|---|---|{}", "---|".repeat(SHOWN.len()));
-    let table_rows = |s: &mut String, stats: &std::collections::BTreeMap<String, super::AllocatorStatistics>, first: &str| {
+    let table_rows = |s: &mut String,
+                      stats: &std::collections::BTreeMap<String, super::AllocatorStatistics>,
+                      first: &str| {
         for (a, x) in stats {
             let _ = write!(
                 s,
@@ -121,7 +135,13 @@ pub fn campaign_markdown(output: &CampaignOutput, timing: &[TimingRecord]) -> St
             for m in SHOWN {
                 match x.metrics.get(m) {
                     Some(q) => {
-                        let _ = write!(s, " {} / {} / {} |", fmt(q.median), fmt(q.p95), fmt(q.worst));
+                        let _ = write!(
+                            s,
+                            " {} / {} / {} |",
+                            fmt(q.median),
+                            fmt(q.p95),
+                            fmt(q.worst)
+                        );
                     }
                     None => s.push_str(" – |"),
                 }
@@ -131,7 +151,10 @@ pub fn campaign_markdown(output: &CampaignOutput, timing: &[TimingRecord]) -> St
     };
     table_rows(&mut s, &st.allocators, "");
     let _ = writeln!(s, "\n## Per scenario\n");
-    let _ = write!(s, "| scenario / allocator | runs | lost tracking | hinge motion |");
+    let _ = write!(
+        s,
+        "| scenario / allocator | runs | lost tracking | hinge motion |"
+    );
     for m in SHOWN {
         let _ = write!(s, " {m} |");
     }
@@ -151,12 +174,38 @@ pub fn campaign_markdown(output: &CampaignOutput, timing: &[TimingRecord]) -> St
             "No metric differs significantly between the allocators on these draws."
         );
     }
-    for p in &significant {
-        let _ = writeln!(s, "{}", finding(p));
+    let (pooled, per): (Vec<&PairedDifference>, Vec<&PairedDifference>) =
+        significant.iter().partition(|p| p.scenario == "all");
+    if !pooled.is_empty() {
+        let _ = writeln!(
+            s,
+            "Pooled over the scenarios:
+"
+        );
+        for p in &pooled {
+            let _ = writeln!(s, "{}", finding(p));
+        }
+    }
+    if !per.is_empty() {
+        let _ = writeln!(
+            s,
+            "
+Per scenario:
+"
+        );
+        for p in &per {
+            let _ = writeln!(s, "{}", finding(p));
+        }
     }
     if !timing.is_empty() {
-        let _ = writeln!(s, "\n## Allocation time (measured, not part of `campaign.json`)\n");
-        let _ = writeln!(s, "| allocator | median of the runs' medians (µs) | median of the runs' p99 (µs) |");
+        let _ = writeln!(
+            s,
+            "\n## Allocation time (measured, not part of `campaign.json`)\n"
+        );
+        let _ = writeln!(
+            s,
+            "| allocator | median of the runs' medians (µs) | median of the runs' p99 (µs) |"
+        );
         let _ = writeln!(s, "|---|---|---|");
         for (a, (med, p99)) in timing_summary(timing) {
             let _ = writeln!(s, "| {a} | {med:.3} | {p99:.3} |");
@@ -180,7 +229,10 @@ fn timing_summary(timing: &[TimingRecord]) -> std::collections::BTreeMap<String,
         .map(|(a, (m, p))| {
             (
                 a,
-                (super::statistics::summarise(&m).median, super::statistics::summarise(&p).median),
+                (
+                    super::statistics::summarise(&m).median,
+                    super::statistics::summarise(&p).median,
+                ),
             )
         })
         .collect()
@@ -224,7 +276,10 @@ pub fn distributions_svg(output: &CampaignOutput) -> String {
         })
         .collect();
     figure_svg(
-        &format!("campaign {}: distributions per allocator ({} draws)", output.campaign.name, output.runs),
+        &format!(
+            "campaign {}: distributions per allocator ({} draws)",
+            output.campaign.name, output.runs
+        ),
         &panels,
         2,
     )
@@ -257,7 +312,12 @@ pub fn paired_svg(output: &CampaignOutput) -> String {
                             Some(d.results.get(*a)?.get(*m)? - d.results.get(*b)?.get(*m)?)
                         })
                         .collect();
-                    line(cdf(values), COLORS[k % COLORS.len()], None, &format!("{a} − {b}"))
+                    line(
+                        cdf(values),
+                        COLORS[k % COLORS.len()],
+                        None,
+                        &format!("{a} − {b}"),
+                    )
                 })
                 .collect(),
             ..Panel::default()
@@ -301,7 +361,10 @@ pub fn write_campaign_report(
     )?;
     write("campaign.md", campaign_markdown(output, &sorted))?;
     if plots {
-        write("plots/campaign_distributions.svg", distributions_svg(output))?;
+        write(
+            "plots/campaign_distributions.svg",
+            distributions_svg(output),
+        )?;
         write("plots/campaign_paired.svg", paired_svg(output))?;
     }
     Ok(files)

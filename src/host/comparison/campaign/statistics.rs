@@ -199,7 +199,11 @@ mod tests {
             (2.0, 0.004_677_735),
             (-1.0, 1.842_700_793),
         ] {
-            assert!(((erfc(x) - want) / want).abs() < 2e-7, "erfc({x}) = {}", erfc(x));
+            assert!(
+                ((erfc(x) - want) / want).abs() < 2e-7,
+                "erfc({x}) = {}",
+                erfc(x)
+            );
         }
     }
 
@@ -235,7 +239,16 @@ mod tests {
         tied.push((-0.5, 0.0));
         let approx = signed_rank(&tied);
         assert!(exact.exact && !approx.exact);
-        assert!(exact.p_value > 0.0 && exact.p_value < 0.05, "{}", exact.p_value);
-        assert!((approx.p_value - exact.p_value).abs() < 0.01, "{} vs {}", approx.p_value, exact.p_value);
+        assert!(
+            exact.p_value > 0.0 && exact.p_value < 0.05,
+            "{}",
+            exact.p_value
+        );
+        assert!(
+            (approx.p_value - exact.p_value).abs() < 0.01,
+            "{} vs {}",
+            approx.p_value,
+            exact.p_value
+        );
     }
 }
