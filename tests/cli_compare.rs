@@ -150,3 +150,63 @@ fn the_vehicle_file_of_the_embedded_vehicle_flies_the_same_run() {
         assert!((a - b).abs() < 1e-6 * (1.0 + a.abs()), "{key}: {a} vs {b}");
     }
 }
+
+#[test]
+fn a_sharded_campaign_merged_on_the_command_line_equals_the_unsharded_one() {
+    let base = std::env::temp_dir().join(format!("hinged-quad-cli-campaign-{}", std::process::id()));
+    let scenarios = base.join("scenarios.toml");
+    std::fs::create_dir_all(&base).unwrap();
+    std::fs::write(
+        &scenarios,
+        "[[scenario]]\nkind = \"climb_and_stop\"\nheight = 1.0\nduration = 1.0\n\n[[scenario]]\nkind = \"yaw_spin_up\"\nyaw_rate = 4.0\n",
+    )
+    .unwrap();
+    let campaign = |out: &std::path::Path, shard: Option<&str>| {
+        let mut c = hinged_quad();
+        c.args(["compare", "--monte-carlo", "6", "--seed", "9", "--no-plots"])
+            .arg("--scenario-file")
+            .arg(&scenarios)
+            .arg("--out")
+            .arg(out);
+        if let Some(s) = shard {
+            c.args(["--shard", s]);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        o
+    };
+    let whole = campaign(&base.join("whole"), None);
+    assert!(String::from_utf8_lossy(&whole.stdout).contains("## Where the allocators differ"));
+    campaign(&base.join("s1"), Some("1/2"));
+    campaign(&base.join("s2"), Some("2/2"));
+    let merged = hinged_quad()
+        .args(["merge", "--no-plots", "--out"])
+        .arg(base.join("merged"))
+        .arg(base.join("s2/campaign.json"))
+        .arg(base.join("s1/campaign.json"))
+        .output()
+        .unwrap();
+    assert!(merged.status.success(), "{}", String::from_utf8_lossy(&merged.stderr));
+    let read = |d: &str| std::fs::read_to_string(base.join(d).join("campaign.json")).unwrap();
+    assert_eq!(read("merged"), read("whole"));
+    assert!(read("s1").contains("\"shard\": {"));
+    // One shard alone is not the campaign.
+    let alone = hinged_quad()
+        .args(["merge", "--out"])
+        .arg(base.join("bad"))
+        .arg(base.join("s1/campaign.json"))
+        .output()
+        .unwrap();
+    assert_eq!(alone.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&alone.stderr).contains("draw 1 is in no input"));
+    // Misuse names what was wrong.
+    let bad = hinged_quad()
+        .args(["compare", "--monte-carlo", "3", "--shard", "3/2"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--shard 3/2"));
+    let bad = hinged_quad().args(["compare", "--shard", "1/2"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&base);
+}
