@@ -153,7 +153,8 @@ fn the_vehicle_file_of_the_embedded_vehicle_flies_the_same_run() {
 
 #[test]
 fn a_sharded_campaign_merged_on_the_command_line_equals_the_unsharded_one() {
-    let base = std::env::temp_dir().join(format!("hinged-quad-cli-campaign-{}", std::process::id()));
+    let base =
+        std::env::temp_dir().join(format!("hinged-quad-cli-campaign-{}", std::process::id()));
     let scenarios = base.join("scenarios.toml");
     std::fs::create_dir_all(&base).unwrap();
     std::fs::write(
@@ -186,7 +187,11 @@ fn a_sharded_campaign_merged_on_the_command_line_equals_the_unsharded_one() {
         .arg(base.join("s1/campaign.json"))
         .output()
         .unwrap();
-    assert!(merged.status.success(), "{}", String::from_utf8_lossy(&merged.stderr));
+    assert!(
+        merged.status.success(),
+        "{}",
+        String::from_utf8_lossy(&merged.stderr)
+    );
     let read = |d: &str| std::fs::read_to_string(base.join(d).join("campaign.json")).unwrap();
     assert_eq!(read("merged"), read("whole"));
     assert!(read("s1").contains("\"shard\": {"));
@@ -206,7 +211,10 @@ fn a_sharded_campaign_merged_on_the_command_line_equals_the_unsharded_one() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--shard 3/2"));
-    let bad = hinged_quad().args(["compare", "--shard", "1/2"]).output().unwrap();
+    let bad = hinged_quad()
+        .args(["compare", "--shard", "1/2"])
+        .output()
+        .unwrap();
     assert_eq!(bad.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&base);
 }
