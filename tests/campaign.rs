@@ -279,6 +279,22 @@ fn the_campaign_json_has_the_documented_keys() {
             assert!(m[k].as_f64().is_some(), "{a} {k}: {m}");
         }
     }
+    // The report: both figures, one line per allocator in every distribution panel.
+    let dir = std::env::temp_dir().join(format!(
+        "hinged-quad-campaign-report-{}",
+        std::process::id()
+    ));
+    let files = report::write_campaign_report(&dir, &out, &timing, true).unwrap();
+    assert_eq!(files.len(), 5, "{files:?}");
+    let svg = std::fs::read_to_string(dir.join("plots/campaign_distributions.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("qp_active_set") && svg.contains("hierarchical")
+    );
+    let svg = std::fs::read_to_string(dir.join("plots/campaign_paired.svg")).unwrap();
+    assert!(svg.contains("qp_active_set − hierarchical"));
+    let md = std::fs::read_to_string(dir.join("campaign.md")).unwrap();
+    assert!(md.contains("| qp_active_set | 4 |"), "{md}");
+    let _ = std::fs::remove_dir_all(&dir);
     let paired = j["paired"].as_array().unwrap();
     assert!(!paired.is_empty());
     for k in ["a", "b", "metric", "median_difference", "p_value"] {

@@ -218,3 +218,46 @@ fn a_sharded_campaign_merged_on_the_command_line_equals_the_unsharded_one() {
     assert_eq!(bad.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&base);
 }
+
+#[test]
+fn the_deterministic_comparison_flies_in_the_lab_conditions_when_asked() {
+    let dir = std::env::temp_dir().join(format!("hinged-quad-cli-lab-{}", std::process::id()));
+    let fly = |conditions: &str, out: &str| {
+        let o = hinged_quad()
+            .args([
+                "compare",
+                "--scenario",
+                "tunnel",
+                "--allocator",
+                "qp-active-set",
+            ])
+            .args([
+                "--bounds",
+                "exact",
+                "--margin",
+                "0",
+                "--no-plots",
+                "--conditions",
+            ])
+            .arg(conditions)
+            .arg("--out")
+            .arg(dir.join(out))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = std::fs::read_to_string(dir.join(out).join("summary.json")).unwrap();
+        let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+        j[0]["position_error_mean_m"].as_f64().unwrap()
+    };
+    let exact = fly("exact", "exact");
+    let lab = fly("lab", "lab");
+    assert!(lab.is_finite() && exact.is_finite());
+    assert_ne!(lab, exact, "the lab conditions change the flight");
+    let bad = hinged_quad()
+        .args(["compare", "--conditions", "space"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown conditions `space`"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -301,14 +301,16 @@ impl Scenario {
     }
 
     /// The stress manoeuvres of a campaign: 60° attitude recovery in each hovering
-    /// configuration without payload, a 6 rad/s yaw spin-up with two arms folded, the
-    /// payload drop, a 2 m climb in 1 s and stop, and two cycles of the figure eight at
-    /// `ω` = 2.75 (the campaign adds the gusts).
+    /// configuration (unfolded, arms 2 and 4 folded, arms 1 and 3 folded, holding the
+    /// payload), a 6 rad/s yaw spin-up with two arms folded, the payload drop, a 2 m climb in
+    /// 1 s and stop, and two cycles of the figure eight at `ω` = 2.75 (the campaign adds the
+    /// gusts).
     pub fn stress_set() -> Vec<Scenario> {
         let mut v: Vec<Scenario> = [
             Configuration::Unfolded,
             Configuration::TwoArmsFolded24,
             Configuration::TwoArmsFolded13,
+            Configuration::TwoArmsFolded24Payload,
         ]
         .into_iter()
         .map(|configuration| Scenario::AttitudeRecovery {

@@ -658,7 +658,7 @@ pub fn output(
 }
 
 /// The allocators' labels in campaign order (as the records name them).
-fn allocator_labels(campaign: &Campaign, records: &[DrawRecord]) -> Vec<String> {
+pub fn allocator_labels(campaign: &Campaign, records: &[DrawRecord]) -> Vec<String> {
     let mut seen: Vec<String> = Vec::new();
     let flyers = campaign.flyers().unwrap_or_default();
     let bounds = campaign

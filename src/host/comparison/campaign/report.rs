@@ -252,7 +252,8 @@ fn cdf(mut values: Vec<f64>) -> Vec<(f64, f64)> {
 /// The distributions: one panel per shown metric, the CDF of each allocator's values
 /// pooled over the draws.
 pub fn distributions_svg(output: &CampaignOutput) -> String {
-    let labels: Vec<&String> = output.statistics.allocators.keys().collect();
+    let order = super::allocator_labels(&output.campaign, &output.draws);
+    let labels: Vec<&String> = order.iter().collect();
     let panels: Vec<Panel> = SHOWN
         .iter()
         .map(|m| Panel {
@@ -288,7 +289,8 @@ pub fn distributions_svg(output: &CampaignOutput) -> String {
 /// The paired differences: per shown metric, the CDF of `a − b` over the draws for every
 /// pair.
 pub fn paired_svg(output: &CampaignOutput) -> String {
-    let labels: Vec<&String> = output.statistics.allocators.keys().collect();
+    let order = super::allocator_labels(&output.campaign, &output.draws);
+    let labels: Vec<&String> = order.iter().collect();
     let mut pairs = Vec::new();
     for (i, a) in labels.iter().enumerate() {
         for b in labels.iter().skip(i + 1) {

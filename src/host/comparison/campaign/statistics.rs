@@ -229,7 +229,7 @@ mod tests {
     fn the_normal_approximation_agrees_with_the_exact_test_near_n_30() {
         let pairs: Vec<(f64, f64)> = (1..=30)
             .map(|k| {
-                let d = k as f64 * if k % 3 == 0 { -1.0 } else { 1.0 };
+                let d = k as f64 * if k % 5 == 0 { -1.0 } else { 1.0 };
                 (d, 0.0)
             })
             .collect();
