@@ -488,3 +488,148 @@ fn the_exact_bound_keeps_every_arm_on_its_stop_in_the_whole_campaign() {
     }
     assert!(paper_events > 100, "paper's bound: {paper_events} events");
 }
+
+/// The README's comparison findings (its opening section), on the default comparison's own
+/// runs: the whole sweep, the tunnel, the gap and the payload with every flyer, the exact and
+/// the paper's bounds, and the paper's bound again at δ = 5 mN m (165 runs, ≈ 25 s in
+/// release). Release only; `.ci/run` runs it; its output is committed in
+/// `tests/logs/comparison_findings.log`:
+///
+/// ```sh
+/// cargo test --release --test comparison -- --ignored --nocapture the_default_comparison_reproduces_the_readme_findings
+/// ```
+#[test]
+#[ignore = "release: flies the default comparison (165 runs)"]
+fn the_default_comparison_reproduces_the_readme_findings() {
+    let plan = hinged_quad::comparison::plan(
+        &Scenario::default_set(),
+        &Flyer::ALL,
+        &[0.005],
+        &[FoldingBoundSettings::EXACT, FoldingBoundSettings::PAPER],
+    );
+    assert_eq!(plan.len(), 165, "the README's run count");
+    let results: Vec<RunResult> = hinged_quad::comparison::run_all(
+        &ComparisonVehicle::experimental(),
+        &plan,
+        &RunSettings::default(),
+        2,
+        &|_, _, _| {},
+    )
+    .into_iter()
+    .map(|r| r.expect("every run flies"))
+    .collect();
+    let find = |scenario: &str, label: &str| {
+        results
+            .iter()
+            .map(|r| &r.summary)
+            .find(|s| s.scenario == scenario && s.label() == label)
+            .unwrap_or_else(|| panic!("no run {scenario} / {label}"))
+    };
+    let omegas: Vec<f64> = (0..=10).map(|k| 2.0 + 0.25 * k as f64).collect();
+    let eight = |w: f64| format!("figure_eight_w{w:.2}");
+    println!("ω | pinv max° | paper δ=0 events, max° | paper δ=5m events | exact events | pos mean qp − conv cm | yaw max qp / conv °");
+    let mut largest_position_gap_cm: f64 = 0.0;
+    for &w in &omegas {
+        let e = eight(w);
+        let (pinv, paper, margin, exact, conv) = (
+            find(&e, "pinv"),
+            find(&e, "qp_active_set paper"),
+            find(&e, "qp_active_set paper δ=0.005"),
+            find(&e, "qp_active_set"),
+            find(&e, "conventional"),
+        );
+        let gap_cm = 100.0 * (exact.position_error_mean_m - conv.position_error_mean_m).abs();
+        largest_position_gap_cm = largest_position_gap_cm.max(gap_cm);
+        println!(
+            "{w:.2} | {:.1} | {}, {:.2} | {} | {} | {gap_cm:.2} | {:.2} / {:.2}",
+            pinv.unintended_hinge_max_deg,
+            paper.unintended_hinge_events,
+            paper.unintended_hinge_max_deg,
+            margin.unintended_hinge_events,
+            exact.unintended_hinge_events,
+            exact.yaw_error_max_deg,
+            conv.yaw_error_max_deg
+        );
+    }
+    for &w in &omegas {
+        let e = eight(w);
+        let (pinv, exact, conv) = (
+            find(&e, "pinv"),
+            find(&e, "qp_active_set"),
+            find(&e, "conventional"),
+        );
+        // The exact bound: every arm on its stop at δ = 0, every enforcing allocator.
+        for label in [
+            "qp_active_set",
+            "qp_active_set_f32",
+            "qp_clarabel",
+            "hierarchical",
+        ] {
+            assert_eq!(find(&e, label).unintended_hinge_events, 0, "{e} {label}");
+        }
+        // The paper's bound with δ = 5 mN m: clean up to ω = 4.25.
+        if w <= 4.25 + 1e-9 {
+            for label in ["qp_active_set paper δ=0.005", "hierarchical paper δ=0.005"] {
+                assert_eq!(find(&e, label).unintended_hinge_events, 0, "{e} {label}");
+            }
+        }
+        // Without bounds, arms swing fully from ω = 3 (a folded arm sits at 90°).
+        if w >= 3.0 - 1e-9 {
+            assert!(
+                pinv.unintended_hinge_max_deg > 80.0,
+                "{e}: pinv {}",
+                pinv.unintended_hinge_max_deg
+            );
+        }
+        // The yaw crossover: not higher than the conventional's up to 3.25 rad/s (equal
+        // where no folding bound binds), higher from 3.5.
+        if w <= 3.25 + 1e-9 {
+            assert!(
+                exact.yaw_error_max_deg <= conv.yaw_error_max_deg + 1e-3,
+                "{e}"
+            );
+        } else if w >= 3.5 - 1e-9 {
+            assert!(exact.yaw_error_max_deg > conv.yaw_error_max_deg, "{e}");
+        }
+    }
+    // Stated: 66° (pinv at 2.75); 2.4° and 100 events (paper δ = 0 at 2.75); 28° at 4.25;
+    // 1.2 cm (position mean against the conventional quadcopter at every ω; measured 1.17).
+    let pinv = find(&eight(2.75), "pinv").unintended_hinge_max_deg;
+    assert!((pinv - 66.0).abs() < 1.0, "pinv at 2.75: {pinv}°");
+    let paper = find(&eight(2.75), "qp_active_set paper");
+    assert!(
+        (paper.unintended_hinge_max_deg - 2.4).abs() < 0.1,
+        "{}",
+        paper.unintended_hinge_max_deg
+    );
+    assert!(
+        paper.unintended_hinge_events.abs_diff(100) <= 5,
+        "{}",
+        paper.unintended_hinge_events
+    );
+    let paper_425 = find(&eight(4.25), "qp_active_set paper").unintended_hinge_max_deg;
+    assert!(
+        (paper_425 - 28.0).abs() < 1.0,
+        "paper δ=0 at 4.25: {paper_425}°"
+    );
+    assert!(
+        largest_position_gap_cm <= 1.25,
+        "position gap {largest_position_gap_cm} cm"
+    );
+    // The tunnel's unfold swings the staying arms 1 and 3 up by ≈ 47°.
+    let tunnel = find("tunnel", "qp_active_set");
+    let unfold = tunnel
+        .transitions
+        .iter()
+        .find(|t| t.name.starts_with("unfold"))
+        .expect("the tunnel unfolds");
+    println!(
+        "tunnel unfold: staying arms {:.1}°",
+        unfold.staying_arms_max_deg
+    );
+    assert!(
+        (unfold.staying_arms_max_deg - 47.0).abs() < 1.5,
+        "{}",
+        unfold.staying_arms_max_deg
+    );
+}
