@@ -11,8 +11,9 @@ use hinged_quad::{Configuration, VehicleModel};
 fn every_configuration_has_an_accurate_stabilizing_solution() {
     let m = VehicleModel::experimental();
     for g in all_attitude_gains(&m).unwrap() {
+        // Measured ≤ 1.0e-15 (the payload configuration; README), asserted ≤ 1e-14.
         assert!(
-            g.solution.relative_residual <= 1e-9,
+            g.solution.relative_residual <= 1e-14,
             "{}: {}",
             g.configuration,
             g.solution.relative_residual
@@ -107,5 +108,100 @@ fn gains_json_follows_the_schema() {
         let k = v["configurations"][c.name()]["K"].as_array().unwrap();
         assert_eq!(k.len(), 3);
         assert!(k.iter().all(|r| r.as_array().unwrap().len() == 6));
+    }
+}
+
+/// `eq:inputCost` derived by hand for the unfolded vehicle: every thrust along `z_B`, so
+/// `M_τ = [y_i; −x_i; κ_i]` with `(x_i, y_i)` the propellers' positions about the vehicle's
+/// centre of mass (from the geometry, not from the mixer); its rows are orthogonal by the
+/// vehicle's symmetry, so `M_τ⁺ = M_τᵀ (M_τ M_τᵀ)⁻¹` with a diagonal Gram matrix and, with
+/// `R_u = r⁺ I`, `R_τ = r⁺ diag(1/Σy², 1/Σx², 1/Σκ²)`.
+#[test]
+fn the_unfolded_torque_cost_is_r_plus_over_the_row_norms_of_the_hand_mixer() {
+    let m = VehicleModel::experimental();
+    let c = m.configuration(Configuration::Unfolded).unwrap();
+    let g = &c.geometry;
+    let centre = g.vehicle_com_from_body_com;
+    let rows: [[f64; 4]; 3] = [
+        core::array::from_fn(|i| (g.propeller_from_body_com[i] - centre).y),
+        core::array::from_fn(|i| -(g.propeller_from_body_com[i] - centre).x),
+        core::array::from_fn(|i| {
+            let kappa = m.params.propeller.kappa_forward;
+            // Propellers 1 and 3 spin one way, 2 and 4 the other (the mixer's convention).
+            if i % 2 == 0 {
+                -kappa
+            } else {
+                kappa
+            }
+        }),
+    ];
+    let dot = |a: &[f64; 4], b: &[f64; 4]| (0..4).map(|i| a[i] * b[i]).sum::<f64>();
+    for a in 0..3 {
+        for b in (a + 1)..3 {
+            let cos = dot(&rows[a], &rows[b]) / (dot(&rows[a], &rows[a]) * dot(&rows[b], &rows[b])).sqrt();
+            assert!(cos.abs() < 1e-12, "rows {a}, {b} of M_τ not orthogonal: {cos}");
+        }
+    }
+    let r_plus = m.params.attitude_costs.thrust_forward;
+    let r_tau = hinged_quad::lqr::torque_cost(c, &m.params.attitude_costs);
+    for a in 0..3 {
+        let want = r_plus / dot(&rows[a], &rows[a]);
+        assert!(
+            (r_tau[a][a] - want).abs() <= 1e-12 * want,
+            "R_τ[{a}][{a}] = {} vs {want}",
+            r_tau[a][a]
+        );
+        for b in 0..3 {
+            if b != a {
+                assert!(r_tau[a][b].abs() <= 1e-12 * want, "R_τ[{a}][{b}] = {}", r_tau[a][b]);
+            }
+        }
+    }
+}
+
+/// `τᵀ R_τ τ` is the `R_u`-cost of the least-squares (minimum Euclidean norm) thrusts that
+/// produce `τ`: solved here from the KKT system `[I M_τᵀ; M_τ 0] [u; λ] = [0; τ]` by LU, not
+/// by the pseudoinverse the library uses; every configuration.
+#[test]
+fn the_torque_cost_is_the_thrust_cost_of_the_minimum_norm_thrusts() {
+    let m = VehicleModel::experimental();
+    for cfg in Configuration::ALL {
+        let Some(c) = m.configuration(cfg) else { continue };
+        let r_tau = hinged_quad::lqr::torque_cost(c, &m.params.attitude_costs);
+        let mt = c.mixer.matrix.fixed_rows::<3>(1).into_owned();
+        let mut kkt = nalgebra::SMatrix::<f64, 7, 7>::zeros();
+        kkt.fixed_view_mut::<4, 4>(0, 0).fill_with_identity();
+        kkt.fixed_view_mut::<3, 4>(4, 0).copy_from(&mt);
+        kkt.fixed_view_mut::<4, 3>(0, 4).copy_from(&mt.transpose());
+        let lu = kkt.lu();
+        let r_u: Vec<f64> = (0..4)
+            .map(|i| match cfg.propeller_direction(i) {
+                hinged_quad::configuration::PropellerDirection::Forward => {
+                    m.params.attitude_costs.thrust_forward
+                }
+                hinged_quad::configuration::PropellerDirection::Reverse => {
+                    m.params.attitude_costs.thrust_reverse
+                }
+            })
+            .collect();
+        for tau in [
+            nalgebra::Vector3::new(0.1, 0.0, 0.0),
+            nalgebra::Vector3::new(0.0, -0.07, 0.0),
+            nalgebra::Vector3::new(0.0, 0.0, 0.02),
+            nalgebra::Vector3::new(0.03, 0.05, -0.01),
+        ] {
+            let mut rhs = nalgebra::SVector::<f64, 7>::zeros();
+            rhs.fixed_rows_mut::<3>(4).copy_from(&tau);
+            let x = lu.solve(&rhs).expect("M_τ has full row rank");
+            let u = x.fixed_rows::<4>(0);
+            let by_thrusts: f64 = (0..4).map(|i| r_u[i] * u[i] * u[i]).sum();
+            let by_r_tau: f64 = (0..3)
+                .map(|a| (0..3).map(|b| tau[a] * r_tau[a][b] * tau[b]).sum::<f64>())
+                .sum();
+            assert!(
+                (by_thrusts - by_r_tau).abs() <= 1e-9 * by_thrusts,
+                "{cfg} τ = {tau:?}: {by_thrusts} vs {by_r_tau}"
+            );
+        }
     }
 }
