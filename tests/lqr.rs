@@ -138,8 +138,12 @@ fn the_unfolded_torque_cost_is_r_plus_over_the_row_norms_of_the_hand_mixer() {
     let dot = |a: &[f64; 4], b: &[f64; 4]| (0..4).map(|i| a[i] * b[i]).sum::<f64>();
     for a in 0..3 {
         for b in (a + 1)..3 {
-            let cos = dot(&rows[a], &rows[b]) / (dot(&rows[a], &rows[a]) * dot(&rows[b], &rows[b])).sqrt();
-            assert!(cos.abs() < 1e-12, "rows {a}, {b} of M_τ not orthogonal: {cos}");
+            let cos = dot(&rows[a], &rows[b])
+                / (dot(&rows[a], &rows[a]) * dot(&rows[b], &rows[b])).sqrt();
+            assert!(
+                cos.abs() < 1e-12,
+                "rows {a}, {b} of M_τ not orthogonal: {cos}"
+            );
         }
     }
     let r_plus = m.params.attitude_costs.thrust_forward;
@@ -153,7 +157,11 @@ fn the_unfolded_torque_cost_is_r_plus_over_the_row_norms_of_the_hand_mixer() {
         );
         for b in 0..3 {
             if b != a {
-                assert!(r_tau[a][b].abs() <= 1e-12 * want, "R_τ[{a}][{b}] = {}", r_tau[a][b]);
+                assert!(
+                    r_tau[a][b].abs() <= 1e-12 * want,
+                    "R_τ[{a}][{b}] = {}",
+                    r_tau[a][b]
+                );
             }
         }
     }
@@ -166,7 +174,9 @@ fn the_unfolded_torque_cost_is_r_plus_over_the_row_norms_of_the_hand_mixer() {
 fn the_torque_cost_is_the_thrust_cost_of_the_minimum_norm_thrusts() {
     let m = VehicleModel::experimental();
     for cfg in Configuration::ALL {
-        let Some(c) = m.configuration(cfg) else { continue };
+        let Some(c) = m.configuration(cfg) else {
+            continue;
+        };
         let r_tau = hinged_quad::lqr::torque_cost(c, &m.params.attitude_costs);
         let mt = c.mixer.matrix.fixed_rows::<3>(1).into_owned();
         let mut kkt = nalgebra::SMatrix::<f64, 7, 7>::zeros();
