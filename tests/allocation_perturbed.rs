@@ -43,7 +43,7 @@ fn check_holding(
     }
     for i in call.enabled.folding().iter() {
         let need = call.rhs[8 + i] - shortfall;
-        if !(g[i] >= need - tol) {
+        if g[i].is_nan() || g[i] < need - tol {
             return Err(format!(
                 "arm {}: G u = {:e} below c + δ − shortfall = {need:e} by {:e} N m",
                 i + 1,

@@ -405,7 +405,7 @@ impl Scenario {
                 }
             }
             Scenario::ClimbAndStop { height, duration } => {
-                if !(height != 0.0) {
+                if height == 0.0 {
                     return Err(("climb_and_stop.height", height));
                 }
                 within("climb_and_stop.height", height, -10.0, 10.0)?;
