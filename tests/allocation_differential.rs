@@ -6,7 +6,7 @@
 //!
 //! Asserted over **every** case: the active set ends optimal in `f64`; its raw output keeps
 //! the box and the folding bounds to `1e-9 f_max`; warm and cold starts agree to
-//! `1e-9 f_max`; its relative KKT residual stays below `1e-10`; its objective is never above
+//! `1e-12 f_max` (measured 3.5e-14); its relative KKT residual stays below `1e-10`; its objective is never above
 //! Clarabel's (to 1e-11 relative: the cost of solving the folding rows slightly tightened); it needs at most [`MAX_ITERATIONS`] solves; the `f32` solver agrees with the
 //! `f64` one to [`F32_AGREEMENT`] (four arms folded: [`F32_AGREEMENT_FOUR_ARMS`]; far outside:
 //! [`F32_AGREEMENT_FAR`]) with objectives within [`F32_OBJECTIVE_GAP`]. Agreement with Clarabel is asserted to
@@ -186,7 +186,7 @@ fn check(cases: usize) {
         );
         assert!(s.max_kkt <= 1e-10, "{cfg}: KKT residual {:e}", s.max_kkt);
         assert!(
-            s.max_warm_cold <= 1e-9,
+            s.max_warm_cold <= 1e-12,
             "{cfg}: warm vs cold {:e}",
             s.max_warm_cold
         );
