@@ -123,19 +123,31 @@ fn without_gravity_and_thrust_momentum_is_conserved_and_energy_between_impacts()
     let h0 = sim.angular_momentum();
     let e0 = sim.energy();
     let mut worst_step = 0.0f64;
+    let mut impacts = 0;
+    let mut on_stop = [false; 4];
     for _ in 0..(10.0 / settings.step).round() as usize {
         let before = sim.angular_momentum();
+        let speed_before = sim.state.hinge_rate;
         sim.step(&[0.0; 4]);
         worst_step = worst_step.max((sim.angular_momentum() - before).norm() / h0.norm());
+        for i in 0..4 {
+            let now = sim.resting_on_stop(i);
+            if now && !on_stop[i] && speed_before[i].abs() > 1e-3 {
+                impacts += 1;
+            }
+            on_stop[i] = now;
+        }
     }
     println!(
-        "worst single-step change {worst_step:e}, hinges {:?}",
+        "worst single-step change {worst_step:e}, {impacts} impacts, hinges {:?}",
         sim.state.hinge_angle
     );
+    assert!(impacts >= 4, "the test needs impacts: {impacts}");
     let dh = (sim.angular_momentum() - h0).norm() / h0.norm();
+    println!("with impacts: angular momentum {dh:e} relative over 10 s");
     // Contact switches and impacts are resolved at step ends, so a step across one is only
-    // first-order accurate: the stated tolerance is 1e-4 relative over 10 s of tumbling with
-    // impacts (measured 2.3e-5), 1e-6 without them (below).
+    // first-order accurate: over 10 s of tumbling with 30 impacts the drift is 5.1e-5
+    // relative (measured; asserted below 1e-4), against 9e-12 without impacts (below).
     assert!(
         dh < 1e-4,
         "angular momentum drifted by {dh:e} relative over 10 s"
@@ -162,8 +174,9 @@ fn without_gravity_and_thrust_momentum_is_conserved_and_energy_between_impacts()
     let de = (sim.energy() - e0).abs() / e0;
     let dh = (sim.angular_momentum() - h0).norm() / h0.norm();
     println!("free swing: energy {de:e}, angular momentum {dh:e} relative over 10 s");
+    // Measured 3.9e-15 and 9.4e-12 (README).
     assert!(
-        de < 1e-6 && dh < 1e-6,
+        de < 4e-14 && dh < 1e-10,
         "energy {de:e}, angular momentum {dh:e} relative over 10 s"
     );
 }
@@ -217,8 +230,10 @@ fn the_stop_torque_agrees_with_the_folding_bound_model_near_hover() {
             }
         }
         println!("{cfg}: worst |λ − (−H u)| = {worst:e} N m at |ω| ≤ 0.087 rad/s");
+        // Measured 8.0e-7 (unfolded), 3.0e-6 (two arms), 3.0e-6 N m (four arms): the
+        // second-order rate terms at |ω| ≤ 0.087 rad/s that the paper's bound leaves out.
         assert!(
-            worst < 2e-4,
+            worst < 5e-6,
             "{cfg}: stop torque and folding-bound model differ by {worst:e} N m"
         );
     }
@@ -264,14 +279,17 @@ fn arms_fold_and_unfold_in_times_of_the_order_of_the_papers() {
     );
     let unfold2 = time_to_reach(two, [weight / 4.0; 4], &[1, 3], 0.0);
     println!("fold four {fold4:.3} s, unfold four {unfold4:.3} s, fold two {fold2:.3} s, unfold two {unfold2:.3} s");
-    for (t, paper) in [
-        (fold4, 0.38),
-        (unfold4, 0.25),
-        (fold2, 0.25),
-        (unfold2, 0.5),
+    // Measured 0.317, 0.298, 0.196, 0.290 s (README: 0.20–0.32 s), pinned to 5 ms; the
+    // paper's (0.38, 0.25, 0.25, 0.5 s) are within a factor of 1.8 of them.
+    for (t, measured, paper) in [
+        (fold4, 0.317, 0.38),
+        (unfold4, 0.298, 0.25),
+        (fold2, 0.196, 0.25),
+        (unfold2, 0.290, 0.5),
     ] {
+        assert!((t - measured).abs() < 5e-3, "{t} s vs the measured {measured} s");
         assert!(
-            t > paper / 3.0 && t < paper * 3.0,
+            t > paper / 1.8 && t < paper * 1.8,
             "{t} s vs the paper's {paper} s"
         );
     }
