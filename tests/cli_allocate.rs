@@ -281,3 +281,73 @@ fn omega_per_request_offsets_the_exact_bound() {
         lines[0]
     );
 }
+
+/// The README's `allocate` example: its input line, run with its options, prints what the
+/// README shows, to the digits shown.
+#[test]
+fn the_readme_allocate_example_prints_what_the_readme_shows() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let start = readme
+        .find("echo '{\"f_sigma\"")
+        .expect("the README's allocate example");
+    let block = &readme[start..readme[start..].find("```").unwrap() + start];
+    let input = block.split('\'').nth(1).unwrap();
+    assert!(
+        block.contains("--method qp-active-set --configuration unfolded"),
+        "{block}"
+    );
+    let shown: String = block
+        .lines()
+        .filter_map(|l| l.trim_start().strip_prefix('#'))
+        .map(str::trim)
+        .collect();
+    let (code, lines, err) = allocate(
+        &["--method", "qp-active-set", "--configuration", "unfolded"],
+        &format!("{input}\n"),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let out = &lines[0];
+    let array = |key: &str| -> Vec<String> {
+        let at = shown.find(&format!("\"{key}\":[")).unwrap() + key.len() + 4;
+        let end = at + shown[at..].find(']').unwrap();
+        shown[at..end]
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect()
+    };
+    for key in ["achieved", "thrusts"] {
+        let got = out[key].as_array().unwrap();
+        for (k, text) in array(key).iter().enumerate() {
+            let value: f64 = text.parse().unwrap();
+            let decimals = text.split('.').nth(1).map_or(0, str::len) as i32;
+            let half_unit = 0.5 * 10f64.powi(-decimals) + 1e-12;
+            let actual = got[k].as_f64().unwrap();
+            assert!(
+                (actual - value).abs() <= half_unit,
+                "{key}[{k}]: README {text}, output {actual}"
+            );
+        }
+    }
+    let active: Vec<String> = array("active")
+        .iter()
+        .map(|s| s.trim_matches('"').to_string())
+        .collect();
+    let got: Vec<String> = out["active"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(active, got);
+    assert!(
+        shown.contains(&format!("\"iterations\":{}", out["iterations"])),
+        "iterations {}",
+        out["iterations"]
+    );
+    assert!(
+        shown.contains(&format!("\"status\":{}", out["status"])),
+        "status {}",
+        out["status"]
+    );
+}

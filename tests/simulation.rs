@@ -287,7 +287,10 @@ fn arms_fold_and_unfold_in_times_of_the_order_of_the_papers() {
         (fold2, 0.196, 0.25),
         (unfold2, 0.290, 0.5),
     ] {
-        assert!((t - measured).abs() < 5e-3, "{t} s vs the measured {measured} s");
+        assert!(
+            (t - measured).abs() < 5e-3,
+            "{t} s vs the measured {measured} s"
+        );
         assert!(
             t > paper / 1.8 && t < paper * 1.8,
             "{t} s vs the paper's {paper} s"
