@@ -151,5 +151,27 @@ fn main() {
             "default comparison: {} runs, {simulated:.0} s simulated, {wall:.1} s wall on {jobs} threads",
             plan.len()
         );
+        // The default Monte Carlo campaign (stress manoeuvres under the lab conditions).
+        let campaign = comparison::campaign::Campaign {
+            runs: 1000,
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let (out, timing) = comparison::campaign::run_campaign(
+            &vehicle,
+            &campaign,
+            None,
+            &settings,
+            jobs,
+            &|_, _, _| {},
+        )
+        .expect("the default campaign flies");
+        let wall = t.elapsed().as_secs_f64();
+        println!(
+            "default campaign: {} draws, {} runs, {wall:.1} s wall on {jobs} threads ({:.0} runs/s)",
+            out.runs,
+            timing.len(),
+            timing.len() as f64 / wall
+        );
     }
 }
