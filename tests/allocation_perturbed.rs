@@ -28,21 +28,20 @@ fn check_holding(
     shortfall: f64,
     tol: f64,
 ) -> Result<(), String> {
-    let call = p64.call_bounds(offsets);
+    // The oracle's own right-hand sides (not the problem's `call_bounds`): c_i + δ on every
+    // arm the problem holds.
+    let held: Vec<usize> = (0..4).filter(|i| p64.folding_arms.contains(*i)).collect();
+    let need = |i: usize| p64.folding_margin + offsets.offsets[i];
     let g = p64.folding * raw;
     let safe = p64.folding * p64.safe_thrusts;
-    let reachable = call
-        .enabled
-        .folding()
-        .iter()
-        .all(|i| safe[i] >= call.rhs[8 + i] + 1e-9);
+    let reachable = held.iter().all(|&i| safe[i] >= need(i) + 1e-9);
     if reachable && shortfall > tol {
         return Err(format!(
             "holding shortfall {shortfall:e} N m reported although the safe thrusts meet every offset"
         ));
     }
-    for i in call.enabled.folding().iter() {
-        let need = call.rhs[8 + i] - shortfall;
+    for &i in &held {
+        let need = need(i) - shortfall;
         if g[i].is_nan() || g[i] < need - tol {
             return Err(format!(
                 "arm {}: G u = {:e} below c + δ − shortfall = {need:e} by {:e} N m",
