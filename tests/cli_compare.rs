@@ -261,3 +261,30 @@ fn the_deterministic_comparison_flies_in_the_lab_conditions_when_asked() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown conditions `space`"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn conditions_given_to_a_campaign_replace_its_nominal_ones() {
+    let dir = std::env::temp_dir().join(format!(
+        "hinged-quad-cli-campaign-conditions-{}",
+        std::process::id()
+    ));
+    let o = hinged_quad()
+        .args([
+            "compare",
+            "--monte-carlo",
+            "2",
+            "--scenario",
+            "figure-eight:2.0",
+        ])
+        .args(["--conditions", "exact", "--no-plots", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(dir.join("campaign.json")).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let c = &j["campaign"]["conditions"];
+    assert!(c["timing"]["position_loop_hz"].is_null(), "{c}");
+    assert_eq!(c["sensing"]["gyro_bias"], 0.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}

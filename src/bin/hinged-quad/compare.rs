@@ -55,11 +55,14 @@ pub struct CompareArgs {
     /// too (in a campaign: instead of the campaign's).
     #[arg(long)]
     scenario_file: Option<PathBuf>,
-    /// Flight conditions of the deterministic runs: exact (the paper runs, default), lab
-    /// (the paper's laboratory: estimate noise, loop rates, latency, model error, drag) or
-    /// outdoor (lab with wind, turbulence and a gust).
-    #[arg(long, default_value = "exact")]
-    conditions: String,
+    /// Flight conditions: exact (the paper runs; the default of the deterministic runs),
+    /// lab (the paper's laboratory: estimate noise, loop rates, latency, model error, drag)
+    /// or outdoor (lab with wind, turbulence and a gust). In a campaign it replaces the
+    /// campaign's nominal conditions (default lab without its model error, which the
+    /// campaign draws); `--margin` and `--bounds` do not apply there (the campaign's
+    /// `folding_margin_nm` and `bounds` do).
+    #[arg(long)]
+    conditions: Option<String>,
     /// Monte Carlo: draw this many runs of the campaign (default campaign: the stress
     /// manoeuvres under the lab conditions with model error and air drawn per run).
     #[arg(long)]
@@ -137,10 +140,11 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
         );
         return Err(ExitCode::from(EXIT_USAGE));
     }
-    let conditions = parse_conditions(&args.conditions).map_err(|e| {
-        eprintln!("error: {e}");
-        ExitCode::from(EXIT_USAGE)
-    })?;
+    let conditions =
+        parse_conditions(args.conditions.as_deref().unwrap_or("exact")).map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_USAGE)
+        })?;
     let mut settings = hinged_quad::comparison::RunSettings::default();
     if let Some(bad) = args.margin.iter().find(|m| !(**m >= 0.0 && m.is_finite())) {
         eprintln!("error: --margin = {bad}: must be a finite δ ≥ 0 (N m)");
@@ -230,6 +234,9 @@ fn run_campaign(args: &CompareArgs) -> Result<(), ExitCode> {
     }
     if let Some(s) = args.seed {
         c.seed = s;
+    }
+    if let Some(name) = &args.conditions {
+        c.conditions = parse_conditions(name).map_err(misuse)?;
     }
     if !args.allocator.is_empty() {
         c.allocators = args.allocator.clone();

@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::VehicleState;
 use crate::simulation::MultibodyModel;
-use crate::validation::{ParameterError, Problem};
+use crate::validation::ParameterError;
 
 /// A deterministic random stream: xoshiro256++ seeded by SplitMix64 (the generators of
 /// Blackman and Vigna), with Box–Muller normals. A run's stream depends only on its seed.
@@ -333,11 +333,14 @@ impl FlightConditions {
         *self == FlightConditions::default()
     }
 
-    /// Checks every field: finite and non-negative where it is a deviation, time, rate or
-    /// coefficient; relative errors above −1 (−0.9 for the mass); rates positive.
+    /// Checks every field, naming it and its value: finite everywhere; non-negative where it
+    /// is a deviation, delay or coefficient, latencies at most 1 s; rates, correlation times,
+    /// lengths and the slew limit positive; relative errors above −1 (inertia −0.5, mass
+    /// −0.9), thrust gains in (−1, 1).
     pub fn validate(&self) -> Result<(), ParameterError> {
+        use crate::validation::{at_most, finite, in_range, non_negative, positive};
         let (s, t, m, a) = (&self.sensing, &self.timing, &self.model_error, &self.air);
-        let non_negative: [(&'static str, f64); 26] = [
+        let non_negative_fields: [(&'static str, f64); 16] = [
             ("sensing.gyro_noise_density", s.gyro_noise_density),
             ("sensing.gyro_bias", s.gyro_bias),
             ("sensing.gyro_filter_s", s.gyro_filter_s),
@@ -357,38 +360,38 @@ impl FlightConditions {
             ("air.gust_at_s", a.gust_at_s),
             ("air.drag_horizontal", a.drag_horizontal),
             ("air.drag_vertical", a.drag_vertical),
-            ("air.mean_wind_e[0]", a.mean_wind_e[0].abs()),
-            ("air.mean_wind_e[1]", a.mean_wind_e[1].abs()),
-            ("air.mean_wind_e[2]", a.mean_wind_e[2].abs()),
-            ("air.gust_e[0]", a.gust_e[0].abs()),
-            ("air.gust_e[1]", a.gust_e[1].abs()),
-            ("air.gust_e[2]", a.gust_e[2].abs()),
-            ("model_error.arm_angle_deg", m.arm_angle_deg.abs()),
-            ("model_error.kappa", m.kappa + 1.0),
-            ("model_error.inertia", m.inertia + 0.5),
-            ("model_error.body_mass", m.body_mass + 0.9),
         ];
-        for (field, value) in non_negative {
-            crate::validation::non_negative(field, value)?;
+        for (field, value) in non_negative_fields {
+            non_negative(field, value)?;
         }
-        for (k, g) in m.thrust_gain.iter().enumerate() {
-            if !(g.is_finite() && *g > -1.0 && *g < 1.0) {
-                return Err(ParameterError {
-                    field: [
-                        "model_error.thrust_gain[0]",
-                        "model_error.thrust_gain[1]",
-                        "model_error.thrust_gain[2]",
-                        "model_error.thrust_gain[3]",
-                    ][k],
-                    value: *g,
-                    problem: Problem::OutOfRange {
-                        low: -1.0,
-                        high: 1.0,
-                    },
-                });
-            }
+        at_most("timing.position_latency_s", t.position_latency_s, 1.0)?;
+        at_most("timing.actuation_latency_s", t.actuation_latency_s, 1.0)?;
+        let finite_fields: [(&'static str, f64); 7] = [
+            ("air.mean_wind_e[0]", a.mean_wind_e[0]),
+            ("air.mean_wind_e[1]", a.mean_wind_e[1]),
+            ("air.mean_wind_e[2]", a.mean_wind_e[2]),
+            ("air.gust_e[0]", a.gust_e[0]),
+            ("air.gust_e[1]", a.gust_e[1]),
+            ("air.gust_e[2]", a.gust_e[2]),
+            ("model_error.arm_angle_deg", m.arm_angle_deg),
+        ];
+        for (field, value) in finite_fields {
+            finite(field, value)?;
         }
-        let positive: [(&'static str, f64); 9] = [
+        // Relative errors: the plant's value (1 + e) × nominal must stay positive.
+        in_range("model_error.kappa", m.kappa, -1.0, f64::MAX)?;
+        in_range("model_error.inertia", m.inertia, -0.5, f64::MAX)?;
+        in_range("model_error.body_mass", m.body_mass, -0.9, f64::MAX)?;
+        const GAINS: [&str; 4] = [
+            "model_error.thrust_gain[0]",
+            "model_error.thrust_gain[1]",
+            "model_error.thrust_gain[2]",
+            "model_error.thrust_gain[3]",
+        ];
+        for (field, g) in GAINS.into_iter().zip(m.thrust_gain) {
+            in_range(field, g, -1.0, 1.0)?;
+        }
+        let positive_fields: [(&'static str, f64); 9] = [
             (
                 "sensing.attitude_error_correlation_s",
                 s.attitude_error_correlation_s,
@@ -405,31 +408,8 @@ impl FlightConditions {
             ("air.gust_duration_s", a.gust_duration_s),
             ("thrust_rate_limit", self.thrust_rate_limit.unwrap_or(1.0)),
         ];
-        for (field, value) in positive {
-            if !(value > 0.0 && value.is_finite()) {
-                return Err(ParameterError {
-                    field,
-                    value,
-                    problem: if value.is_nan() {
-                        Problem::NotFinite
-                    } else {
-                        Problem::NotPositive
-                    },
-                });
-            }
-        }
-        if self.timing.position_latency_s > 1.0 || self.timing.actuation_latency_s > 1.0 {
-            return Err(ParameterError {
-                field: "timing.*_latency_s",
-                value: self
-                    .timing
-                    .position_latency_s
-                    .max(self.timing.actuation_latency_s),
-                problem: Problem::OutOfRange {
-                    low: 0.0,
-                    high: 1.0,
-                },
-            });
+        for (field, value) in positive_fields {
+            positive(field, value)?;
         }
         Ok(())
     }
@@ -743,6 +723,17 @@ mod tests {
             bad.validate().unwrap_err().field,
             "model_error.thrust_gain[2]"
         );
+        let mut bad = FlightConditions::paper_lab();
+        bad.model_error.kappa = -2.0;
+        let e = bad.validate().unwrap_err();
+        assert_eq!(
+            (e.field, e.value),
+            ("model_error.kappa", -2.0),
+            "the value as given"
+        );
+        let mut bad = FlightConditions::paper_lab();
+        bad.air.mean_wind_e[1] = f64::INFINITY;
+        assert_eq!(bad.validate().unwrap_err().field, "air.mean_wind_e[1]");
         let mut bad = FlightConditions::paper_lab();
         bad.timing.attitude_loop_hz = Some(0.0);
         assert_eq!(bad.validate().unwrap_err().field, "timing.attitude_loop_hz");

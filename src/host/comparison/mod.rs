@@ -329,7 +329,7 @@ impl RunSettings {
     /// longer than 10 ms and a record interval no shorter than the step.
     pub fn validate(&self) -> Result<(), ComparisonError> {
         let sim = &self.simulator;
-        let checks: [(&'static str, f64, bool); 9] = [
+        let checks: [(&'static str, f64, bool); 10] = [
             (
                 "simulator.step",
                 sim.step,
@@ -344,6 +344,11 @@ impl RunSettings {
                 "simulator.reversal_delay",
                 sim.reversal_delay,
                 sim.reversal_delay >= 0.0 && sim.reversal_delay.is_finite(),
+            ),
+            (
+                "simulator.thrust_rate_limit",
+                sim.thrust_rate_limit,
+                sim.thrust_rate_limit > 0.0,
             ),
             (
                 "record_interval",
@@ -1002,15 +1007,14 @@ pub fn run_all_in(
     )
 }
 
-/// The relative cost of a run, for scheduling the longest first: its simulated time, twenty
-/// times for Clarabel.
-fn cost(r: &RunSpec) -> f64 {
-    r.scenario.duration()
-        * if r.flyer == Flyer::Hinged(Method::QpClarabel) {
-            20.0
-        } else {
-            1.0
-        }
+/// Relative cost per simulated second of a flyer: Clarabel's runs take about twenty times
+/// as long as the others'.
+fn flyer_cost(flyer: Flyer) -> f64 {
+    if flyer == Flyer::Hinged(Method::QpClarabel) {
+        20.0
+    } else {
+        1.0
+    }
 }
 
 /// Something [`parallel_map`] can schedule by cost.
@@ -1019,19 +1023,17 @@ pub trait Costed {
     fn cost(&self) -> f64;
 }
 
+/// A run: its simulated time, weighted by its flyer.
 impl Costed for RunSpec {
     fn cost(&self) -> f64 {
-        cost(self)
+        self.scenario.duration() * flyer_cost(self.flyer)
     }
 }
 
+/// A campaign's (draw, flyer): the flyer's weight (the draws' scenarios are flown in turn).
 impl Costed for (usize, Flyer) {
     fn cost(&self) -> f64 {
-        if self.1 == Flyer::Hinged(Method::QpClarabel) {
-            20.0
-        } else {
-            1.0
-        }
+        flyer_cost(self.1)
     }
 }
 
