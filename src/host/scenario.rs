@@ -393,7 +393,11 @@ impl Scenario {
                 duration_s,
             } => {
                 if !configuration.requires_invertible_mixer() {
-                    return Err(("attitude_recovery.configuration", 3.0));
+                    // The value: the configuration's index in `Configuration::ALL`.
+                    return Err((
+                        "attitude_recovery.configuration",
+                        configuration.index() as f64,
+                    ));
                 }
                 within("attitude_recovery.tilt_deg", tilt_deg, 0.0, 120.0)?;
                 within("attitude_recovery.axis_deg", axis_deg, -360.0, 360.0)?;
