@@ -12,6 +12,7 @@
 // bounds → the model of every configuration → allocation → control → the typed states.
 // ---------------------------------------------------------------------------------------
 pub mod allocation;
+pub mod arm_swing;
 pub mod attitude_gains;
 pub mod configuration;
 pub mod control;

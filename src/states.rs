@@ -54,6 +54,7 @@ use crate::allocation::{
     ActiveSetAllocator, Allocation, AllocationError, AllocationProblem, AllocationSettings,
     Allocator, ArmSet, FoldingOffsets, QpSettings,
 };
+use crate::arm_swing::{ApproachSettings, ArmSwing, HingeState};
 use crate::attitude_gains::AttitudeGains;
 use crate::configuration::{Configuration, FoldPattern};
 use crate::control::{
@@ -162,6 +163,9 @@ pub struct TransitionSettings<T> {
     pub grasp_unfold_thrust: T,
     /// Grasping: how long, s (default 1).
     pub grasp_unfold_duration: T,
+    /// The approach law that brings unfolding arms onto their stop slowly, when the hinge
+    /// angles are measured ([`Changing::control_with_hinges`]).
+    pub approach: ApproachSettings<T>,
 }
 
 impl<T: Real> TransitionSettings<T> {
@@ -202,7 +206,8 @@ impl<T: Real> TransitionSettings<T> {
         positive(
             "transitions.grasp_unfold_duration",
             self.grasp_unfold_duration,
-        )
+        )?;
+        self.approach.validate()
     }
 }
 
@@ -219,6 +224,7 @@ impl<T: Real> Default for TransitionSettings<T> {
             grasp_duration: c(1.0),
             grasp_unfold_thrust: c(1.0),
             grasp_unfold_duration: c(1.0),
+            approach: ApproachSettings::default(),
         }
     }
 }
@@ -1112,6 +1118,15 @@ impl<'c, T: Real, A: Allocator<T>, From: SustainedConfiguration, To: SustainedCo
     pub fn complete(self) -> Sustained<'c, T, A, To> {
         Sustained::enter(self.ctx, self.yaw_offset)
     }
+
+    /// [`complete`](Changing::complete) with the yaw target re-based on the current yaw: the
+    /// paper's choice of "the post-transition desired yaw angle such that once the maneuver
+    /// is completed the yaw error is small" (`sec:transitions`; the reversing propellers
+    /// cannot offset the staying ones' yaw torque, so every two-arms change yaws the
+    /// vehicle).
+    pub fn complete_rebased(self, current_yaw: T, setpoint_yaw: T) -> Sustained<'c, T, A, To> {
+        Sustained::enter(self.ctx, rebased(current_yaw, setpoint_yaw))
+    }
 }
 
 impl<'c, T: Real, A: Allocator<T>, From: Hovering, To: Hovering> Changing<'c, T, A, From, To> {
@@ -1125,6 +1140,64 @@ impl<'c, T: Real, A: Allocator<T>, From: Hovering, To: Hovering> Changing<'c, T,
         let held = self.staying_arms();
         self.ctx
             .cascade(To::CONFIGURATION, held, self.yaw_offset, state, setpoint)
+    }
+}
+
+impl<'c, T: Real, A: Allocator<T>, P: TwoArmsPair> Changing<'c, T, A, P, Unfolded> {
+    /// [`control`](Changing::control) with the hinges measured: the approach law
+    /// ([`crate::arm_swing`]) limits the thrust of each unfolding propeller so that its arm
+    /// lands on the unfolded stop at the landing speed instead of at full speed (whose impact
+    /// kicks the staying arms off their stops). The allocation in the output is the
+    /// allocator's, unchanged; `thrusts` and `speeds` carry the limit. An arm whose
+    /// measurement is not finite keeps the allocator's thrust.
+    pub fn control_with_hinges(
+        &mut self,
+        state: &VehicleState<T>,
+        setpoint: &PositionSetpoint<T>,
+        hinges: &HingeState<T>,
+    ) -> ControlOutput<T> {
+        let mut out = self.control(state, setpoint);
+        if out.fault.is_some() {
+            return out;
+        }
+        let Ok(swing) = ArmSwing::new(&self.ctx.model.params) else {
+            return out;
+        };
+        let staying = self.staying_arms();
+        // The specific force the hinges feel: the commanded collective's, `f_Σ / m_Σ` (the
+        // staying arms make up the collective share below).
+        let specific_force = out.request.x / self.ctx.mass(Configuration::Unfolded);
+        let settings = &self.ctx.settings.transitions.approach;
+        let tau = self.ctx.settings.motor_time_constant;
+        // A share of the vertical thrust the limited propellers no longer give (a moving
+        // arm's thrust tilts with it: `f cos β` along `z_B`) goes to the staying arms in
+        // equal parts ([`ApproachSettings::collective_share`]).
+        let mut missing = T::zero();
+        for i in 0..4 {
+            if staying.contains(i) {
+                continue;
+            }
+            let (beta, rate) = (hinges.angle[i], hinges.rate[i]);
+            if let Some(limit) =
+                swing.unfold_thrust_limit(beta, rate, specific_force, tau, settings)
+            {
+                let allocated = out.thrusts[i];
+                out.thrusts[i] = allocated.smaller(limit);
+                missing += allocated - out.thrusts[i] * beta.sine_cosine().1;
+            }
+        }
+        let count = (0..4).filter(|&i| staying.contains(i)).count();
+        if count > 0 && missing > T::zero() {
+            let share = missing * settings.collective_share / c(count as f64);
+            let most = self.ctx.model.params.propeller.thrust_max;
+            for i in 0..4 {
+                if staying.contains(i) {
+                    out.thrusts[i] = (out.thrusts[i] + share).smaller(most);
+                }
+            }
+        }
+        out.speeds = self.ctx.settings.propeller.speeds(&out.thrusts);
+        out
     }
 }
 
@@ -1478,6 +1551,26 @@ impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
         })
     }
 
+    /// Completes a configuration change with the yaw target re-based on the current yaw
+    /// ([`Changing::complete_rebased`]).
+    pub fn complete_rebased(
+        self,
+        current_yaw: T,
+        setpoint_yaw: T,
+    ) -> Result<Self, IllegalTransition<'c, T, A>> {
+        let (y, s) = (current_yaw, setpoint_yaw);
+        Ok(match self.0 {
+            Inner::FoldingTwoArms24(t) => t.complete_rebased(y, s).into(),
+            Inner::FoldingTwoArms13(t) => t.complete_rebased(y, s).into(),
+            Inner::UnfoldingTwoArms24(t) => t.complete_rebased(y, s).into(),
+            Inner::UnfoldingTwoArms13(t) => t.complete_rebased(y, s).into(),
+            Inner::UnfoldingTwoArms24Payload(t) => t.complete_rebased(y, s).into(),
+            Inner::FoldingFourArms(t) => t.complete_rebased(y, s).into(),
+            Inner::UnfoldingFourArms(t) => t.complete_rebased(y, s).into(),
+            other => return FlightState(other).illegal("complete_rebased"),
+        })
+    }
+
     /// Advances a change's (or the grasp's) clock by `dt`, s; no effect on other states.
     pub fn advance(self, dt: T) -> Self {
         fn step<'c, R, D, T: Real, A>(p: Progress<R, D>) -> FlightState<'c, T, A>
@@ -1500,6 +1593,23 @@ impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
             Inner::UnfoldingFourArms(t) => step(t.advance(dt)),
             Inner::Grasping(g) => step(g.advance(dt)),
             other => FlightState(other),
+        }
+    }
+
+    /// [`control`](FlightState::control) with the hinges measured: during a two-arms unfold
+    /// the approach law limits the unfolding propellers
+    /// ([`Changing::control_with_hinges`]); in every other state the same as `control`.
+    pub fn control_with_hinges(
+        &mut self,
+        state: &VehicleState<T>,
+        setpoint: &PositionSetpoint<T>,
+        hinges: &HingeState<T>,
+    ) -> ControlOutput<T> {
+        match &mut self.0 {
+            Inner::UnfoldingTwoArms24(t) => t.control_with_hinges(state, setpoint, hinges),
+            Inner::UnfoldingTwoArms13(t) => t.control_with_hinges(state, setpoint, hinges),
+            Inner::UnfoldingTwoArms24Payload(t) => t.control_with_hinges(state, setpoint, hinges),
+            _ => self.control(state, setpoint),
         }
     }
 
@@ -1534,6 +1644,7 @@ impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use core::f64::consts::FRAC_PI_2;
     use nalgebra::Vector3;
 
     fn hover() -> (VehicleState<f64>, PositionSetpoint<f64>) {
@@ -1623,6 +1734,61 @@ mod tests {
         );
         let dropped = holding.unfold_two_arms(0.0, 0.0).complete();
         assert_eq!(dropped.configuration(), Configuration::Unfolded);
+    }
+
+    #[test]
+    fn measured_hinges_limit_only_the_unfolding_propellers_and_make_up_half_their_lift() {
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let two = ctx.start().fold_two_arms::<TwoArms24>(0.0, 0.0).complete();
+        let mut unfolding = two.unfold_two_arms(0.0, 0.0);
+        let (state, sp) = hover();
+        let free = unfolding.control(&state, &sp);
+        // Arms 2 and 4 at 30° and moving at 20 rad/s toward the stop: far above the
+        // approach speed, so their propellers get no thrust, and half of the vertical thrust
+        // the allocator meant them to give goes to arms 1 and 3.
+        let beta = 30f64.to_radians();
+        let hinges = HingeState {
+            angle: [0.0, beta, 0.0, beta],
+            rate: [0.0, -20.0, 0.0, -20.0],
+        };
+        let out = unfolding.control_with_hinges(&state, &sp, &hinges);
+        assert_eq!(out.thrusts[1], 0.0);
+        assert_eq!(out.thrusts[3], 0.0);
+        let missing = free.thrusts[1] + free.thrusts[3];
+        for i in [0, 2] {
+            assert!((out.thrusts[i] - (free.thrusts[i] + missing / 4.0)).abs() < 1e-12);
+        }
+        assert_eq!(
+            out.allocation, free.allocation,
+            "the allocator's answer is kept"
+        );
+        // At rest on the folded stop the limit is far above the allocation, so arms 2 and 4
+        // keep their thrust; but it is horizontal there, and half of it is made up.
+        let folded = HingeState {
+            angle: [0.0, FRAC_PI_2, 0.0, FRAC_PI_2],
+            rate: [0.0; 4],
+        };
+        let start = unfolding.control_with_hinges(&state, &sp, &folded);
+        assert_eq!(start.thrusts[1], free.thrusts[1]);
+        assert_eq!(start.thrusts[3], free.thrusts[3]);
+        for i in [0, 2] {
+            assert!((start.thrusts[i] - (free.thrusts[i] + missing / 4.0)).abs() < 1e-12);
+        }
+        // A measurement that is not finite leaves that arm's thrust as allocated.
+        let broken = HingeState {
+            angle: [0.0, f64::NAN, 0.0, beta],
+            rate: [0.0, -20.0, 0.0, -20.0],
+        };
+        let out = unfolding.control_with_hinges(&state, &sp, &broken);
+        assert_eq!(out.thrusts[1], free.thrusts[1]);
+        assert_eq!(out.thrusts[3], 0.0);
+        // Outside a two-arms unfold the hinges change nothing.
+        let mut st = FlightState::start(&mut ctx);
+        let plain = st.control(&state, &sp);
+        assert_eq!(
+            st.control_with_hinges(&state, &sp, &hinges).thrusts,
+            plain.thrusts
+        );
     }
 
     #[test]

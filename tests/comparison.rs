@@ -146,16 +146,14 @@ fn the_tunnel_folds_two_arms_flies_and_unfolds_without_unintended_hinge_motion()
     let unfold = r.summary.transitions[1]
         .arms_settled_after_s
         .expect("arms unfolded");
-    // sec:tunnel: 0.25 s to fold, 0.5 s to unfold.
-    assert!((0.1..0.5).contains(&fold), "fold took {fold} s");
-    assert!((0.2..1.0).contains(&unfold), "unfold took {unfold} s");
-    // Finding, pinned: the fold leaves arms 1 and 3 on their stops, but the unfold as the
-    // paper commands it (an immediate switch to the unfolded allocator) swings them up by
-    // tens of degrees while arms 2 and 4 are mid-swing and their propellers reverse: the
-    // target configuration's bounds assume arms 2 and 4 already unfolded.
+    // Issue 11's targets: the fold no slower than the paper's immediate switch (0.19 s), the
+    // unfold within 0.55 s (measured 0.37 s; sec:tunnel: 0.25 s and 0.5 s), arms 1 and 3
+    // within 1° of their stops through both (measured 0° and 0.3°).
+    assert!((0.1..=0.195).contains(&fold), "fold took {fold} s");
+    assert!((0.2..=0.55).contains(&unfold), "unfold took {unfold} s");
     assert_eq!(r.summary.transitions[0].staying_arms_max_deg, 0.0);
     let swing = r.summary.transitions[1].staying_arms_max_deg;
-    assert!((20.0..70.0).contains(&swing), "arms 1 and 3 swung {swing}°");
+    assert!(swing <= 1.0, "arms 1 and 3 swung {swing}°");
     let mid = r.samples.iter().find(|s| s.time > 6.0).unwrap();
     assert_eq!(mid.mode, "two_arms_folded_24");
     assert_eq!(mid.hinge_deg, [0.0, 90.0, 0.0, 90.0]);
@@ -168,6 +166,28 @@ fn the_tunnel_folds_two_arms_flies_and_unfolds_without_unintended_hinge_motion()
     );
     assert_eq!(end.hinge_deg, [0.0; 4]);
     assert!(!r.summary.failed);
+}
+
+#[test]
+fn the_paper_s_immediate_unfold_kicks_the_staying_arms_off_their_stops() {
+    // Without hinge measurements the unfold is the paper's immediate switch: arms 2 and 4
+    // hit their unfolded stop at ≈ 38 rad/s and the inelastic impact swings arms 1 and 3 up
+    // by ≈ 47° (held only by their own thrust), whatever the bounds.
+    let spec = RunSpec {
+        scenario: Scenario::Tunnel,
+        flyer: Flyer::Hinged(Method::QpActiveSet),
+        folding_margin: 0.0,
+        folding_bounds: FoldingBoundSettings::EXACT,
+    };
+    let settings = RunSettings {
+        measured_hinges: false,
+        ..RunSettings::default()
+    };
+    let r = run(&ComparisonVehicle::experimental(), &spec, &settings).unwrap();
+    let swing = r.summary.transitions[1].staying_arms_max_deg;
+    assert!((45.0..50.0).contains(&swing), "arms 1 and 3 swung {swing}°");
+    let unfold = r.summary.transitions[1].arms_settled_after_s.unwrap();
+    assert!((0.5..0.55).contains(&unfold), "unfold took {unfold} s");
 }
 
 #[test]
@@ -616,20 +636,30 @@ fn the_default_comparison_reproduces_the_readme_findings() {
         largest_position_gap_cm <= 1.25,
         "position gap {largest_position_gap_cm} cm"
     );
-    // The tunnel's unfold swings the staying arms 1 and 3 up by ≈ 47°.
-    let tunnel = find("tunnel", "qp_active_set");
-    let unfold = tunnel
-        .transitions
-        .iter()
-        .find(|t| t.name.starts_with("unfold"))
-        .expect("the tunnel unfolds");
-    println!(
-        "tunnel unfold: staying arms {:.1}°",
-        unfold.staying_arms_max_deg
-    );
-    assert!(
-        (unfold.staying_arms_max_deg - 47.0).abs() < 1.5,
-        "{}",
-        unfold.staying_arms_max_deg
-    );
+    // The tunnel's unfold under the approach law: arms 1 and 3 within 1° (measured 0.3°) of
+    // their stops, every enforcing allocator.
+    for name in [
+        "qp_active_set",
+        "qp_active_set_f32",
+        "qp_clarabel",
+        "hierarchical",
+    ] {
+        let tunnel = find("tunnel", name);
+        let unfold = tunnel
+            .transitions
+            .iter()
+            .find(|t| t.name.starts_with("unfold"))
+            .expect("the tunnel unfolds");
+        println!(
+            "tunnel unfold ({name}): staying arms {:.2}°, {:.2} s",
+            unfold.staying_arms_max_deg,
+            unfold.arms_settled_after_s.unwrap_or(f64::NAN)
+        );
+        assert!(
+            unfold.staying_arms_max_deg <= 1.0,
+            "{name}: {}",
+            unfold.staying_arms_max_deg
+        );
+        assert!(unfold.arms_settled_after_s.is_some_and(|t| t <= 0.55));
+    }
 }

@@ -51,6 +51,10 @@ pub struct CompareArgs {
     /// Motor time constant of the simulator, s (default 0.02).
     #[arg(long, default_value_t = 0.02)]
     motor_time_constant: f64,
+    /// The controller does not measure the hinges: two arms unfold by the paper's
+    /// immediate switch instead of the approach law (`arm_swing`).
+    #[arg(long)]
+    no_hinge_sensing: bool,
     /// Scenario file (TOML, `[[scenario]]` tables with a `kind`): its scenarios are flown
     /// too (in a campaign: instead of the campaign's).
     #[arg(long)]
@@ -156,6 +160,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
         return Err(ExitCode::from(EXIT_USAGE));
     }
     settings.simulator.motor_time_constant = tau;
+    settings.measured_hinges = !args.no_hinge_sensing;
     let mut bounds = Vec::new();
     for b in &args.bounds {
         let parsed = match b.as_str() {
@@ -268,6 +273,7 @@ fn run_campaign(args: &CompareArgs) -> Result<(), ExitCode> {
     });
     let mut settings = comparison::RunSettings::default();
     settings.simulator.motor_time_constant = args.motor_time_constant;
+    settings.measured_hinges = !args.no_hinge_sensing;
     let flyers = c.flyers().map_err(misuse)?.len();
     eprintln!(
         "hinged-quad compare: campaign `{}`, {} draws{} × {flyers} allocators, {jobs} parallel",

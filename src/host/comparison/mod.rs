@@ -45,12 +45,12 @@ use crate::allocation::{
 };
 use crate::attitude_gains::AttitudeGains;
 use crate::configuration::Configuration;
-use crate::control::{wrap_angle, yaw_of};
+use crate::control::{wrap_angle, yaw_of, VehicleState};
 use crate::folding_bounds::FoldingBoundSettings;
 use crate::model::VehicleModel;
 use crate::scenario::Scenario;
 use crate::simulation::{MultibodyModel, SimState, Simulator};
-use crate::states::{ContextError, ControllerSettings, FlightContext, StateKind};
+use crate::states::{ContextError, ControllerSettings, FlightContext, FlightState, StateKind};
 use crate::validation::{ParameterError, Problem};
 use crate::vehicle_file::Vehicle;
 
@@ -319,6 +319,11 @@ pub struct RunSettings {
     /// true. Without it the LQR regulates yaw to a moving target and lags it by tens of
     /// degrees on the figure eight.
     pub yaw_feedforward: bool,
+    /// The controller measures the hinge angles and rates (hinge encoders; the simulator's
+    /// exact values) and unfolds two arms with the approach law
+    /// ([`FlightState::control_with_hinges`](crate::states::FlightState::control_with_hinges));
+    /// default true. False: the paper's immediate switch, the arms unfolding at full thrust.
+    pub measured_hinges: bool,
     /// Allocation settings of every allocator (idle margin; the folding margin comes from
     /// the [`RunSpec`]); default: none, as in the paper.
     pub allocation: AllocationSettings<f64>,
@@ -405,6 +410,7 @@ impl Default for RunSettings {
             tracking_failure_m: 0.5,
             divergence_m: 2.0,
             yaw_feedforward: true,
+            measured_hinges: true,
             allocation: AllocationSettings::default(),
         }
     }
@@ -768,13 +774,24 @@ pub fn run_in(
         let vs = sim.vehicle_state();
         let kind = flight.kind();
         let sp = pilot.setpoint(t, kind);
+        let hinges = crate::arm_swing::HingeState {
+            angle: sim.state.hinge_angle,
+            rate: sim.state.hinge_rate,
+        };
+        let control = |flight: &mut FlightState<'_, f64, _>, state: &VehicleState<f64>| {
+            if settings.measured_hinges {
+                flight.control_with_hinges(state, &sp, &hinges)
+            } else {
+                flight.control(state, &sp)
+            }
+        };
         let out = match realism.as_mut() {
-            None => flight.control(&vs, &sp),
+            None => control(&mut flight, &vs),
             Some(r) => {
                 let estimate = r.estimate(&vs);
                 match held {
                     Some(o) if !r.computes_command() => o,
-                    _ => flight.control(&estimate, &sp),
+                    _ => control(&mut flight, &estimate),
                 }
             }
         };

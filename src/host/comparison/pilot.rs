@@ -119,7 +119,21 @@ impl Pilot {
         if let Some((_, to)) = flight.kind().change() {
             if settled(sim, to) {
                 let unfolding_four = flight.kind() == StateKind::UnfoldingFourArms;
-                flight = flight.complete().map_err(|e| illegal(e, "complete"))?;
+                let two_arms = matches!(
+                    flight.kind(),
+                    StateKind::UnfoldingTwoArms24
+                        | StateKind::UnfoldingTwoArms13
+                        | StateKind::UnfoldingTwoArms24Payload
+                );
+                flight = if two_arms {
+                    let yaw_now = yaw_of(&sim.state.attitude);
+                    let ref_yaw = self.scenario.reference(t).yaw;
+                    flight
+                        .complete_rebased(yaw_now, ref_yaw)
+                        .map_err(|e| illegal(e, "complete_rebased"))?
+                } else {
+                    flight.complete().map_err(|e| illegal(e, "complete"))?
+                };
                 if unfolding_four {
                     // The gap: stop where the arms are unfolded again.
                     self.hold_point = Some(sim.vehicle_state().position_e);
