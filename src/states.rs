@@ -22,11 +22,15 @@
 //! - **Two-arms changes** fly the target configuration's cascade from the first instant, as
 //!   the paper's immediate switch does, with the yaw target re-based on the current yaw (the
 //!   reversing propellers yaw the vehicle, `sec:tunnel`); while the arms move, only the arms
-//!   meant to stay keep their folding bounds (the moving arms' rows are released).
+//!   meant to stay keep their folding bounds (the moving arms' rows are released). With the
+//!   hinges measured, a two-arms unfold limits the unfolding propellers by the approach law
+//!   ([`Changing::control_with_hinges`], [`crate::arm_swing`]) so that the arms land on their
+//!   stop slowly instead of kicking the staying arms off theirs.
 //! - **Four-arms changes** own no allocator — the mixers are invalid while all arms move —
 //!   and command a constant thrust on every propeller (−1 N to fold, +1 N to unfold,
 //!   `sec:vertGap`); they have neither `allocate` nor `control`.
-//! - Every change ends on [`complete`](Changing::complete) (the caller saw the arms settle:
+//! - Every change ends on [`complete`](Changing::complete) or
+//!   [`complete_rebased`](Changing::complete_rebased) (the caller saw the arms settle:
 //!   the library cannot see them) or when [`advance`](Changing::advance) passes its timeout
 //!   ([`TransitionSettings`]). None can be reversed midway.
 //! - **Grasping** (`sec:experiments`): the paper lands, turns the motors off, grasps the box
@@ -47,6 +51,8 @@
 #![allow(clippy::result_large_err)]
 
 use core::marker::PhantomData;
+use core::mem::MaybeUninit;
+use core::ptr::addr_of_mut;
 
 use nalgebra::{UnitQuaternion, Vector4};
 
@@ -403,6 +409,64 @@ impl<A> Allocators<A> {
     }
 }
 
+/// The allocator of `cfg` built by `allocator`, checked: `None` if the vehicle lacks the
+/// configuration; an error if its gains are not finite or the allocator answers for
+/// another configuration or mixer.
+fn checked_allocator<T: Real, A: Allocator<T>>(
+    cfg: Configuration,
+    model: &VehicleModel<T>,
+    gains: &[AttitudeGains<T>; 5],
+    allocator: &mut impl FnMut(Configuration, &VehicleModel<T>) -> Result<A, AllocationError>,
+) -> Result<Option<A>, ContextError> {
+    let Some(m) = model.configuration(cfg) else {
+        return Ok(None);
+    };
+    if !gains[cfg.index()].k.iter().all(|x| x.is_finite()) {
+        return Err(ContextError::Gains(cfg));
+    }
+    let a = allocator(cfg, model)?;
+    let p = a.problem();
+    if p.configuration != cfg || p.mixer != m.mixer.matrix {
+        return Err(ContextError::Allocation(
+            AllocationError::WrongConfiguration {
+                expected: cfg,
+                found: p.configuration,
+            },
+        ));
+    }
+    Ok(Some(a))
+}
+
+/// [`checked_allocator`] of a configuration the vehicle has, written into `dst` (no copy of
+/// the allocator through the stack). On an error `dst` may hold the rejected allocator.
+fn checked_allocator_into<T: Real, A: Allocator<T>>(
+    dst: &mut MaybeUninit<A>,
+    cfg: Configuration,
+    model: &VehicleModel<T>,
+    gains: &[AttitudeGains<T>; 5],
+    allocator: &mut impl FnMut(Configuration, &VehicleModel<T>) -> Result<A, AllocationError>,
+) -> Result<(), ContextError> {
+    let Some(m) = model.configuration(cfg) else {
+        return Err(ContextError::Allocation(
+            AllocationError::MissingConfiguration(cfg),
+        ));
+    };
+    if !gains[cfg.index()].k.iter().all(|x| x.is_finite()) {
+        return Err(ContextError::Gains(cfg));
+    }
+    let a = dst.write(allocator(cfg, model)?);
+    let p = a.problem();
+    if p.configuration != cfg || p.mixer != m.mixer.matrix {
+        return Err(ContextError::Allocation(
+            AllocationError::WrongConfiguration {
+                expected: cfg,
+                found: p.configuration,
+            },
+        ));
+    }
+    Ok(())
+}
+
 /// The flight code's context: the `no_std` active-set QP in every configuration.
 pub type QpFlightContext<T> = FlightContext<T, ActiveSetAllocator<T>>;
 
@@ -418,27 +482,8 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
         mut allocator: impl FnMut(Configuration, &VehicleModel<T>) -> Result<A, AllocationError>,
     ) -> Result<Self, ContextError> {
         settings.validate()?;
-        let mut build = |cfg: Configuration| -> Result<Option<A>, ContextError> {
-            let Some(m) = model.configuration(cfg) else {
-                return Ok(None);
-            };
-            if !gains[cfg.index()].k.iter().all(|x| x.is_finite()) {
-                return Err(ContextError::Gains(cfg));
-            }
-            let a = allocator(cfg, &model)?;
-            let p = a.problem();
-            if p.configuration != cfg || p.mixer != m.mixer.matrix {
-                return Err(ContextError::Allocation(
-                    AllocationError::WrongConfiguration {
-                        expected: cfg,
-                        found: p.configuration,
-                    },
-                ));
-            }
-            Ok(Some(a))
-        };
         let mut required = |cfg: Configuration| {
-            build(cfg)?.ok_or(ContextError::Allocation(
+            checked_allocator(cfg, &model, &gains, &mut allocator)?.ok_or(ContextError::Allocation(
                 AllocationError::MissingConfiguration(cfg),
             ))
         };
@@ -446,7 +491,12 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
         let two_24 = required(Configuration::TwoArmsFolded24)?;
         let two_13 = required(Configuration::TwoArmsFolded13)?;
         let four = required(Configuration::FourArmsFolded)?;
-        let payload = build(Configuration::TwoArmsFolded24Payload)?;
+        let payload = checked_allocator(
+            Configuration::TwoArmsFolded24Payload,
+            &model,
+            &gains,
+            &mut allocator,
+        )?;
         Ok(FlightContext {
             allocators: Allocators {
                 unfolded,
@@ -459,6 +509,59 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
             gains,
             settings,
         })
+    }
+
+    /// [`new`](FlightContext::new) built in place, in `slot` (a static, or caller storage):
+    /// every part is written straight into it, so the stack never holds the whole context
+    /// (≈ 15 KB in `f32`) — only one allocator at a time while it is built. On success the
+    /// slot is initialised and returned; on an error it is left uninitialised (the parts
+    /// already written are not dropped: an allocator that owns heap memory leaks it).
+    pub fn new_in<'s>(
+        slot: &'s mut MaybeUninit<Self>,
+        model: &VehicleModel<T>,
+        gains: &[AttitudeGains<T>; 5],
+        settings: &ControllerSettings<T>,
+        mut allocator: impl FnMut(Configuration, &VehicleModel<T>) -> Result<A, AllocationError>,
+    ) -> Result<&'s mut Self, ContextError> {
+        settings.validate()?;
+        let p = slot.as_mut_ptr();
+        // SAFETY (every write below): `p` points to the slot's storage, valid and aligned
+        // for `Self`; `addr_of_mut!` takes a field's address without creating a reference to
+        // uninitialised memory; each field is written exactly once.
+        unsafe {
+            addr_of_mut!((*p).model).write(*model);
+            addr_of_mut!((*p).gains).write(*gains);
+            addr_of_mut!((*p).settings).write(*settings);
+        }
+        for cfg in [
+            Configuration::Unfolded,
+            Configuration::TwoArmsFolded24,
+            Configuration::TwoArmsFolded13,
+            Configuration::FourArmsFolded,
+        ] {
+            // SAFETY: as above; `MaybeUninit<A>` has `A`'s layout.
+            let field = unsafe {
+                &mut *match cfg {
+                    Configuration::Unfolded => addr_of_mut!((*p).allocators.unfolded),
+                    Configuration::TwoArmsFolded24 => addr_of_mut!((*p).allocators.two_24),
+                    Configuration::TwoArmsFolded13 => addr_of_mut!((*p).allocators.two_13),
+                    _ => addr_of_mut!((*p).allocators.four),
+                }
+                .cast::<MaybeUninit<A>>()
+            };
+            checked_allocator_into(field, cfg, model, gains, &mut allocator)?;
+        }
+        let payload = checked_allocator(
+            Configuration::TwoArmsFolded24Payload,
+            model,
+            gains,
+            &mut allocator,
+        )?;
+        // SAFETY: as above; with this last field every field of `Self` is initialised.
+        unsafe {
+            addr_of_mut!((*p).allocators.payload).write(payload);
+            Ok(slot.assume_init_mut())
+        }
     }
 
     /// The vehicle model.
@@ -700,6 +803,22 @@ impl<T: Real> FlightContext<T, ActiveSetAllocator<T>> {
     ) -> Result<Self, ContextError> {
         let settings = ControllerSettings::for_vehicle(&model);
         Self::new(model, gains, settings, |cfg, m| {
+            ActiveSetAllocator::new(
+                AllocationProblem::new(m, cfg, allocation)?,
+                QpSettings::recommended(cfg),
+            )
+        })
+    }
+
+    /// [`with_qp`](FlightContext::with_qp) built in place ([`FlightContext::new_in`]).
+    pub fn with_qp_in<'s>(
+        slot: &'s mut MaybeUninit<Self>,
+        model: &VehicleModel<T>,
+        gains: &[AttitudeGains<T>; 5],
+        allocation: &AllocationSettings<T>,
+    ) -> Result<&'s mut Self, ContextError> {
+        let settings = ControllerSettings::for_vehicle(model);
+        Self::new_in(slot, model, gains, &settings, |cfg, m| {
             ActiveSetAllocator::new(
                 AllocationProblem::new(m, cfg, allocation)?,
                 QpSettings::recommended(cfg),
@@ -1147,9 +1266,11 @@ impl<'c, T: Real, A: Allocator<T>, P: TwoArmsPair> Changing<'c, T, A, P, Unfolde
     /// [`control`](Changing::control) with the hinges measured: the approach law
     /// ([`crate::arm_swing`]) limits the thrust of each unfolding propeller so that its arm
     /// lands on the unfolded stop at the landing speed instead of at full speed (whose impact
-    /// kicks the staying arms off their stops). The allocation in the output is the
-    /// allocator's, unchanged; `thrusts` and `speeds` carry the limit. An arm whose
-    /// measurement is not finite keeps the allocator's thrust.
+    /// kicks the staying arms off their stops); the staying arms' propellers make up
+    /// [`ApproachSettings::collective_share`] of the vertical thrust the moving ones do not
+    /// give (limited, and tilted with their arms: `f cos β`), within `f_max`. The allocation
+    /// in the output is the allocator's, unchanged; `thrusts` and `speeds` carry the limit.
+    /// An arm whose measurement is not finite keeps the allocator's thrust.
     pub fn control_with_hinges(
         &mut self,
         state: &VehicleState<T>,
@@ -1789,6 +1910,42 @@ mod tests {
             st.control_with_hinges(&state, &sp, &hinges).thrusts,
             plain.thrusts
         );
+    }
+
+    #[test]
+    fn a_context_built_in_place_flies_as_the_one_built_by_value() {
+        let model = VehicleModel::<f32>::experimental();
+        let gains = Configuration::ALL.map(AttitudeGains::experimental);
+        let settings = AllocationSettings::default();
+        let mut by_value = FlightContext::with_qp(model, gains, &settings).unwrap();
+        let mut slot = MaybeUninit::uninit();
+        let in_place = FlightContext::with_qp_in(&mut slot, &model, &gains, &settings).unwrap();
+        assert_eq!(in_place.settings(), by_value.settings());
+        assert_eq!(in_place.model(), by_value.model());
+        for cfg in Configuration::ALL {
+            assert_eq!(in_place.gains(cfg), by_value.gains(cfg));
+            assert_eq!(
+                in_place.allocator(cfg).map(|a| a.problem().mixer),
+                by_value.allocator(cfg).map(|a| a.problem().mixer)
+            );
+        }
+        let s = VehicleState {
+            position_e: Vector3::new(0.1f32, -0.2, 0.05),
+            velocity_e: Vector3::new(0.3, 0.0, -0.1),
+            attitude: UnitQuaternion::from_euler_angles(0.1, -0.05, 0.4),
+            angular_velocity_b: Vector3::new(0.5, -0.3, 2.0),
+            angular_acceleration_b: Vector3::zeros(),
+        };
+        let sp = PositionSetpoint::hold(Vector3::zeros(), 0.2);
+        let a = FlightState::start(in_place).control(&s, &sp);
+        let b = FlightState::start(&mut by_value).control(&s, &sp);
+        assert_eq!(a.thrusts, b.thrusts);
+        // A bad gain is refused in place as by value, naming the configuration.
+        let mut bad = gains;
+        bad[3].k[(0, 0)] = f32::NAN;
+        let mut slot = MaybeUninit::uninit();
+        let e = FlightContext::with_qp_in(&mut slot, &model, &bad, &settings).unwrap_err();
+        assert_eq!(e, ContextError::Gains(Configuration::ALL[3]));
     }
 
     #[test]

@@ -129,7 +129,8 @@ int main(void) {
     HqSetpoint sp = {{0.0f, 0.0f, 1.0f}, {0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}, 0.3f, 0.0f, 0.0f};
     int step = 0;
     const char *script[] = {"fly", "fold_two_arms", "fly", "complete", "fly", "illegal",
-                            "unfold_two_arms", "fly", "complete", "fly", "begin_fold_four",
+                            "unfold_two_arms", "fly_hinged", "complete_rebased", "fly",
+                            "begin_fold_four",
                             "advance", "fly", "begin_unfold_four", "complete", "fly"};
     for (size_t i = 0; i < sizeof script / sizeof script[0]; i++) {
         const char *a = script[i];
@@ -141,6 +142,19 @@ int main(void) {
                                   "control");
                 print4("control", step++, out.thrusts);
             }
+        } else if (strcmp(a, "fly_hinged") == 0) {
+            /* Arms 2 and 4 swinging toward their unfolded stop at 26 rad/s. */
+            for (int k = 0; k < 60; k++) {
+                HqVehicleState s = state_at();
+                float beta = 1.5707964f - 0.026f * (float)k;
+                HqHingeState h = {{0.0f, beta, 0.0f, beta}, {0.0f, -26.0f, 0.0f, -26.0f}};
+                HqControlOutput out;
+                failures += check(hq_flight_control_with_hinges(flight, &s, &sp, &h, &out),
+                                  HQ_STATUS_OK, "control_with_hinges");
+                print4("control", step++, out.thrusts);
+            }
+        } else if (strcmp(a, "complete_rebased") == 0) {
+            failures += check(hq_flight_complete_rebased(flight, 0.5f, 0.3f), HQ_STATUS_OK, a);
         } else if (strcmp(a, "fold_two_arms") == 0) {
             failures += check(hq_flight_fold_two_arms(flight, HQ_CONFIGURATION_TWO_ARMS_FOLDED24,
                                                       0.3f, 0.3f),

@@ -12,6 +12,7 @@ use hinged_quad::allocation::{
     AllocationProblem, AllocationSettings, Allocator, AnyAllocator, FoldingOffsets, Method,
     QpSettings,
 };
+use hinged_quad::arm_swing::HingeState;
 use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{PositionSetpoint, VehicleState};
 use hinged_quad::states::{FlightContext, FlightState};
@@ -130,8 +131,8 @@ fn main() {
         "fly",
         "illegal",
         "unfold_two_arms",
-        "fly",
-        "complete",
+        "fly_hinged",
+        "complete_rebased",
         "fly",
         "begin_fold_four",
         "advance",
@@ -151,6 +152,21 @@ fn main() {
                 }
                 flight
             }
+            "fly_hinged" => {
+                for k in 0..60 {
+                    let s = state_at(&mut g);
+                    let beta = 1.570_796_4_f32 - 0.026 * k as f32;
+                    let h = HingeState {
+                        angle: [0.0, beta, 0.0, beta],
+                        rate: [0.0, -26.0, 0.0, -26.0],
+                    };
+                    let out = flight.control_with_hinges(&s, &sp, &h);
+                    print4("control", step, &out.thrusts.into());
+                    step += 1;
+                }
+                flight
+            }
+            "complete_rebased" => flight.complete_rebased(0.5, 0.3).unwrap(),
             "fold_two_arms" => flight
                 .fold_two_arms(Configuration::TwoArmsFolded24, 0.3, 0.3)
                 .unwrap(),

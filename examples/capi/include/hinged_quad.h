@@ -216,6 +216,14 @@ typedef struct HqControlOutput {
   struct HqAllocation allocation;
 } HqControlOutput;
 
+// The measured hinge angles and rates (0 unfolded, π/2 folded).
+typedef struct HqHingeState {
+  // Hinge angles `β_i`, rad.
+  float angle[4];
+  // Hinge rates `β̇_i`, rad/s (negative while unfolding).
+  float rate[4];
+} HqHingeState;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -341,11 +349,26 @@ enum HqStatus hq_flight_control(struct HqFlight *flight,
                                 const struct HqSetpoint *setpoint,
                                 struct HqControlOutput *out);
 
+// [`hq_flight_control`] with the hinges measured: during a two-arms unfold the approach law
+// limits the unfolding propellers so that their arms land on the stop slowly (in every other
+// state the same as `hq_flight_control`).
+enum HqStatus hq_flight_control_with_hinges(struct HqFlight *flight,
+                                            const struct HqVehicleState *state,
+                                            const struct HqSetpoint *setpoint,
+                                            const struct HqHingeState *hinges,
+                                            struct HqControlOutput *out);
+
 // Advances a configuration change's clock by `dt` (s); it completes at its timeout.
 enum HqStatus hq_flight_advance(struct HqFlight *flight, float dt);
 
 // The caller saw the moving arms settle on their stops: the change completes.
 enum HqStatus hq_flight_complete(struct HqFlight *flight);
+
+// Completes a configuration change with the yaw target re-based from `current_yaw` to
+// `setpoint_yaw` (rad): the paper's post-transition yaw choice.
+enum HqStatus hq_flight_complete_rebased(struct HqFlight *flight,
+                                         float current_yaw,
+                                         float setpoint_yaw);
 
 // Unfolded → fold the pair of `configuration` (`HQ_CONFIGURATION_TWO_ARMS_FOLDED24` or `…13`); the yaw
 // target is re-based from `current_yaw` to `setpoint_yaw` (rad).

@@ -958,12 +958,12 @@ pub unsafe extern "C" fn hq_flight_init(
         Some(g) => Configuration::ALL.map(|c| AttitudeGains::from_rows(&g[c.index()])),
         None => Configuration::ALL.map(AttitudeGains::experimental),
     };
-    match FlightContext::with_qp(m.0, gains, &AllocationSettings::default()) {
+    // Built in place: the context first (straight into the caller's storage, so the stack
+    // never holds it), then the state that borrows it.
+    let context_slot = &mut *ptr::addr_of_mut!((*slot).context).cast::<MaybeUninit<Context>>();
+    match FlightContext::with_qp_in(context_slot, &m.0, &gains, &AllocationSettings::default()) {
         Ok(context) => {
-            // Built in place: the context first, then the state that borrows it.
-            let context_ptr = ptr::addr_of_mut!((*slot).context);
-            context_ptr.write(context);
-            let state = FlightState::start(&mut *context_ptr);
+            let state = FlightState::start(context);
             ptr::addr_of_mut!((*slot).state).write(MaybeUninit::new(state));
             *out = slot;
             report(err, e)
@@ -1014,6 +1014,43 @@ pub unsafe extern "C" fn hq_flight_control(
     setpoint: *const HqSetpoint,
     out: *mut HqControlOutput,
 ) -> HqStatus {
+    control_step(flight, state, setpoint, None, out)
+}
+
+/// [`hq_flight_control`] with the hinges measured: during a two-arms unfold the approach law
+/// limits the unfolding propellers so that their arms land on the stop slowly (in every other
+/// state the same as `hq_flight_control`).
+#[no_mangle]
+pub unsafe extern "C" fn hq_flight_control_with_hinges(
+    flight: *mut HqFlight,
+    state: *const HqVehicleState,
+    setpoint: *const HqSetpoint,
+    hinges: *const HqHingeState,
+    out: *mut HqControlOutput,
+) -> HqStatus {
+    let Some(h) = hinges.as_ref() else {
+        return HqStatus::BadArgument;
+    };
+    control_step(flight, state, setpoint, Some(h), out)
+}
+
+/// The measured hinge angles and rates (0 unfolded, π/2 folded).
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct HqHingeState {
+    /// Hinge angles `β_i`, rad.
+    pub angle: [f32; 4],
+    /// Hinge rates `β̇_i`, rad/s (negative while unfolding).
+    pub rate: [f32; 4],
+}
+
+unsafe fn control_step(
+    flight: *mut HqFlight,
+    state: *const HqVehicleState,
+    setpoint: *const HqSetpoint,
+    hinges: Option<&HqHingeState>,
+    out: *mut HqControlOutput,
+) -> HqStatus {
     let (Some(fl), Some(s), Some(sp), Some(o)) = (
         flight.as_mut(),
         state.as_ref(),
@@ -1038,7 +1075,18 @@ pub unsafe extern "C" fn hq_flight_control(
         yaw_rate: sp.yaw_rate,
         yaw_acceleration: sp.yaw_acceleration,
     };
-    let c = fl.state.assume_init_mut().control(&vs, &psp);
+    let flight_state = fl.state.assume_init_mut();
+    let c = match hinges {
+        None => flight_state.control(&vs, &psp),
+        Some(h) => flight_state.control_with_hinges(
+            &vs,
+            &psp,
+            &hinged_quad::arm_swing::HingeState {
+                angle: h.angle,
+                rate: h.rate,
+            },
+        ),
+    };
     *o = HqControlOutput {
         thrusts: c.thrusts.into(),
         speeds: c.speeds.into(),
@@ -1064,6 +1112,17 @@ pub unsafe extern "C" fn hq_flight_advance(flight: *mut HqFlight, dt: f32) -> Hq
 #[no_mangle]
 pub unsafe extern "C" fn hq_flight_complete(flight: *mut HqFlight) -> HqStatus {
     with_state(flight, |s| s.complete())
+}
+
+/// Completes a configuration change with the yaw target re-based from `current_yaw` to
+/// `setpoint_yaw` (rad): the paper's post-transition yaw choice.
+#[no_mangle]
+pub unsafe extern "C" fn hq_flight_complete_rebased(
+    flight: *mut HqFlight,
+    current_yaw: f32,
+    setpoint_yaw: f32,
+) -> HqStatus {
+    with_state(flight, |s| s.complete_rebased(current_yaw, setpoint_yaw))
 }
 
 /// Unfolded → fold the pair of `configuration` (`HQ_CONFIGURATION_TWO_ARMS_FOLDED24` or `…13`); the yaw

@@ -194,9 +194,9 @@ const BUDGETS: &[Budget] = &[
     },
     Budget {
         what: "stack to build the flight state, bytes",
-        // Measured honestly since the builder is no longer inlined into `main` (whose frame
-        // the painted window excluded): the `Result` temporary and five allocators.
-        limit: 40_960,
+        // Built in place (`FlightContext::with_qp_in`): one allocator at a time on the stack
+        // (11 220 B measured; 42 092 B when the context was returned by value).
+        limit: 12_288,
         target: 16_384,
     },
 ];
@@ -413,8 +413,8 @@ fn profile() -> ! {
             }
         }
         let gains = Configuration::ALL.map(AttitudeGains::experimental);
-        if let Ok(ctx) = FlightContext::with_qp(model, gains, &AllocationSettings::default()) {
-            unsafe { (*addr_of_mut!(CONTEXT)).write(ctx) };
+        let slot = unsafe { &mut *addr_of_mut!(CONTEXT) };
+        if FlightContext::with_qp_in(slot, &model, &gains, &AllocationSettings::default()).is_ok() {
             let ctx: &'static mut FlightContext<f32, ActiveSetAllocator<f32>> =
                 unsafe { (*addr_of_mut!(CONTEXT)).assume_init_mut() };
             let mut flight = FlightState::start(ctx);
@@ -566,11 +566,10 @@ fn main() -> ! {
     let sp = paint_stack();
     let mut ok = false;
     let built = counter.instructions(|| {
-        if let Ok(ctx) = FlightContext::with_qp(model, gains, &settings) {
-            // SAFETY: single-threaded; written once here.
-            unsafe { (*addr_of_mut!(CONTEXT)).write(ctx) };
-            ok = true;
-        }
+        // SAFETY: single-threaded; the only reference to the static while it is built (in
+        // place: the stack never holds the whole context).
+        let slot = unsafe { &mut *addr_of_mut!(CONTEXT) };
+        ok = FlightContext::with_qp_in(slot, &model, &gains, &settings).is_ok();
     });
     let built_ok = |_: u32| ok;
     let build_stack = stack_used(sp);

@@ -5,8 +5,9 @@
 //! arithmetic overflow check), the linker keeps the handler and fails on the undefined
 //! symbol. The program reaches, with inputs the optimiser cannot see through (volatile
 //! reads): the set-up of the model, of every allocator in every configuration and of the
-//! flight context; `allocate` of the pseudoinverse, the hierarchical clamp and the active set
-//! (with and without folding offsets); the control step of the run-time flight state; and
+//! flight context (by value and built in place); `allocate` of the pseudoinverse, the hierarchical clamp and the active set
+//! (with and without folding offsets); the control step of the run-time flight state (with
+//! and without measured hinges); and
 //! every transition. Built for `thumbv7em-none-eabihf` (Cortex-M4F) by `.ci/run`:
 //!
 //! ```sh
@@ -15,6 +16,7 @@
 #![no_std]
 #![no_main]
 
+use core::mem::MaybeUninit;
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 
 use cortex_m_rt::entry;
@@ -22,6 +24,7 @@ use hinged_quad::allocation::{
     ActiveSetAllocator, AllocationProblem, AllocationSettings, Allocator, AnyAllocator,
     FoldingOffsets, HierarchicalAllocator, Method, PseudoinverseAllocator, QpSettings,
 };
+use hinged_quad::arm_swing::HingeState;
 use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{PositionSetpoint, VehicleState};
 use hinged_quad::states::{ControllerSettings, FlightContext, FlightState};
@@ -130,7 +133,15 @@ fn fly(model: VehicleModel<f32>) {
     };
     let mut flight = FlightState::start(&mut ctx);
     for step in 0..64u32 {
-        let out = flight.control(&state(), &setpoint());
+        let out = if input(11) > 0.0 {
+            let hinges = HingeState {
+                angle: [input(1), input(2), input(3), input(4)],
+                rate: [input(5), input(6), input(7), input(8)],
+            };
+            flight.control_with_hinges(&state(), &setpoint(), &hinges)
+        } else {
+            flight.control(&state(), &setpoint())
+        };
         for i in 0..4 {
             output(i, out.thrusts[i]);
         }
@@ -149,6 +160,9 @@ fn fly(model: VehicleModel<f32>) {
                 .unwrap_or_else(|e| e.state),
             2 => flight.begin_fold_four().unwrap_or_else(|e| e.state),
             3 => flight.begin_unfold_four().unwrap_or_else(|e| e.state),
+            4 if input(10) > 0.0 => flight
+                .complete_rebased(input(14), input(15))
+                .unwrap_or_else(|e| e.state),
             4 => flight.complete().unwrap_or_else(|e| e.state),
             5 => flight.land().unwrap_or_else(|e| e.state),
             6 => flight.take_off().unwrap_or_else(|e| e.state),
@@ -166,6 +180,7 @@ fn main() -> ! {
     // The paper's bound and the exact locked-arm bound (c(ω), derived inertias).
     if let Ok(model) = VehicleModel::new(params) {
         allocators(&model);
+        in_place(&model);
         fly(model);
     }
     params.inertia.source = InertiaSource::Derived;
@@ -177,6 +192,24 @@ fn main() -> ! {
     }
     loop {
         cortex_m_rt_free_spin();
+    }
+}
+
+static mut SLOT: MaybeUninit<FlightContext<f32, ActiveSetAllocator<f32>>> = MaybeUninit::uninit();
+
+/// The context built in place (`with_qp_in`), then one control step.
+fn in_place(model: &VehicleModel<f32>) {
+    let gains = Configuration::ALL.map(AttitudeGains::experimental);
+    // SAFETY: single-threaded; the only reference to the static.
+    let slot = unsafe { &mut *addr_of_mut!(SLOT) };
+    if let Ok(ctx) = FlightContext::with_qp_in(slot, model, &gains, &AllocationSettings::default())
+    {
+        output(
+            5,
+            FlightState::start(ctx)
+                .control(&state(), &setpoint())
+                .thrusts[1],
+        );
     }
 }
 

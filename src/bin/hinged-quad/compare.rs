@@ -55,6 +55,10 @@ pub struct CompareArgs {
     /// immediate switch instead of the approach law (`arm_swing`).
     #[arg(long)]
     no_hinge_sensing: bool,
+    /// Share of the lift the limited unfolding propellers do not give that the staying
+    /// ones make up, in [0, 1] (default 0.5: between sinking at 0 and yawing at 1).
+    #[arg(long, default_value_t = 0.5)]
+    unfold_collective_share: f64,
     /// Scenario file (TOML, `[[scenario]]` tables with a `kind`): its scenarios are flown
     /// too (in a campaign: instead of the campaign's).
     #[arg(long)]
@@ -161,6 +165,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
     }
     settings.simulator.motor_time_constant = tau;
     settings.measured_hinges = !args.no_hinge_sensing;
+    settings.approach.collective_share = args.unfold_collective_share;
     let mut bounds = Vec::new();
     for b in &args.bounds {
         let parsed = match b.as_str() {
@@ -274,6 +279,7 @@ fn run_campaign(args: &CompareArgs) -> Result<(), ExitCode> {
     let mut settings = comparison::RunSettings::default();
     settings.simulator.motor_time_constant = args.motor_time_constant;
     settings.measured_hinges = !args.no_hinge_sensing;
+    settings.approach.collective_share = args.unfold_collective_share;
     let flyers = c.flyers().map_err(misuse)?.len();
     eprintln!(
         "hinged-quad compare: campaign `{}`, {} draws{} × {flyers} allocators, {jobs} parallel",

@@ -324,6 +324,9 @@ pub struct RunSettings {
     /// ([`FlightState::control_with_hinges`](crate::states::FlightState::control_with_hinges));
     /// default true. False: the paper's immediate switch, the arms unfolding at full thrust.
     pub measured_hinges: bool,
+    /// The approach law's settings (default
+    /// [`ApproachSettings::default`](crate::arm_swing::ApproachSettings)).
+    pub approach: crate::arm_swing::ApproachSettings<f64>,
     /// Allocation settings of every allocator (idle margin; the folding margin comes from
     /// the [`RunSpec`]); default: none, as in the paper.
     pub allocation: AllocationSettings<f64>,
@@ -396,7 +399,7 @@ impl RunSettings {
                 }));
             }
         }
-        Ok(())
+        self.approach.validate().map_err(ComparisonError::Setting)
     }
 }
 
@@ -411,6 +414,7 @@ impl Default for RunSettings {
             divergence_m: 2.0,
             yaw_feedforward: true,
             measured_hinges: true,
+            approach: crate::arm_swing::ApproachSettings::default(),
             allocation: AllocationSettings::default(),
         }
     }
@@ -575,6 +579,7 @@ fn context(
     let mut controller = vehicle.controller;
     controller.control_period = settings.simulator.step;
     controller.motor_time_constant = settings.simulator.motor_time_constant;
+    controller.transitions.approach = settings.approach;
     Ok(FlightContext::new(
         model,
         vehicle.gains,
