@@ -333,6 +333,22 @@ mod tests {
     }
 
     #[test]
+    fn an_unfolded_arm_is_held_by_its_pair_s_thrust_and_lifted_by_the_other_pair_s() {
+        // The README's unfold argument: more thrust on arms 1 and 3, or less on 2 and 4, only
+        // adds to the holding margins of arms 1 and 3.
+        let (_, b) = bounds(Configuration::Unfolded);
+        let g = b.thrust_space;
+        let row = [0.0449, -0.0060, 0.0287, -0.0101];
+        for (j, x) in row.iter().enumerate() {
+            assert!((g[(0, j)] - x).abs() < 5e-5, "{}", g.row(0));
+        }
+        for i in [0, 2] {
+            assert!(g[(i, 0)] + g[(i, 2)] > 0.0);
+            assert!(g[(i, 1)] < 0.0 && g[(i, 3)] < 0.0);
+        }
+    }
+
+    #[test]
     fn four_arms_folded_bounds_exist_though_the_mixer_is_singular() {
         let (m, b) = bounds(Configuration::FourArmsFolded);
         assert!(m.inverse().is_none());

@@ -409,36 +409,27 @@ impl<A> Allocators<A> {
     }
 }
 
-/// The allocator of `cfg` built by `allocator`, checked: `None` if the vehicle lacks the
-/// configuration; an error if its gains are not finite or the allocator answers for
-/// another configuration or mixer.
+/// The allocator of `cfg` built by `allocator`, checked ([`checked_allocator_into`]): `None` if the
+/// vehicle lacks the configuration.
 fn checked_allocator<T: Real, A: Allocator<T>>(
     cfg: Configuration,
     model: &VehicleModel<T>,
     gains: &[AttitudeGains<T>; 5],
     allocator: &mut impl FnMut(Configuration, &VehicleModel<T>) -> Result<A, AllocationError>,
 ) -> Result<Option<A>, ContextError> {
-    let Some(m) = model.configuration(cfg) else {
+    if model.configuration(cfg).is_none() {
         return Ok(None);
-    };
-    if !gains[cfg.index()].k.iter().all(|x| x.is_finite()) {
-        return Err(ContextError::Gains(cfg));
     }
-    let a = allocator(cfg, model)?;
-    let p = a.problem();
-    if p.configuration != cfg || p.mixer != m.mixer.matrix {
-        return Err(ContextError::Allocation(
-            AllocationError::WrongConfiguration {
-                expected: cfg,
-                found: p.configuration,
-            },
-        ));
-    }
-    Ok(Some(a))
+    let mut slot = MaybeUninit::uninit();
+    checked_allocator_into(&mut slot, cfg, model, gains, allocator)?;
+    // SAFETY: `checked_allocator_into` returned `Ok`, so it wrote the slot.
+    Ok(Some(unsafe { slot.assume_init() }))
 }
 
-/// [`checked_allocator`] of a configuration the vehicle has, written into `dst` (no copy of
-/// the allocator through the stack). On an error `dst` may hold the rejected allocator.
+/// The allocator of a configuration the vehicle has, built by `allocator` straight into
+/// `dst` (no copy through the stack) and checked: an error if the configuration is missing,
+/// its gains are not finite, or the allocator answers for another configuration or mixer.
+/// `Ok` means `dst` is initialised; on an error it may hold the rejected allocator.
 fn checked_allocator_into<T: Real, A: Allocator<T>>(
     dst: &mut MaybeUninit<A>,
     cfg: Configuration,
