@@ -409,27 +409,27 @@ impl<A> Allocators<A> {
     }
 }
 
-/// The allocator of `cfg` built by `allocator`, checked ([`checked_allocator_into`]): `None` if the
-/// vehicle lacks the configuration.
+/// The allocator of `cfg` built by `allocator`, checked: `None` if the vehicle lacks the
+/// configuration; an error if its gains are not finite or the allocator answers for another
+/// configuration or mixer.
 fn checked_allocator<T: Real, A: Allocator<T>>(
     cfg: Configuration,
     model: &VehicleModel<T>,
     gains: &[AttitudeGains<T>; 5],
     allocator: &mut impl FnMut(Configuration, &VehicleModel<T>) -> Result<A, AllocationError>,
 ) -> Result<Option<A>, ContextError> {
-    if model.configuration(cfg).is_none() {
+    let Some(m) = model.configuration(cfg) else {
         return Ok(None);
-    }
-    let mut slot = MaybeUninit::uninit();
-    checked_allocator_into(&mut slot, cfg, model, gains, allocator)?;
-    // SAFETY: `checked_allocator_into` returned `Ok`, so it wrote the slot.
-    Ok(Some(unsafe { slot.assume_init() }))
+    };
+    finite_gains(cfg, gains)?;
+    let a = allocator(cfg, model)?;
+    answers_for(&a, cfg, m)?;
+    Ok(Some(a))
 }
 
-/// The allocator of a configuration the vehicle has, built by `allocator` straight into
-/// `dst` (no copy through the stack) and checked: an error if the configuration is missing,
-/// its gains are not finite, or the allocator answers for another configuration or mixer.
-/// `Ok` means `dst` is initialised; on an error it may hold the rejected allocator.
+/// [`checked_allocator`] of a configuration the vehicle must have, built straight into
+/// `dst` (no copy of the allocator through the stack). `Ok` means `dst` is initialised; on an
+/// error it may hold the rejected allocator.
 fn checked_allocator_into<T: Real, A: Allocator<T>>(
     dst: &mut MaybeUninit<A>,
     cfg: Configuration,
@@ -442,20 +442,39 @@ fn checked_allocator_into<T: Real, A: Allocator<T>>(
             AllocationError::MissingConfiguration(cfg),
         ));
     };
-    if !gains[cfg.index()].k.iter().all(|x| x.is_finite()) {
-        return Err(ContextError::Gains(cfg));
+    finite_gains(cfg, gains)?;
+    answers_for(dst.write(allocator(cfg, model)?), cfg, m)
+}
+
+/// An error unless every gain of `cfg` is finite.
+fn finite_gains<T: Real>(
+    cfg: Configuration,
+    gains: &[AttitudeGains<T>; 5],
+) -> Result<(), ContextError> {
+    if gains[cfg.index()].k.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(ContextError::Gains(cfg))
     }
-    let a = dst.write(allocator(cfg, model)?);
+}
+
+/// An error unless `a` answers for configuration `cfg` with its mixer `m`.
+fn answers_for<T: Real, A: Allocator<T>>(
+    a: &A,
+    cfg: Configuration,
+    m: &crate::model::ConfigurationModel<T>,
+) -> Result<(), ContextError> {
     let p = a.problem();
-    if p.configuration != cfg || p.mixer != m.mixer.matrix {
-        return Err(ContextError::Allocation(
+    if p.configuration == cfg && p.mixer == m.mixer.matrix {
+        Ok(())
+    } else {
+        Err(ContextError::Allocation(
             AllocationError::WrongConfiguration {
                 expected: cfg,
                 found: p.configuration,
             },
-        ));
+        ))
     }
-    Ok(())
 }
 
 /// The flight code's context: the `no_std` active-set QP in every configuration.
