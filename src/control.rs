@@ -11,7 +11,7 @@
 //! rotation `R^{EB}` taking body coordinates to inertial ones (`v^E = R^{EB} v^B`). Nothing
 //! here allocates.
 
-use nalgebra::{Rotation3, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3, Vector4};
 
 use crate::attitude_gains::AttitudeGains;
 use crate::scalar::{c, Real};
@@ -216,7 +216,54 @@ pub fn attitude_from_thrust_direction<T: Real>(z: &Vector3<T>, yaw: T) -> UnitQu
         y / crate::scalar::norm(&y)
     };
     let x = y.cross(z);
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, *z]))
+    unit_quaternion_from_basis(&Rotation3::from_basis_unchecked(&[x, y, *z]))
+}
+
+/// The unit quaternion of a rotation matrix `R` (Shepperd's branch on the largest of
+/// `tr R`, `R_00`, `R_11`, `R_22`; with `d = 2 √(1 + tr R)` on the first branch,
+/// `q = (d/4, (R_21 − R_12)/d, (R_02 − R_20)/d, (R_10 − R_01)/d)`), the same arithmetic as
+/// nalgebra's `UnitQuaternion::from_rotation_matrix` but with [`Real::square_root`] (on the
+/// Cortex-M4F `VSQRT` instead of libm's software `sqrtf`). Both roots are correctly rounded,
+/// so the results are identical bit for bit (tested).
+pub fn unit_quaternion_from_basis<T: Real>(r: &Rotation3<T>) -> UnitQuaternion<T> {
+    let m = |i: usize, j: usize| r[(i, j)];
+    let quarter: T = c(0.25);
+    let two: T = c(2.0);
+    let tr = m(0, 0) + m(1, 1) + m(2, 2);
+    let q = if tr > T::zero() {
+        let d = (tr + T::one()).square_root() * two;
+        Quaternion::new(
+            quarter * d,
+            (m(2, 1) - m(1, 2)) / d,
+            (m(0, 2) - m(2, 0)) / d,
+            (m(1, 0) - m(0, 1)) / d,
+        )
+    } else if m(0, 0) > m(1, 1) && m(0, 0) > m(2, 2) {
+        let d = (T::one() + m(0, 0) - m(1, 1) - m(2, 2)).square_root() * two;
+        Quaternion::new(
+            (m(2, 1) - m(1, 2)) / d,
+            quarter * d,
+            (m(0, 1) + m(1, 0)) / d,
+            (m(0, 2) + m(2, 0)) / d,
+        )
+    } else if m(1, 1) > m(2, 2) {
+        let d = (T::one() + m(1, 1) - m(0, 0) - m(2, 2)).square_root() * two;
+        Quaternion::new(
+            (m(0, 2) - m(2, 0)) / d,
+            (m(0, 1) + m(1, 0)) / d,
+            quarter * d,
+            (m(1, 2) + m(2, 1)) / d,
+        )
+    } else {
+        let d = (T::one() + m(2, 2) - m(0, 0) - m(1, 1)).square_root() * two;
+        Quaternion::new(
+            (m(1, 0) - m(0, 1)) / d,
+            (m(0, 2) + m(2, 0)) / d,
+            (m(1, 2) + m(2, 1)) / d,
+            quarter * d,
+        )
+    };
+    UnitQuaternion::new_unchecked(q)
 }
 
 /// The rotation vector `(φ_e, θ_e, ψ_e)` of the rotation from the desired attitude to the
@@ -281,6 +328,44 @@ pub fn yaw_of<T: Real>(attitude: &UnitQuaternion<T>) -> T {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_quaternion_of_a_basis_is_nalgebras_bit_for_bit_on_every_branch() {
+        // Rotations about every axis by angles up to π reach all four of Shepperd's branches
+        // (trace > 0; and R_00, R_11, R_22 the largest diagonal entry).
+        let mut branches = [false; 4];
+        for axis in [
+            Vector3::new(1.0, 0.1, -0.2),
+            Vector3::new(0.1, 1.0, 0.3),
+            Vector3::new(-0.2, 0.1, 1.0),
+            Vector3::new(0.5, -0.5, 0.7),
+        ] {
+            for k in 0..64 {
+                let angle = -3.1 + 6.2 * f64::from(k) / 63.0;
+                let r = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
+                let m = r.matrix();
+                let tr = m.trace();
+                branches[if tr > 0.0 {
+                    0
+                } else if m[(0, 0)] > m[(1, 1)] && m[(0, 0)] > m[(2, 2)] {
+                    1
+                } else if m[(1, 1)] > m[(2, 2)] {
+                    2
+                } else {
+                    3
+                }] = true;
+                let ours = unit_quaternion_from_basis(&r);
+                let theirs = UnitQuaternion::from_rotation_matrix(&r);
+                assert_eq!(ours.coords, theirs.coords, "angle {angle}");
+                let r32: Rotation3<f32> = nalgebra::convert(r);
+                assert_eq!(
+                    unit_quaternion_from_basis(&r32).coords,
+                    UnitQuaternion::from_rotation_matrix(&r32).coords
+                );
+            }
+        }
+        assert_eq!(branches, [true; 4]);
+    }
 
     fn hover_state() -> VehicleState<f64> {
         VehicleState {

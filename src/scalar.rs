@@ -19,6 +19,8 @@ use nalgebra::RealField;
 ///   is NaN the result is `other` (the hot path only sees finite numbers; non-finite
 ///   requests are answered before any arithmetic).
 pub trait Real: RealField + Copy {
+    /// `√ε` (machine epsilon), correctly rounded: a constant where the hot path needs it.
+    const SQRT_EPSILON: Self;
     /// `√x`, correctly rounded (NaN for negative `x`).
     fn square_root(self) -> Self;
     /// `self` if it is larger than `other`, else `other` (so `other` when either is NaN).
@@ -136,6 +138,9 @@ fn arctangent2_f32(y: f32, x: f32) -> f32 {
 }
 
 impl Real for f32 {
+    /// `2^{−11.5}`.
+    const SQRT_EPSILON: f32 = 3.452_669_8e-4;
+
     #[inline]
     fn sine_cosine(self) -> (Self, Self) {
         sine_cosine_f32(self)
@@ -184,6 +189,9 @@ extern "C" {
 }
 
 impl Real for f64 {
+    /// `2^{−26}`.
+    const SQRT_EPSILON: f64 = 1.490_116_119_384_765_6e-8;
+
     #[inline(always)]
     fn square_root(self) -> Self {
         nalgebra::ComplexField::sqrt(self)
@@ -228,6 +236,13 @@ pub fn to_f64<T: Real>(value: T) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sqrt_epsilon_is_the_root_of_epsilon() {
+        assert_eq!(f32::SQRT_EPSILON, f32::EPSILON.sqrt());
+        assert_eq!(f64::SQRT_EPSILON, f64::EPSILON.sqrt());
+        assert_eq!(f64::SQRT_EPSILON, 2f64.powi(-26));
+    }
 
     #[test]
     fn square_root_is_the_correctly_rounded_root() {

@@ -304,14 +304,9 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
             let free = -(self.from_scaled * f);
             let free_slacks = p.call_slacks(&free, &call);
             if free_slacks.iter().all(|s| *s >= T::zero()) {
-                return p.finish_reusing(
-                    request,
-                    free,
-                    &call,
-                    0,
-                    Termination::Optimal,
-                    Some(&free_slacks),
-                );
+                // Non-negative box slacks `u − lo`, `hi − u` are exact comparisons: `free`
+                // is in the box, no projection needed.
+                return p.finish_at(request, free, free, &free_slacks, 0, Termination::Optimal);
             }
         }
         let f_arr = [f[0], f[1], f[2], f[3]];

@@ -257,21 +257,23 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
     }
 
     /// Tries the warm working set `ws` for the new `f`: keeps it (and returns its point) when
-    /// its rows are enabled, independent and its multipliers non-negative.
+    /// its rows are enabled and its multipliers non-negative. Its factors are used as they
+    /// are: every exit of [`DualQp::solve_qp`] leaves `Q`, `R` the factors of `W`'s rows in
+    /// order (appending and dropping keep them so; the rows never change), and refactorising
+    /// would repeat the same arithmetic bit for bit (tested).
     fn warm(
         &self,
         f: &[T; N],
         b: &[T; M],
         enabled: u32,
         ws: &mut WorkingSet<T, N>,
-        dependent: T,
         tol: T,
     ) -> Option<[T; N]> {
         let n = ws.len.min(N);
         if n == 0 {
             return None;
         }
-        if ws.indices().iter().any(|k| enabled & (1 << *k) == 0) || !self.factorise(ws, dependent) {
+        if ws.indices().iter().any(|k| enabled & (1 << *k) == 0) {
             return None;
         }
         let (z, lambda) = self.equality_minimiser(f, b, ws);
@@ -306,7 +308,7 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         let tol = eps * c(64.0) * scale;
         let dependent = eps * c(32.0);
         let mut iterations: u16 = 1;
-        let mut z = match self.warm(f, b, enabled, ws, dependent, tol) {
+        let mut z = match self.warm(f, b, enabled, ws, tol) {
             Some(z) => z,
             None => {
                 *ws = WorkingSet::empty();
@@ -474,6 +476,46 @@ mod tests {
         let (z, _, it) = qp.solve_qp(&[0.5, 0.5], &b, 0b11, &mut ws, 20);
         assert_eq!((z[0], z[1], it), (-0.5, -0.5, 0));
         assert_eq!(ws.len(), 0);
+    }
+
+    #[test]
+    fn every_exit_leaves_the_factors_of_the_working_set_bit_for_bit() {
+        // The warm start uses the factors as left: refactorising must change nothing. Random
+        // 4-variable, 12-row QPs (unit rows), with requests that wander in and out of the
+        // feasible set, and an iteration limit small enough to exit mid-solve sometimes.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut unit = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut kept = 0;
+        for _ in 0..40 {
+            let mut rows = [[0.0; 4]; 12];
+            for row in rows.iter_mut() {
+                let v = [unit(), unit(), unit(), unit()];
+                let n = dot(&v, &v).sqrt();
+                *row = v.map(|x| x / n);
+            }
+            let qp = DualQp::<f64, 4, 12> { rows };
+            let b = core::array::from_fn(|_| unit() - 0.3);
+            let mut ws = WorkingSet::empty();
+            for call in 0..30 {
+                let f = [unit() * 4.0, unit() * 4.0, unit() * 4.0, unit() * 4.0];
+                let limit = if call % 7 == 3 { 2 } else { 100 };
+                qp.solve_qp(&f, &b, 0x0fff, &mut ws, limit);
+                let mut again = ws;
+                assert!(qp.factorise(&mut again, f64::EPSILON * 32.0));
+                assert_eq!(again.indices(), ws.indices());
+                for i in 0..ws.len {
+                    assert_eq!(again.q[i], ws.q[i]);
+                    assert_eq!(again.r[i], ws.r[i]);
+                }
+                kept += ws.len;
+            }
+        }
+        assert!(kept > 100, "the working sets were mostly empty: {kept}");
     }
 
     #[test]

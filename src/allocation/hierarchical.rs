@@ -98,15 +98,51 @@ impl<T: Real> HierarchicalAllocator<T> {
         request: &Vector4<T>,
         offsets: &FoldingOffsets<T>,
     ) -> (Allocation<T>, ClampStep) {
-        let p = self.problem;
+        let mut step = ClampStep::Exact;
+        let out = self.allocate_counting(request, offsets, &mut step);
+        (out, step)
+    }
+
+    /// The allocation, the step that produced it in `step`, and the repair counted.
+    #[inline(always)]
+    fn allocate_counting(
+        &mut self,
+        request: &Vector4<T>,
+        offsets: &FoldingOffsets<T>,
+        step: &mut ClampStep,
+    ) -> Allocation<T> {
+        let mut repaired = false;
+        let out = self.step(request, offsets, step, &mut repaired);
+        if repaired {
+            self.repairs += 1;
+        }
+        out
+    }
+
+    /// [`HierarchicalAllocator::allocate_step`] without the repair count (the problem is
+    /// borrowed, never copied: it is most of the allocator's size); `repaired` says whether
+    /// the final repair changed the output. The answer is returned alone (not in a tuple) so
+    /// that it is built in the caller's slot, not copied.
+    fn step(
+        &self,
+        request: &Vector4<T>,
+        offsets: &FoldingOffsets<T>,
+        step: &mut ClampStep,
+        repaired: &mut bool,
+    ) -> Allocation<T> {
+        let p = &self.problem;
         if !is_finite_request(request) || !offsets.is_finite() {
-            return (p.non_finite(), ClampStep::NonFiniteRequest);
+            *step = ClampStep::NonFiniteRequest;
+            return p.non_finite();
         }
         let call = p.call_bounds(offsets);
         let r = p.within_reach(request);
         let direct = p.basis * r;
-        if p.is_feasible_for(&direct, &call, self.repair_tolerance(&direct)) {
-            return (self.finish(request, &direct, &call), ClampStep::Exact);
+        let direct_slacks = p.call_slacks(&direct, &call);
+        let tol = self.repair_tolerance(&direct);
+        if direct_slacks.iter().all(|s| *s >= -tol) {
+            *step = ClampStep::Exact;
+            return self.finish(request, &direct, &call, Some(&direct_slacks), repaired);
         }
         let tol = T::default_epsilon() * c(16.0);
         // Step 2: polygon in (f, y), w = (f, r_x, r_y, y r_z).
@@ -120,10 +156,8 @@ impl<T: Real> HierarchicalAllocator<T> {
             let f = r[0].larger(lo).smaller(hi);
             let y = q.max_y_at(f).larger(T::zero()).smaller(T::one());
             let w = Vector4::new(f, r[1], r[2], y * r[3]);
-            return (
-                self.finish(request, &(p.basis * w), &call),
-                ClampStep::YawThenThrust,
-            );
+            *step = ClampStep::YawThenThrust;
+            return self.finish(request, &(p.basis * w), &call, None, repaired);
         }
         // Step 3: polygon in (f, ρ), w = (f, ρ r_x, ρ r_y, 0).
         let roll_pitch = Vector4::new(T::zero(), r[1], r[2], T::zero());
@@ -138,16 +172,16 @@ impl<T: Real> HierarchicalAllocator<T> {
         if q.is_empty() {
             // With c = 0 the zero-torque safe point lies in this polygon; only offsets can
             // empty it.
-            let (u, _) = self.margin.maximise(&p, &call);
-            let out = if p.is_feasible_for(&u, &call, self.repair_tolerance(&u)) {
+            let (u, _) = self.margin.maximise(p, &call);
+            *step = ClampStep::HoldingMargin;
+            return if p.is_feasible_for(&u, &call, self.repair_tolerance(&u)) {
                 let t = p
                     .segment_interval(&call, &u, &(direct - u))
                     .map_or(T::zero(), |(_, hi)| hi.larger(T::zero()).smaller(T::one()));
-                self.finish(request, &(u + (direct - u) * t), &call)
+                self.finish(request, &(u + (direct - u) * t), &call, None, repaired)
             } else {
                 p.finish(request, u, &call, 0, Termination::MarginsUnreachable)
             };
-            return (out, ClampStep::HoldingMargin);
         }
         let (rho, lo, hi) = q.top(tol);
         let (rho, f) = (
@@ -160,10 +194,8 @@ impl<T: Real> HierarchicalAllocator<T> {
         let y = p
             .segment_interval(&call, &u0, &dir)
             .map_or(T::zero(), |(_, hi)| hi.larger(T::zero()).smaller(T::one()));
-        (
-            self.finish(request, &(u0 + dir * y), &call),
-            ClampStep::RollPitch,
-        )
+        *step = ClampStep::RollPitch;
+        self.finish(request, &(u0 + dir * y), &call, None, repaired)
     }
 
     /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`, into
@@ -203,11 +235,15 @@ impl<T: Real> HierarchicalAllocator<T> {
         T::default_epsilon() * c(16.0) * (T::one() + self.span + crate::scalar::amax(u))
     }
 
+    /// The answer for the chosen thrusts `u` (with their call slacks when already known);
+    /// `repaired` is set when the rounding repair changed it.
     fn finish(
-        &mut self,
+        &self,
         request: &Vector4<T>,
         u: &Vector4<T>,
         call: &CallBounds<T>,
+        known_slacks: Option<&[T; 12]>,
+        repaired: &mut bool,
     ) -> Allocation<T> {
         let p = &self.problem;
         // Rounding (in f32 mostly) can leave the chosen point slightly outside a bound. Pull
@@ -216,28 +252,30 @@ impl<T: Real> HierarchicalAllocator<T> {
         let raw = *u;
         let clamped = p.bounds.clamp(u);
         let tol = self.repair_tolerance(&clamped);
-        let mut termination = Termination::ClosedForm;
-        let repaired = if p.is_feasible_for(&clamped, call, tol) {
-            clamped
-        } else {
-            self.repairs += 1;
-            let start = if p.is_feasible_for(&p.safe_thrusts, call, tol) {
-                p.safe_thrusts
-            } else {
-                let (m, _) = self.margin.maximise(p, call);
-                if !p.is_feasible_for(&m, call, self.repair_tolerance(&m)) {
-                    termination = Termination::MarginsUnreachable;
-                }
-                m
-            };
-            let d = clamped - start;
-            let t = p
-                .segment_interval(call, &start, &d)
-                .map_or(T::zero(), |(_, hi)| hi.larger(T::zero()).smaller(T::one()));
-            start + d * t
+        let slacks = match known_slacks {
+            Some(s) if clamped == raw => *s,
+            _ => p.call_slacks(&clamped, call),
         };
-        let mut out = p.finish(request, repaired, call, 0, termination);
+        if slacks.iter().all(|s| *s >= -tol) {
+            return p.finish_at(request, raw, clamped, &slacks, 0, Termination::ClosedForm);
+        }
+        let mut termination = Termination::ClosedForm;
+        let start = if p.is_feasible_for(&p.safe_thrusts, call, tol) {
+            p.safe_thrusts
+        } else {
+            let (m, _) = self.margin.maximise(p, call);
+            if !p.is_feasible_for(&m, call, self.repair_tolerance(&m)) {
+                termination = Termination::MarginsUnreachable;
+            }
+            m
+        };
+        let d = clamped - start;
+        let t = p
+            .segment_interval(call, &start, &d)
+            .map_or(T::zero(), |(_, hi)| hi.larger(T::zero()).smaller(T::one()));
+        let mut out = p.finish(request, start + d * t, call, 0, termination);
         out.raw_thrusts = raw;
+        *repaired = true;
         out
     }
 }
@@ -252,7 +290,8 @@ impl<T: Real> Allocator<T> for HierarchicalAllocator<T> {
         request: &Vector4<T>,
         offsets: &FoldingOffsets<T>,
     ) -> Allocation<T> {
-        self.allocate_step(request, offsets).0
+        let mut step = ClampStep::Exact;
+        self.allocate_counting(request, offsets, &mut step)
     }
 }
 

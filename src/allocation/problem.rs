@@ -372,18 +372,15 @@ impl<T: Real> AllocationProblem<T> {
 
     /// The right-hand sides and enabled rows of one call with `offsets`.
     pub fn call_bounds(&self, offsets: &FoldingOffsets<T>) -> CallBounds<T> {
+        let held = offsets.held.bits() & self.folding_arms.bits();
         let mut rhs = self.rhs;
-        let mut enabled = ConstraintSet::EMPTY;
-        for k in 0..8 {
-            enabled = enabled.with(k);
+        for i in 0..4 {
+            if held & (1 << i) != 0 {
+                rhs[8 + i] = self.folding_margin + offsets.offsets[i];
+            }
         }
-        let held = ArmSet::from_flags(core::array::from_fn(|i| {
-            offsets.held.contains(i) && self.folding_arms.contains(i)
-        }));
-        for i in held.iter() {
-            rhs[8 + i] = self.folding_margin + offsets.offsets[i];
-            enabled = enabled.with(8 + i);
-        }
+        // Every box row, and the held arms' folding rows.
+        let enabled = ConstraintSet::from_bits(0x00ff | (u16::from(held & 0x0f) << 8));
         CallBounds { rhs, enabled }
     }
 
@@ -496,20 +493,6 @@ impl<T: Real> AllocationProblem<T> {
         raw_slacks: Option<&[T; 12]>,
     ) -> Allocation<T> {
         let u = self.bounds.clamp(&raw);
-        let achieved = self.mixer * u;
-        let mut shortfall = request - achieved;
-        if !self.thrust_commanded {
-            shortfall[0] = T::zero();
-        }
-        // √ε · 10, a constant the optimiser folds.
-        let exact_tol = T::default_epsilon().square_root() * c(10.0);
-        let mut axes = AxisSet::EMPTY;
-        for k in 0..4 {
-            if !(shortfall[k].abs() <= exact_tol * (T::one() + request[k].abs())) {
-                axes = axes.with(k);
-            }
-        }
-        let tol = self.tolerance(&u);
         let computed;
         let slacks = match raw_slacks {
             Some(s) if u == raw => s,
@@ -518,6 +501,34 @@ impl<T: Real> AllocationProblem<T> {
                 &computed
             }
         };
+        self.finish_at(request, raw, u, slacks, iterations, termination)
+    }
+
+    /// [`AllocationProblem::finish`] for thrusts `u` already in the box (`raw` projected, or
+    /// `raw` itself when its box slacks are non-negative) with their call slacks.
+    pub(crate) fn finish_at(
+        &self,
+        request: &Vector4<T>,
+        raw: Vector4<T>,
+        u: Vector4<T>,
+        slacks: &[T; 12],
+        iterations: u16,
+        termination: Termination,
+    ) -> Allocation<T> {
+        let achieved = self.mixer * u;
+        let mut shortfall = request - achieved;
+        if !self.thrust_commanded {
+            shortfall[0] = T::zero();
+        }
+        // √ε · 10 (a constant: the root is not taken per call).
+        let exact_tol = T::SQRT_EPSILON * c(10.0);
+        let mut axes = AxisSet::EMPTY;
+        for k in 0..4 {
+            if !(shortfall[k].abs() <= exact_tol * (T::one() + request[k].abs())) {
+                axes = axes.with(k);
+            }
+        }
+        let tol = self.tolerance(&u);
         // The box rows always apply; a disabled folding row has slack +∞ (never active).
         let mut active_bits = 0u16;
         let mut violated_bits = 0u8;
@@ -571,9 +582,13 @@ impl<T: Real> AllocationProblem<T> {
     }
 }
 
-/// Whether every component is finite.
+/// Whether every component is finite: `Σ_k 0 · v_k = 0` (`0 · x` is `±0` for finite `x`
+/// and NaN for `±∞` and NaN, and NaN spreads through the sum), four products and a compare
+/// without branches instead of four classifications.
+#[inline(always)]
 pub fn is_finite_request<T: Real>(v: &Vector4<T>) -> bool {
-    v.iter().all(|x| x.is_finite())
+    let zero = T::zero();
+    (v[0] * zero + v[1] * zero) + (v[2] * zero + v[3] * zero) == zero
 }
 
 /// The null vector of a 3×4 matrix of rank 3 by cofactors (a generalised cross product),
@@ -703,6 +718,31 @@ mod tests {
         assert!((r[1] / r[2] + 2.0).abs() < 1e-12 && r[1].abs() <= p.reach[1] * (1.0 + 1e-15));
         let inside = Vector4::new(6.0, 0.1, -0.1, 0.01);
         assert_eq!(p.within_reach(&inside), inside);
+    }
+
+    #[test]
+    fn a_request_is_finite_exactly_when_every_component_is() {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..4 {
+                let mut v = Vector4::new(1.0, -f64::MAX, f64::MAX, -0.0);
+                v[k] = bad;
+                assert!(!is_finite_request(&v), "{v}");
+                let v32: Vector4<f32> = v.map(|x| x as f32);
+                assert!(!is_finite_request(&v32));
+            }
+        }
+        assert!(is_finite_request(&Vector4::new(
+            f64::MAX,
+            -f64::MAX,
+            5e-324,
+            -0.0
+        )));
+        assert!(is_finite_request(&Vector4::new(
+            f32::MAX,
+            -f32::MAX,
+            1e-45,
+            0.0
+        )));
     }
 
     #[test]

@@ -394,23 +394,33 @@ fn profile() -> ! {
     )
     .ok();
     if let Some(model) = model {
-        let cfg = Configuration::Unfolded;
-        if let Ok(p) = AllocationProblem::new(&model, cfg, &AllocationSettings::default()) {
-            let weight = model.params.gravity * 0.624;
-            let reqs = unsafe { &mut *addr_of_mut!(REQUESTS) };
-            requests(&p, weight, Kind::Hover, reqs);
-            if let Ok(mut a) = ActiveSetAllocator::new(p, QpSettings::recommended(cfg)) {
-                let mut pinv = PseudoinverseAllocator::new(p);
-                marker(1);
-                for v in reqs.iter().take(20) {
-                    core::hint::black_box(pinv.allocate(core::hint::black_box(v)));
+        // Markers 1..=12: per configuration (unfolded, four arms folded), the pseudoinverse,
+        // the active set and the hierarchical clamp on 20 hover requests each.
+        let mut k = 1;
+        for cfg in [Configuration::Unfolded, Configuration::FourArmsFolded] {
+            if let Ok(p) = AllocationProblem::new(&model, cfg, &AllocationSettings::default()) {
+                let weight = model.params.gravity * 0.624;
+                let reqs = unsafe { &mut *addr_of_mut!(REQUESTS) };
+                requests(&p, weight, Kind::Hover, reqs);
+                if let Ok(mut a) = ActiveSetAllocator::new(p, QpSettings::recommended(cfg)) {
+                    let mut pinv = PseudoinverseAllocator::new(p);
+                    let mut h = HierarchicalAllocator::new(p);
+                    marker(k);
+                    for v in reqs.iter().take(20) {
+                        core::hint::black_box(pinv.allocate(core::hint::black_box(v)));
+                    }
+                    marker(k + 1);
+                    for v in reqs.iter().take(20) {
+                        core::hint::black_box(a.allocate(core::hint::black_box(v)));
+                    }
+                    marker(k + 2);
+                    for v in reqs.iter().take(20) {
+                        core::hint::black_box(h.allocate(core::hint::black_box(v)));
+                    }
+                    marker(k + 3);
                 }
-                marker(2);
-                for v in reqs.iter().take(20) {
-                    core::hint::black_box(a.allocate(core::hint::black_box(v)));
-                }
-                marker(3);
             }
+            k += 4;
         }
         let gains = Configuration::ALL.map(AttitudeGains::experimental);
         let slot = unsafe { &mut *addr_of_mut!(CONTEXT) };
@@ -420,11 +430,11 @@ fn profile() -> ! {
             let mut flight = FlightState::start(ctx);
             let setpoint = PositionSetpoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.3);
             let s = hover_state(0.02, 1.0);
-            marker(4);
+            marker(20);
             for _ in 0..20 {
                 core::hint::black_box(flight.control(core::hint::black_box(&s), &setpoint));
             }
-            marker(5);
+            marker(21);
         }
     }
     debug::exit(debug::EXIT_SUCCESS);
