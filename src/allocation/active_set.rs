@@ -238,8 +238,12 @@ impl<T: Real> ActiveSetAllocator<T> {
     /// The call's slacks at `u` when `u` meets every row to [`ActiveSetAllocator::accuracy`]
     /// (scaled by the row's `‖a_k‖₁`), else `None`.
     fn accurate(&self, u: &Vector4<T>, call: &CallBounds<T>) -> Option<[T; 12]> {
+        self.accurate_with(u, self.problem.call_slacks(u, call))
+    }
+
+    /// [`ActiveSetAllocator::accurate`] with the call's slacks at `u` given.
+    fn accurate_with(&self, u: &Vector4<T>, slacks: [T; 12]) -> Option<[T; 12]> {
         let tol = self.accuracy(u);
-        let slacks = self.problem.call_slacks(u, call);
         slacks
             .iter()
             .zip(self.row_weight.iter())
@@ -311,18 +315,34 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
         }
         let f_arr = [f[0], f[1], f[2], f[3]];
         let (b, enabled) = self.scaled_bounds(&call);
-        let (z, outcome, iterations) = self.qp.solve_qp(
+        // The solver's row scan in thrust space: `â_k · z − b̂_k = (a_k · u − b_k) / n_k` with
+        // `u = B L⁻ᵀ z`, where the box rows are single thrusts and the folding rows `G u`
+        // (a third of the dense scan's work); the last scan's thrusts and slacks are kept
+        // for the accuracy check of an optimal exit.
+        let (from_scaled, inverse_norm) = (&self.from_scaled, &self.inverse_norm);
+        let mut last_scan: Option<(Vector4<T>, [T; 12])> = None;
+        let (z, outcome, iterations) = self.qp.solve_qp_with(
             &f_arr,
             &b,
             enabled,
             &mut self.working,
             self.settings.max_iterations,
+            |z| {
+                let u = from_scaled * Vector4::new(z[0], z[1], z[2], z[3]);
+                let s = p.call_slacks(&u, &call);
+                last_scan = Some((u, s));
+                core::array::from_fn(|k| s[k] * inverse_norm[k])
+            },
         );
         let zv = Vector4::new(z[0], z[1], z[2], z[3]);
         let (u, termination) = match outcome {
             DualOutcome::Optimal => {
                 let u = self.from_scaled * zv;
-                if let Some(slacks) = self.accurate(&u, &call) {
+                let accurate = match last_scan {
+                    Some((scanned, slacks)) if scanned == u => self.accurate_with(&u, slacks),
+                    _ => self.accurate(&u, &call),
+                };
+                if let Some(slacks) = accurate {
                     let lambda = DualQp::<T, 4, 12>::multipliers(&self.working);
                     for k in 0..12 {
                         self.multipliers[k] = lambda[k] * self.inverse_norm[k];

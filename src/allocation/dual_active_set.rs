@@ -97,10 +97,6 @@ impl<T: Real, const N: usize> WorkingSet<T, N> {
         &self.idx[..self.len.min(N)]
     }
 
-    fn contains(&self, k: usize) -> bool {
-        self.indices().iter().any(|i| *i as usize == k)
-    }
-
     /// `h = Qᵀ a` and `d = a − Q h`, the part of `a` orthogonal to the set's rows, by
     /// Gram–Schmidt with one reorthogonalisation ("twice is enough").
     fn project(&self, a: &[T; N]) -> ([T; N], [T; N]) {
@@ -140,6 +136,27 @@ impl<T: Real, const N: usize> WorkingSet<T, N> {
             }
         }
         self.len = n + 1;
+    }
+
+    /// The minimiser on the working set, `z = −(I − QQᵀ) f + Q R⁻ᵀ b̂_W`, and its multipliers
+    /// `λ = R⁻¹ (R⁻ᵀ b̂_W + Qᵀ f)` (from `Â_W z = b̂_W`, `z = −f + Â_Wᵀ λ`, `Â_Wᵀ = QR`), with
+    /// `b̂_W` in working-set order.
+    fn minimiser(&self, f: &[T; N], bw: &[T; N]) -> ([T; N], [T; N]) {
+        let n = self.len.min(N);
+        let y = self.solve_rt(bw);
+        let (qf, rest) = self.project(f);
+        let mut z = [T::zero(); N];
+        for j in 0..N {
+            z[j] = -rest[j];
+        }
+        let mut c = [T::zero(); N];
+        for i in 0..n {
+            c[i] = y[i] + qf[i];
+            for j in 0..N {
+                z[j] += y[i] * self.q[i][j];
+            }
+        }
+        (z, self.solve_r(&c))
     }
 
     /// `x` with `R x = h` (back substitution on the leading block).
@@ -227,33 +244,19 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         self.factorise(ws, dependent);
     }
 
-    /// The minimiser on the working set, `z = −(I − QQᵀ) f + Q R⁻ᵀ b̂_W`, and its multipliers
-    /// `λ = R⁻¹ (R⁻ᵀ b̂_W + Qᵀ f)` (from `Â_W z = b̂_W`, `z = −f + Â_Wᵀ λ`, `Â_Wᵀ = QR`).
+    /// The minimiser on the working set and its multipliers ([`WorkingSet::minimiser`]) with
+    /// `b̂_W` gathered from `b`.
     fn equality_minimiser(
         &self,
         f: &[T; N],
         b: &[T; M],
         ws: &WorkingSet<T, N>,
     ) -> ([T; N], [T; N]) {
-        let n = ws.len.min(N);
         let mut bw = [T::zero(); N];
         for (pos, k) in ws.indices().iter().enumerate() {
             bw[pos] = b.get(*k as usize).copied().unwrap_or_else(T::zero);
         }
-        let y = ws.solve_rt(&bw);
-        let (qf, rest) = ws.project(f);
-        let mut z = [T::zero(); N];
-        for j in 0..N {
-            z[j] = -rest[j];
-        }
-        let mut c = [T::zero(); N];
-        for i in 0..n {
-            c[i] = y[i] + qf[i];
-            for j in 0..N {
-                z[j] += y[i] * ws.q[i][j];
-            }
-        }
-        (z, ws.solve_r(&c))
+        ws.minimiser(f, &bw)
     }
 
     /// Tries the warm working set `ws` for the new `f`: keeps it (and returns its point) when
@@ -286,6 +289,16 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         Some(z)
     }
 
+    /// The solver's violation tolerance, `64 ε max(1, ‖f‖∞, ‖b̂‖∞)`: a distance (the rows
+    /// are unit vectors).
+    fn violation_tolerance(f: &[T; N], b: &[T; M]) -> T {
+        let scale = f
+            .iter()
+            .chain(b.iter())
+            .fold(T::one(), |m, x| m.larger(x.abs()));
+        T::default_epsilon() * c(64.0) * scale
+    }
+
     /// Solves the QP; `ws` holds the warm start on entry (empty: cold) and the final working
     /// set on exit. `enabled` has bit `k` set for every row that applies. Returns the point,
     /// the outcome and the number of iterations (each one step with the factors).
@@ -297,15 +310,30 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         ws: &mut WorkingSet<T, N>,
         max_iterations: u16,
     ) -> ([T; N], DualOutcome, u16) {
+        self.solve_qp_with(f, b, enabled, ws, max_iterations, |z| {
+            core::array::from_fn(|k| dot(&self.rows[k], z) - b[k])
+        })
+    }
+
+    /// [`DualQp::solve_qp`] with the rows' slacks at a point computed by `slacks`:
+    /// `slacks(z)_k = â_k · z − b̂_k` for every row (a caller can evaluate them in cheaper
+    /// coordinates; the allocator's come from the thrusts, where the box rows are single
+    /// entries). The rows' scan for the most violated one calls it once per full step; the
+    /// last call of an optimal exit is at the returned point.
+    pub fn solve_qp_with(
+        &self,
+        f: &[T; N],
+        b: &[T; M],
+        enabled: u32,
+        ws: &mut WorkingSet<T, N>,
+        max_iterations: u16,
+        mut slacks: impl FnMut(&[T; N]) -> [T; M],
+    ) -> ([T; N], DualOutcome, u16) {
         let eps = T::default_epsilon();
-        let scale = f
-            .iter()
-            .chain(b.iter())
-            .fold(T::one(), |m, x| m.larger(x.abs()));
         // Violation tolerance (a distance: the rows are unit vectors); dependence threshold on
         // ‖d‖ (the sine between â_k and the span of W: below it, â_k is in that span to
         // rounding).
-        let tol = eps * c(64.0) * scale;
+        let tol = Self::violation_tolerance(f, b);
         let dependent = eps * c(32.0);
         let mut iterations: u16 = 1;
         let mut z = match self.warm(f, b, enabled, ws, tol) {
@@ -322,14 +350,18 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         };
         loop {
             // The most violated enabled row outside W (ties: lowest index).
+            let candidates = ws
+                .indices()
+                .iter()
+                .fold(enabled, |m, k| m & !(1u32 << (*k as u32 & 31)));
+            let all = slacks(&z);
             let mut add: Option<(usize, T)> = None;
-            for k in 0..M {
-                if enabled & (1 << k) == 0 || ws.contains(k) {
-                    continue;
-                }
-                let s = dot(&self.rows[k], &z) - b[k];
-                if s < -tol && add.is_none_or(|(_, worst)| s < worst) {
-                    add = Some((k, s));
+            for (k, s) in all.iter().enumerate() {
+                if candidates & (1 << k) != 0
+                    && *s < -tol
+                    && add.is_none_or(|(_, worst)| *s < worst)
+                {
+                    add = Some((k, *s));
                 }
             }
             let Some((k, mut slack)) = add else {

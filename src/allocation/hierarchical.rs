@@ -31,7 +31,7 @@
 //! the paper's sequence it never gives up more yaw or thrust than needed: where the paper
 //! zeroes `τ_z` before moving `f_Σ`, this keeps the largest `τ_z` that the moved `f_Σ` allows.
 
-use nalgebra::Vector4;
+use nalgebra::{RowVector4, Vector4};
 
 use super::holding_margin::HoldingMargin;
 use super::outcome::{Allocation, Termination};
@@ -51,6 +51,16 @@ pub struct HierarchicalAllocator<T> {
     /// How often rounding left the polygon's answer outside a bound and the final 1-D pull
     /// toward a feasible point changed it.
     repairs: u64,
+    /// The clipping's two polygon buffers, kept between calls so that no call clears or
+    /// copies a polygon (their contents carry nothing from one call to the next).
+    buffers: [Polygon<T>; 2],
+}
+
+/// The clamp's read-only parts, borrowed for one call (the buffers are borrowed apart).
+struct Clamp<'a, T> {
+    problem: &'a AllocationProblem<T>,
+    span: T,
+    margin: &'a HoldingMargin<T>,
 }
 
 /// Which step decided the output (for tests and diagnostics).
@@ -78,6 +88,7 @@ impl<T: Real> HierarchicalAllocator<T> {
             margin: HoldingMargin::new(&problem),
             problem,
             repairs: 0,
+            buffers: [Polygon::empty(); 2],
         }
     }
 
@@ -112,13 +123,27 @@ impl<T: Real> HierarchicalAllocator<T> {
         step: &mut ClampStep,
     ) -> Allocation<T> {
         let mut repaired = false;
-        let out = self.step(request, offsets, step, &mut repaired);
+        let HierarchicalAllocator {
+            problem,
+            span,
+            margin,
+            repairs,
+            buffers,
+        } = self;
+        let clamp = Clamp {
+            problem,
+            span: *span,
+            margin,
+        };
+        let out = clamp.step(request, offsets, step, &mut repaired, buffers);
         if repaired {
-            self.repairs += 1;
+            *repairs += 1;
         }
         out
     }
+}
 
+impl<T: Real> Clamp<'_, T> {
     /// [`HierarchicalAllocator::allocate_step`] without the repair count (the problem is
     /// borrowed, never copied: it is most of the allocator's size); `repaired` says whether
     /// the final repair changed the output. The answer is returned alone (not in a tuple) so
@@ -129,8 +154,9 @@ impl<T: Real> HierarchicalAllocator<T> {
         offsets: &FoldingOffsets<T>,
         step: &mut ClampStep,
         repaired: &mut bool,
+        buffers: &mut [Polygon<T>; 2],
     ) -> Allocation<T> {
-        let p = &self.problem;
+        let p = self.problem;
         if !is_finite_request(request) || !offsets.is_finite() {
             *step = ClampStep::NonFiniteRequest;
             return p.non_finite();
@@ -146,11 +172,9 @@ impl<T: Real> HierarchicalAllocator<T> {
         }
         let tol = T::default_epsilon() * c(16.0);
         // Step 2: polygon in (f, y), w = (f, r_x, r_y, y r_z).
-        let base = Vector4::new(T::zero(), r[1], r[2], T::zero());
         let yaw = Vector4::new(T::zero(), T::zero(), T::zero(), r[3]);
-        let mut q = Polygon::empty();
-        let mut scratch = Polygon::empty();
-        self.polygon(&mut q, &mut scratch, &call, &base, &yaw, tol);
+        let roll_pitch = |row: &RowVector4<T>| row[1] * r[1] + row[2] * r[2];
+        let q = self.polygon(buffers, &call, roll_pitch, |row| row[3] * r[3], tol);
         if !q.is_empty() {
             let (lo, hi) = q.x_range();
             let f = r[0].larger(lo).smaller(hi);
@@ -160,15 +184,7 @@ impl<T: Real> HierarchicalAllocator<T> {
             return self.finish(request, &(p.basis * w), &call, None, repaired);
         }
         // Step 3: polygon in (f, ρ), w = (f, ρ r_x, ρ r_y, 0).
-        let roll_pitch = Vector4::new(T::zero(), r[1], r[2], T::zero());
-        self.polygon(
-            &mut q,
-            &mut scratch,
-            &call,
-            &Vector4::zeros(),
-            &roll_pitch,
-            tol,
-        );
+        let q = self.polygon(buffers, &call, |_| T::zero(), roll_pitch, tol);
         if q.is_empty() {
             // With c = 0 the zero-torque safe point lies in this polygon; only offsets can
             // empty it.
@@ -198,19 +214,21 @@ impl<T: Real> HierarchicalAllocator<T> {
         self.finish(request, &(u0 + dir * y), &call, None, repaired)
     }
 
-    /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`, into
-    /// `poly` (`scratch` is the second buffer of the clipping).
-    fn polygon(
+    /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`: clipped
+    /// in the two buffers, the one holding the result returned. `base` and `dy` are given by
+    /// their products with a row in coordinates (`row_base`, `row_dy`: the two steps' vectors
+    /// have zeros the products skip).
+    fn polygon<'b>(
         &self,
-        poly: &mut Polygon<T>,
-        scratch: &mut Polygon<T>,
+        buffers: &'b mut [Polygon<T>; 2],
         call: &CallBounds<T>,
-        base: &Vector4<T>,
-        dy: &Vector4<T>,
+        row_base: impl Fn(&RowVector4<T>) -> T,
+        row_dy: impl Fn(&RowVector4<T>) -> T,
         tol: T,
-    ) {
-        let p = &self.problem;
+    ) -> &'b Polygon<T> {
+        let p = self.problem;
         let span = self.span;
+        let [poly, scratch] = buffers;
         poly.set_rectangle(-span, span, T::zero(), T::one());
         let planes = p
             .rows_in_coordinates
@@ -221,12 +239,12 @@ impl<T: Real> HierarchicalAllocator<T> {
             .map(|(_, (row, rhs))| {
                 // dx is the first coordinate axis.
                 let a = row[0];
-                let b = (row * dy)[0];
-                let c0 = (row * base)[0] - *rhs;
+                let b = row_dy(row);
+                let c0 = row_base(row) - *rhs;
                 let scale = T::one() + a.abs() * span + b.abs() + c0.abs();
                 (a, b, c0, tol * scale)
             });
-        clip_all(poly, scratch, planes);
+        clip_all(poly, scratch, planes)
     }
 
     /// The violation the clamp accepts before it repairs: the polygons' own clipping
@@ -245,7 +263,7 @@ impl<T: Real> HierarchicalAllocator<T> {
         known_slacks: Option<&[T; 12]>,
         repaired: &mut bool,
     ) -> Allocation<T> {
-        let p = &self.problem;
+        let p = self.problem;
         // Rounding (in f32 mostly) can leave the chosen point slightly outside a bound. Pull
         // it toward a feasible point just far enough: a 1-D reduction whose accuracy does not
         // depend on the polygon's.

@@ -49,11 +49,16 @@ impl<T: Real> Polygon<T> {
         self.pts.get(..self.len).unwrap_or(&self.pts)
     }
 
-    /// Writes into `out` the part of this polygon with `a x + b y + c ≥ −tol`.
+    /// Writes into `out` the part of this polygon with `a x + b y + c ≥ −tol`
+    /// (Sutherland–Hodgman: the vertices on the non-negative side, and a vertex where an edge
+    /// crosses strictly).
     pub fn clip_into(&self, out: &mut Polygon<T>, a: T, b: T, c: T, tol: T) {
         let side = |p: &[T; 2]| a * p[0] + b * p[1] + c + tol;
         let vertices = self.vertices();
-        let first = vertices.first().copied();
+        let Some(first) = vertices.first() else {
+            out.len = 0;
+            return;
+        };
         let mut len = 0;
         let mut push = |p: [T; 2]| {
             if let Some(slot) = out.pts.get_mut(len) {
@@ -61,11 +66,15 @@ impl<T: Real> Polygon<T> {
                 len += 1;
             }
         };
+        // Each vertex's side is evaluated once: the edge (cur, next) reuses the previous
+        // edge's `next`, the closing edge the first vertex's.
+        let s_first = side(first);
+        let mut sc = s_first;
         for (k, cur) in vertices.iter().enumerate() {
-            let Some(next) = vertices.get(k + 1).copied().or(first) else {
-                break;
+            let (next, sn) = match vertices.get(k + 1) {
+                Some(q) => (q, side(q)),
+                None => (first, s_first),
             };
-            let (sc, sn) = (side(cur), side(&next));
             if sc >= T::zero() {
                 push(*cur);
             }
@@ -78,8 +87,17 @@ impl<T: Real> Polygon<T> {
                     cur[1] + t * (next[1] - cur[1]),
                 ]);
             }
+            sc = sn;
         }
         out.len = len;
+    }
+
+    /// Whether every vertex has `a x + b y + c ≥ −tol` (clipping would keep them all, in
+    /// order: [`Polygon::clip_into`] would copy the polygon).
+    fn keeps_every_vertex(&self, a: T, b: T, c: T, tol: T) -> bool {
+        self.vertices()
+            .iter()
+            .all(|p| a * p[0] + b * p[1] + c + tol >= T::zero())
     }
 
     /// `[min x, max x]` over the polygon (`(0, 0)` when empty).
@@ -156,29 +174,27 @@ impl<T: Real> Polygon<T> {
     }
 }
 
-/// Clips `poly` by every half-plane `a x + b y + c ≥ −tol` of `planes` in turn, ping-ponging
-/// between `poly` and `scratch`; the result is left in `poly`. Stops early when empty.
-pub fn clip_all<T: Real>(
-    poly: &mut Polygon<T>,
-    scratch: &mut Polygon<T>,
+/// Clips `poly` by every half-plane `a x + b y + c ≥ −tol` of `planes` and returns the buffer
+/// that holds the result (`poly` or `scratch`: the two swap roles at each clip, by reference,
+/// so no polygon is ever copied). A plane that keeps every vertex leaves the polygon as it
+/// is and costs only its side tests; an empty result ends the clipping.
+pub fn clip_all<'a, T: Real>(
+    poly: &'a mut Polygon<T>,
+    scratch: &'a mut Polygon<T>,
     planes: impl Iterator<Item = (T, T, T, T)>,
-) {
-    let mut in_scratch = false;
+) -> &'a Polygon<T> {
+    let (mut src, mut dst) = (poly, scratch);
     for (a, b, c, tol) in planes {
-        if in_scratch {
-            scratch.clip_into(poly, a, b, c, tol);
-        } else {
-            poly.clip_into(scratch, a, b, c, tol);
+        if src.keeps_every_vertex(a, b, c, tol) {
+            continue;
         }
-        in_scratch = !in_scratch;
-        let current = if in_scratch { &*scratch } else { &*poly };
-        if current.is_empty() {
+        src.clip_into(dst, a, b, c, tol);
+        core::mem::swap(&mut src, &mut dst);
+        if src.is_empty() {
             break;
         }
     }
-    if in_scratch {
-        core::mem::swap(poly, scratch);
-    }
+    src
 }
 
 #[cfg(test)]
@@ -189,7 +205,7 @@ mod tests {
     fn a_clipped_unit_square_keeps_its_upper_left_triangle() {
         let mut p = Polygon::<f64>::rectangle(0.0, 1.0, 0.0, 1.0);
         let mut s = Polygon::empty();
-        clip_all(&mut p, &mut s, [(-1.0, 1.0, 0.0, 0.0)].into_iter());
+        let p = clip_all(&mut p, &mut s, [(-1.0, 1.0, 0.0, 0.0)].into_iter());
         assert_eq!(p.vertices().len(), 3);
         assert_eq!(p.x_range(), (0.0, 1.0));
         assert!((p.max_y_at(0.25) - 1.0).abs() < 1e-15);
@@ -202,7 +218,7 @@ mod tests {
     fn clipping_everything_away_leaves_nothing() {
         let mut p = Polygon::<f64>::rectangle(0.0, 1.0, 0.0, 1.0);
         let mut s = Polygon::empty();
-        clip_all(
+        let p = clip_all(
             &mut p,
             &mut s,
             [(1.0, 0.0, -2.0, 0.0), (0.0, 1.0, 0.0, 0.0)].into_iter(),
@@ -211,17 +227,41 @@ mod tests {
     }
 
     #[test]
-    fn two_clips_end_in_the_first_buffer() {
+    fn two_clips_give_the_quarter_whichever_buffer_holds_it() {
         let mut p = Polygon::<f64>::rectangle(-1.0, 1.0, -1.0, 1.0);
         let mut s = Polygon::empty();
-        clip_all(
+        let q = clip_all(
             &mut p,
             &mut s,
             [(1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0)].into_iter(),
         );
         // The quarter [0, 1]².
-        assert_eq!(p.x_range(), (0.0, 1.0));
-        assert_eq!(p.top(1e-12).0, 1.0);
-        assert_eq!(p.vertices().len(), 4);
+        assert_eq!(q.x_range(), (0.0, 1.0));
+        assert_eq!(q.top(1e-12).0, 1.0);
+        assert_eq!(q.vertices().len(), 4);
+    }
+
+    #[test]
+    fn a_plane_that_keeps_every_vertex_changes_nothing_and_one_that_cuts_clips() {
+        // Skipping a plane must give what clipping by it gives: the same vertices in order.
+        let square = Polygon::<f64>::rectangle(0.0, 1.0, 0.0, 1.0);
+        let mut clipped = Polygon::empty();
+        square.clip_into(&mut clipped, 1.0, 1.0, 0.5, 0.0);
+        assert_eq!(clipped, square);
+        let (mut p, mut s) = (square, Polygon::empty());
+        let q = clip_all(
+            &mut p,
+            &mut s,
+            [
+                (1.0, 1.0, 0.5, 0.0),
+                (-1.0, 0.0, 0.5, 0.0),
+                (0.0, -1.0, 2.0, 0.0),
+            ]
+            .into_iter(),
+        );
+        // Only x ≤ 0.5 cuts: [0, 0.5] × [0, 1], one clip (in the scratch buffer).
+        assert_eq!(q.x_range(), (0.0, 0.5));
+        assert_eq!(q.vertices().len(), 4);
+        assert_eq!(q.top(0.0), (1.0, 0.0, 0.5));
     }
 }

@@ -394,14 +394,18 @@ fn profile() -> ! {
     )
     .ok();
     if let Some(model) = model {
-        // Markers 1..=12: per configuration (unfolded, four arms folded), the pseudoinverse,
-        // the active set and the hierarchical clamp on 20 hover requests each.
+        // Markers 1..=12: unfolded hover, four arms folded hover, unfolded infeasible: the
+        // pseudoinverse, the active set and the hierarchical clamp on 20 requests each.
         let mut k = 1;
-        for cfg in [Configuration::Unfolded, Configuration::FourArmsFolded] {
+        for (cfg, kind) in [
+            (Configuration::Unfolded, Kind::Hover),
+            (Configuration::FourArmsFolded, Kind::Hover),
+            (Configuration::Unfolded, Kind::Infeasible),
+        ] {
             if let Ok(p) = AllocationProblem::new(&model, cfg, &AllocationSettings::default()) {
                 let weight = model.params.gravity * 0.624;
                 let reqs = unsafe { &mut *addr_of_mut!(REQUESTS) };
-                requests(&p, weight, Kind::Hover, reqs);
+                requests(&p, weight, kind, reqs);
                 if let Ok(mut a) = ActiveSetAllocator::new(p, QpSettings::recommended(cfg)) {
                     let mut pinv = PseudoinverseAllocator::new(p);
                     let mut h = HierarchicalAllocator::new(p);
@@ -430,11 +434,11 @@ fn profile() -> ! {
             let mut flight = FlightState::start(ctx);
             let setpoint = PositionSetpoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.3);
             let s = hover_state(0.02, 1.0);
-            marker(20);
+            marker(30);
             for _ in 0..20 {
                 core::hint::black_box(flight.control(core::hint::black_box(&s), &setpoint));
             }
-            marker(21);
+            marker(31);
         }
     }
     debug::exit(debug::EXIT_SUCCESS);
@@ -604,6 +608,7 @@ fn main() -> ! {
                steps: usize,
                control_max: &mut u32,
                step_stack: &mut usize| {
+        let mut this_max = 0u32;
         for k in 0..steps {
             let s = hover_state(0.05 * (k as f32 * 0.1).sin(), 2.0 * (k as f32 * 0.05).cos());
             let sp = paint_stack();
@@ -611,12 +616,18 @@ fn main() -> ! {
             let n = counter.instructions(|| out = Some(flight.control(&s, &setpoint)));
             *step_stack = (*step_stack).max(stack_used(sp));
             *control_max = (*control_max).max(n);
+            this_max = this_max.max(n);
             if let Some(o) = out {
                 if !o.thrusts.iter().all(|x| x.is_finite()) {
                     report_violation();
                 }
             }
         }
+        hprintln!(
+            "control step in {:<26} max {:>6} instructions",
+            flight.configuration().map_or("changing", |c| c.name()),
+            this_max
+        );
     };
     fn report_violation() {
         hprintln!("VIOLATION: non-finite control output");

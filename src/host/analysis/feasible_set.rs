@@ -57,7 +57,7 @@ pub fn feasible_polygon(
     }
     let mut poly = Clipped::rectangle(-span, span, -span, span);
     let mut scratch = Clipped::empty();
-    clip_all(&mut poly, &mut scratch, planes.into_iter());
+    let poly = clip_all(&mut poly, &mut scratch, planes.into_iter());
     // Drop vertices that coincide after clipping through a corner.
     let mut out: Polygon = poly.vertices().to_vec();
     out.dedup_by(|p, q| (p[0] - q[0]).abs() < 1e-12 && (p[1] - q[1]).abs() < 1e-12);
