@@ -426,6 +426,20 @@ fn profile() -> ! {
             }
             k += 4;
         }
+        // Marker 13..14: the active set with four arms folded on one request repeated (every
+        // call after the first keeps its working set).
+        let cfg = Configuration::FourArmsFolded;
+        if let Ok(p) = AllocationProblem::new(&model, cfg, &AllocationSettings::default()) {
+            if let Ok(mut a) = ActiveSetAllocator::new(p, QpSettings::recommended(cfg)) {
+                let v = Vector4::new(0.0, 0.003, -0.002, 0.001);
+                core::hint::black_box(a.allocate(&v));
+                marker(13);
+                for _ in 0..20 {
+                    core::hint::black_box(a.allocate(core::hint::black_box(&v)));
+                }
+                marker(14);
+            }
+        }
         let gains = Configuration::ALL.map(AttitudeGains::experimental);
         let slot = unsafe { &mut *addr_of_mut!(CONTEXT) };
         if FlightContext::with_qp_in(slot, &model, &gains, &AllocationSettings::default()).is_ok() {

@@ -15,6 +15,8 @@
 //! ```
 #![no_std]
 #![no_main]
+// `--features hot-path` links only the per-tick entry points; the set-up drivers stay unused.
+#![cfg_attr(feature = "hot-path", allow(dead_code, unused_imports))]
 
 use core::mem::MaybeUninit;
 use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
@@ -173,6 +175,7 @@ fn fly(model: VehicleModel<f32>) {
     output(7, flight.yaw_offset());
 }
 
+#[cfg(not(feature = "hot-path"))]
 #[entry]
 fn main() -> ! {
     let mut params = VehicleParams::<f32>::experimental();
@@ -192,6 +195,77 @@ fn main() -> ! {
     }
     loop {
         cortex_m_rt_free_spin();
+    }
+}
+
+/// `--features hot-path`: only the per-tick entry points, on objects behind pointers the
+/// optimiser cannot see (null at run time: the program is only linked), so that its text is
+/// the code of `allocate` (the pseudoinverse, the hierarchical clamp, the active set, with and
+/// without offsets) and of the control step in every configuration (with and without
+/// measured hinges), with the transitions between them. `.ci/run` checks its size against
+/// issue 12's 64 KB (and links it with the same unlinkable panic handler).
+#[cfg(feature = "hot-path")]
+#[entry]
+fn main() -> ! {
+    let ctx: *mut FlightContext<f32, ActiveSetAllocator<f32>> =
+        core::hint::black_box(core::ptr::null_mut());
+    let qp: *mut ActiveSetAllocator<f32> = core::hint::black_box(core::ptr::null_mut());
+    let clamp: *mut HierarchicalAllocator<f32> = core::hint::black_box(core::ptr::null_mut());
+    let pinv: *mut PseudoinverseAllocator<f32> = core::hint::black_box(core::ptr::null_mut());
+    // SAFETY: `as_mut` of a null pointer is `None`; nothing is dereferenced at run time.
+    unsafe {
+        if let Some(a) = qp.as_mut() {
+            report(&a.allocate(&request()));
+            report(&a.allocate_with(&request(), &offsets()));
+        }
+        if let Some(a) = clamp.as_mut() {
+            report(&a.allocate(&request()));
+            report(&a.allocate_with(&request(), &offsets()));
+        }
+        if let Some(a) = pinv.as_mut() {
+            report(&a.allocate(&request()));
+            report(&a.allocate_with(&request(), &offsets()));
+        }
+        if let Some(ctx) = ctx.as_mut() {
+            if let Ok(flight) = ctx.resume([input(0), input(1), input(2), input(3)], input(4) > 0.0) {
+                hot_loop(flight);
+            }
+        }
+    }
+    loop {
+        cortex_m_rt_free_spin();
+    }
+}
+
+/// The flight loop of `--features hot-path`: control (with and without hinges) and the
+/// transitions, in whatever configuration the state is.
+#[cfg(feature = "hot-path")]
+fn hot_loop(mut flight: FlightState<'_, f32, ActiveSetAllocator<f32>>) {
+    loop {
+        let out = if input(11) > 0.0 {
+            let hinges = HingeState {
+                angle: [input(1), input(2), input(3), input(4)],
+                rate: [input(5), input(6), input(7), input(8)],
+            };
+            flight.control_with_hinges(&state(), &setpoint(), &hinges)
+        } else {
+            flight.control(&state(), &setpoint())
+        };
+        for i in 0..4 {
+            output(i, out.thrusts[i]);
+        }
+        flight = match input(12) as u32 % 6 {
+            0 => flight
+                .fold_two_arms(Configuration::TwoArmsFolded24, input(14), input(15))
+                .unwrap_or_else(|e| e.state),
+            1 => flight
+                .unfold_two_arms(input(14), input(15))
+                .unwrap_or_else(|e| e.state),
+            2 => flight.begin_fold_four().unwrap_or_else(|e| e.state),
+            3 => flight.begin_unfold_four().unwrap_or_else(|e| e.state),
+            4 => flight.complete().unwrap_or_else(|e| e.state),
+            _ => flight.advance(input(0)),
+        };
     }
 }
 
