@@ -66,27 +66,27 @@ impl<T: Real> PositionSetpoint<T> {
 
     /// Whether every number is finite.
     pub fn is_finite(&self) -> bool {
-        let v = |x: &Vector3<T>| x.iter().all(|c| c.is_finite());
-        v(&self.position_e)
-            && v(&self.velocity_e)
-            && v(&self.acceleration_e)
-            && self.yaw.is_finite()
-            && self.yaw_rate.is_finite()
-            && self.yaw_acceleration.is_finite()
+        let vectors = [&self.position_e, &self.velocity_e, &self.acceleration_e];
+        crate::scalar::all_finite(vectors.into_iter().flat_map(|v| v.iter().copied()).chain([
+            self.yaw,
+            self.yaw_rate,
+            self.yaw_acceleration,
+        ]))
     }
 }
 
 impl<T: Real> VehicleState<T> {
     /// Whether every number is finite (and the attitude a unit quaternion to 1e-3).
     pub fn is_finite(&self) -> bool {
-        let v = |x: &Vector3<T>| x.iter().all(|c| c.is_finite());
-        let q = self.attitude.coords;
-        let norm = crate::scalar::norm(&q);
-        v(&self.position_e)
-            && v(&self.velocity_e)
-            && v(&self.angular_velocity_b)
-            && v(&self.angular_acceleration_b)
-            && q.iter().all(|c| c.is_finite())
+        let vectors = [
+            &self.position_e,
+            &self.velocity_e,
+            &self.angular_velocity_b,
+            &self.angular_acceleration_b,
+        ];
+        // A quaternion with a non-finite entry has a non-finite norm, which fails the test.
+        let norm = crate::scalar::norm(&self.attitude.coords);
+        crate::scalar::all_finite(vectors.into_iter().flat_map(|v| v.iter().copied()))
             && (norm - T::one()).abs() < c(1e-3)
     }
 }
@@ -442,6 +442,81 @@ mod tests {
                 }
                 .is_finite()
         );
+    }
+
+    #[test]
+    fn a_state_or_setpoint_is_finite_unless_any_number_is_not() {
+        let state = VehicleState {
+            position_e: Vector3::new(1.0, -2.0, 3.0),
+            velocity_e: Vector3::new(0.1, 0.2, -0.3),
+            attitude: UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3),
+            angular_velocity_b: Vector3::new(1.0, 2.0, 3.0),
+            angular_acceleration_b: Vector3::new(-1.0, 0.5, 0.0),
+        };
+        assert!(state.is_finite());
+        let setpoint = PositionSetpoint {
+            acceleration_e: Vector3::new(0.5, 0.0, -0.5),
+            yaw_rate: 0.2,
+            yaw_acceleration: -0.1,
+            ..PositionSetpoint::hold(Vector3::new(0.0, 1.0, 2.0), 0.3)
+        };
+        assert!(setpoint.is_finite());
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..3 {
+                let mut s = state;
+                s.position_e[k] = bad;
+                assert!(!s.is_finite());
+                let mut s = state;
+                s.velocity_e[k] = bad;
+                assert!(!s.is_finite());
+                let mut s = state;
+                s.angular_velocity_b[k] = bad;
+                assert!(!s.is_finite());
+                let mut s = state;
+                s.angular_acceleration_b[k] = bad;
+                assert!(!s.is_finite());
+                let mut p = setpoint;
+                p.position_e[k] = bad;
+                assert!(!p.is_finite());
+                let mut p = setpoint;
+                p.velocity_e[k] = bad;
+                assert!(!p.is_finite());
+                let mut p = setpoint;
+                p.acceleration_e[k] = bad;
+                assert!(!p.is_finite());
+            }
+            for k in 0..4 {
+                let mut coords = state.attitude.coords;
+                coords[k] = bad;
+                let s = VehicleState {
+                    attitude: UnitQuaternion::new_unchecked(nalgebra::Quaternion::from(coords)),
+                    ..state
+                };
+                assert!(!s.is_finite());
+            }
+            for p in [
+                PositionSetpoint {
+                    yaw: bad,
+                    ..setpoint
+                },
+                PositionSetpoint {
+                    yaw_rate: bad,
+                    ..setpoint
+                },
+                PositionSetpoint {
+                    yaw_acceleration: bad,
+                    ..setpoint
+                },
+            ] {
+                assert!(!p.is_finite());
+            }
+        }
+        // Finite but not a unit quaternion.
+        let s = VehicleState {
+            attitude: UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.1, 0.0, 0.0, 0.0)),
+            ..state
+        };
+        assert!(!s.is_finite());
     }
 
     #[test]

@@ -226,6 +226,15 @@ pub fn amax<T: Real, const R: usize, const C: usize>(v: &nalgebra::SMatrix<T, R,
     v.iter().fold(T::zero(), |m, x| x.abs().larger(m))
 }
 
+/// Whether every value is finite: `Σ 0 · x = 0` (`0 · x` is `±0` for finite `x` and NaN for
+/// `±∞` and NaN, and NaN spreads through the sum): a product and a sum per value and one
+/// compare, without the branches of a classification per value.
+#[inline(always)]
+pub fn all_finite<T: Real>(values: impl IntoIterator<Item = T>) -> bool {
+    let zero = T::zero();
+    values.into_iter().fold(zero, |s, x| s + x * zero) == zero
+}
+
 /// Converts a working scalar into `f64` (for error reports and host output).
 #[inline]
 pub fn to_f64<T: Real>(value: T) -> f64 {
@@ -236,6 +245,20 @@ pub fn to_f64<T: Real>(value: T) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_finite_is_false_exactly_when_a_value_is_not_finite() {
+        assert!(all_finite([0.0, -0.0, f64::MAX, -f64::MAX, 5e-324]));
+        assert!(all_finite::<f32>([]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..3 {
+                let mut v = [1.0, f64::MAX, -2.0];
+                v[k] = bad;
+                assert!(!all_finite(v), "{v:?}");
+                assert!(!all_finite(v.map(|x| x as f32)));
+            }
+        }
+    }
 
     #[test]
     fn sqrt_epsilon_is_the_root_of_epsilon() {

@@ -105,10 +105,10 @@ fn run(cfg: Configuration, cases: usize, seed: u64, qp: QpSettings<f64>) -> Stat
         let obj = warm.objective();
         let r = problem.within_reach(&v);
         let kkt = obj
-            .kkt_residuals(&problem, &call, &r, &a.thrusts, warm.multipliers())
+            .kkt_residuals(&problem, &call, &r, &a.thrusts, &warm.multipliers())
             .max()
             .max(
-                obj.kkt_residuals(&problem, &call, &r, &ac.thrusts, cold.multipliers())
+                obj.kkt_residuals(&problem, &call, &r, &ac.thrusts, &cold.multipliers())
                     .max(),
             );
         s.max_kkt = s.max_kkt.max(kkt);

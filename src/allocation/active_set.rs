@@ -38,7 +38,7 @@
 
 use nalgebra::{Matrix4, Vector4};
 
-use super::dual_active_set::{DualOutcome, DualQp, WorkingSet};
+use super::dual_active_set::{DualOutcome, DualQp, Rows, WorkingSet};
 use super::holding_margin::HoldingMargin;
 use super::outcome::{Allocation, ConstraintSet, Termination};
 use super::problem::{
@@ -68,8 +68,13 @@ pub struct ActiveSetAllocator<T> {
     margin: HoldingMargin<T>,
     /// Warm start: the last working set.
     working: WorkingSet<T, 4>,
-    /// Multipliers of the last allocation, thrust space, constraint order.
-    multipliers: [T; 12],
+    /// Whether the last allocation was an optimal exit, whose multipliers are the working
+    /// set's (otherwise they are 0).
+    multipliers_valid: bool,
+    /// `b̂_k = b_k / n_k` of the box rows (their right-hand sides never change).
+    box_scaled: [T; 8],
+    /// `max(1, max_k |b̂_k|)` over the box rows (part of the solver's scale).
+    box_scale: T,
     /// `16 ε^{2/3}` ([`ActiveSetAllocator::accuracy`]).
     accuracy_factor: T,
     /// `‖a_k‖₁` of every row (the accuracy of a row scales with it).
@@ -168,7 +173,11 @@ impl<T: Real> ActiveSetAllocator<T> {
             reference_term,
             from_scaled,
             working: WorkingSet::empty(),
-            multipliers: [T::zero(); 12],
+            multipliers_valid: false,
+            box_scaled: core::array::from_fn(|k| problem.rhs[k] * inverse_norm[k]),
+            box_scale: (0..8).fold(T::one(), |m, k| {
+                m.larger((problem.rhs[k] * inverse_norm[k]).abs())
+            }),
             accuracy_factor: {
                 let eps = T::default_epsilon();
                 (eps * eps).cbrt() * c(16.0)
@@ -191,8 +200,15 @@ impl<T: Real> ActiveSetAllocator<T> {
 
     /// Lagrange multipliers of the last allocation, thrust space, in constraint order (0 when
     /// inactive or when the last call did not end optimal).
-    pub fn multipliers(&self) -> &[T; 12] {
-        &self.multipliers
+    pub fn multipliers(&self) -> [T; 12] {
+        let mut out = [T::zero(); 12];
+        if self.multipliers_valid {
+            let lambda = DualQp::<T, 4, 12>::multipliers(&self.working);
+            for k in 0..12 {
+                out[k] = lambda[k] * self.inverse_norm[k];
+            }
+        }
+        out
     }
 
     /// The working set kept for the next call's warm start.
@@ -208,17 +224,17 @@ impl<T: Real> ActiveSetAllocator<T> {
         self.working = WorkingSet::empty();
     }
 
-    /// The scaled right-hand sides of one call and the enabled rows as a bit mask.
-    fn scaled_bounds(&self, call: &CallBounds<T>) -> ([T; 12], u32) {
+    /// The scaled right-hand sides of one call, the enabled rows as a bit mask, and the
+    /// scale `max(1, ‖b̂‖∞)` (the box rows' parts are constants).
+    fn scaled_bounds(&self, call: &CallBounds<T>) -> ([T; 12], u32, T) {
         let mut b = [T::zero(); 12];
-        let mut enabled = 0u32;
-        for k in 0..12 {
+        b[..8].copy_from_slice(&self.box_scaled);
+        let mut scale = self.box_scale;
+        for k in 8..12 {
             b[k] = call.rhs[k] * self.inverse_norm[k];
-            if call.enabled.contains(k) {
-                enabled |= 1 << k;
-            }
+            scale = scale.larger(b[k].abs());
         }
-        (b, enabled)
+        (b, u32::from(call.enabled.bits()), scale)
     }
 
     /// The accuracy an optimal answer is held to: every row `a_k u ≥ b_k` within
@@ -291,7 +307,7 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
         request: &Vector4<T>,
         offsets: &FoldingOffsets<T>,
     ) -> Allocation<T> {
-        self.multipliers = [T::zero(); 12];
+        self.multipliers_valid = false;
         if !is_finite_request(request) || !offsets.is_finite() {
             return self.problem.non_finite();
         }
@@ -314,17 +330,21 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
             }
         }
         let f_arr = [f[0], f[1], f[2], f[3]];
-        let (b, enabled) = self.scaled_bounds(&call);
+        let (b, enabled, b_scale) = self.scaled_bounds(&call);
         // The solver's row scan in thrust space: `â_k · z − b̂_k = (a_k · u − b_k) / n_k` with
         // `u = B L⁻ᵀ z`, where the box rows are single thrusts and the folding rows `G u`
         // (a third of the dense scan's work); the last scan's thrusts and slacks are kept
         // for the accuracy check of an optimal exit.
         let (from_scaled, inverse_norm) = (&self.from_scaled, &self.inverse_norm);
         let mut last_scan: Option<(Vector4<T>, [T; 12])> = None;
+        let rows = Rows {
+            b: &b,
+            scale: b_scale,
+            enabled,
+        };
         let (z, outcome, iterations) = self.qp.solve_qp_with(
             &f_arr,
-            &b,
-            enabled,
+            rows,
             &mut self.working,
             self.settings.max_iterations,
             |z| {
@@ -337,16 +357,16 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
         let zv = Vector4::new(z[0], z[1], z[2], z[3]);
         let (u, termination) = match outcome {
             DualOutcome::Optimal => {
-                let u = self.from_scaled * zv;
-                let accurate = match last_scan {
-                    Some((scanned, slacks)) if scanned == u => self.accurate_with(&u, slacks),
-                    _ => self.accurate(&u, &call),
+                // An optimal exit's last scan was at the returned point.
+                let (u, accurate) = match last_scan {
+                    Some((u, slacks)) => (u, self.accurate_with(&u, slacks)),
+                    None => {
+                        let u = self.from_scaled * zv;
+                        (u, self.accurate(&u, &call))
+                    }
                 };
                 if let Some(slacks) = accurate {
-                    let lambda = DualQp::<T, 4, 12>::multipliers(&self.working);
-                    for k in 0..12 {
-                        self.multipliers[k] = lambda[k] * self.inverse_norm[k];
-                    }
+                    self.multipliers_valid = true;
                     return self.problem.finish_reusing(
                         request,
                         u,

@@ -188,6 +188,18 @@ impl<T: Real, const N: usize> WorkingSet<T, N> {
     }
 }
 
+/// The rows of one call: right-hand sides `b̂`, their scale `max(1, ‖b̂‖∞)`, and the
+/// enabled rows (bit `k`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Rows<'a, T, const M: usize> {
+    /// `b̂`.
+    pub b: &'a [T; M],
+    /// `max(1, ‖b̂‖∞)`.
+    pub scale: T,
+    /// Bit `k` set: row `k` applies.
+    pub enabled: u32,
+}
+
 /// The scaled rows of one QP.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct DualQp<T, const N: usize, const M: usize> {
@@ -289,13 +301,10 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         Some(z)
     }
 
-    /// The solver's violation tolerance, `64 ε max(1, ‖f‖∞, ‖b̂‖∞)`: a distance (the rows
-    /// are unit vectors).
-    fn violation_tolerance(f: &[T; N], b: &[T; M]) -> T {
-        let scale = f
-            .iter()
-            .chain(b.iter())
-            .fold(T::one(), |m, x| m.larger(x.abs()));
+    /// The solver's violation tolerance, `64 ε max(1, ‖f‖∞, ‖b̂‖∞)` (a distance: the rows
+    /// are unit vectors), with `b_scale = max(1, ‖b̂‖∞)`.
+    fn violation_tolerance(f: &[T; N], b_scale: T) -> T {
+        let scale = f.iter().fold(b_scale, |m, x| m.larger(x.abs()));
         T::default_epsilon() * c(64.0) * scale
     }
 
@@ -310,12 +319,20 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         ws: &mut WorkingSet<T, N>,
         max_iterations: u16,
     ) -> ([T; N], DualOutcome, u16) {
-        self.solve_qp_with(f, b, enabled, ws, max_iterations, |z| {
+        let b_scale = b.iter().fold(T::one(), |m, x| m.larger(x.abs()));
+        let rows = Rows {
+            b,
+            scale: b_scale,
+            enabled,
+        };
+        self.solve_qp_with(f, rows, ws, max_iterations, |z| {
             core::array::from_fn(|k| dot(&self.rows[k], z) - b[k])
         })
     }
 
-    /// [`DualQp::solve_qp`] with the rows' slacks at a point computed by `slacks`:
+    /// [`DualQp::solve_qp`] with the rows' slacks at a point computed by `slacks` and the
+    /// right-hand sides' scale `b_scale = max(1, ‖b̂‖∞)` given (a caller can keep the parts
+    /// that never change):
     /// `slacks(z)_k = â_k · z − b̂_k` for every row (a caller can evaluate them in cheaper
     /// coordinates; the allocator's come from the thrusts, where the box rows are single
     /// entries). The rows' scan for the most violated one calls it once per full step; the
@@ -323,17 +340,21 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
     pub fn solve_qp_with(
         &self,
         f: &[T; N],
-        b: &[T; M],
-        enabled: u32,
+        rows: Rows<'_, T, M>,
         ws: &mut WorkingSet<T, N>,
         max_iterations: u16,
         mut slacks: impl FnMut(&[T; N]) -> [T; M],
     ) -> ([T; N], DualOutcome, u16) {
+        let Rows {
+            b,
+            scale: b_scale,
+            enabled,
+        } = rows;
         let eps = T::default_epsilon();
         // Violation tolerance (a distance: the rows are unit vectors); dependence threshold on
         // ‖d‖ (the sine between â_k and the span of W: below it, â_k is in that span to
         // rounding).
-        let tol = Self::violation_tolerance(f, b);
+        let tol = Self::violation_tolerance(f, b_scale);
         let dependent = eps * c(32.0);
         let mut iterations: u16 = 1;
         let mut z = match self.warm(f, b, enabled, ws, tol) {

@@ -170,11 +170,17 @@ impl<T: Real> Clamp<'_, T> {
             *step = ClampStep::Exact;
             return self.finish(request, &direct, &call, Some(&direct_slacks), repaired);
         }
+        // The rows the request breaks (clipped first).
+        let broken =
+            direct_slacks
+                .iter()
+                .enumerate()
+                .fold(0u16, |m, (k, s)| if *s < -tol { m | (1 << k) } else { m });
         let tol = T::default_epsilon() * c(16.0);
         // Step 2: polygon in (f, y), w = (f, r_x, r_y, y r_z).
         let yaw = Vector4::new(T::zero(), T::zero(), T::zero(), r[3]);
         let roll_pitch = |row: &RowVector4<T>| row[1] * r[1] + row[2] * r[2];
-        let q = self.polygon(buffers, &call, roll_pitch, |row| row[3] * r[3], tol);
+        let q = self.polygon(buffers, &call, broken, roll_pitch, |row| row[3] * r[3], tol);
         if !q.is_empty() {
             let (lo, hi) = q.x_range();
             let f = r[0].larger(lo).smaller(hi);
@@ -184,7 +190,7 @@ impl<T: Real> Clamp<'_, T> {
             return self.finish(request, &(p.basis * w), &call, None, repaired);
         }
         // Step 3: polygon in (f, ρ), w = (f, ρ r_x, ρ r_y, 0).
-        let q = self.polygon(buffers, &call, |_| T::zero(), roll_pitch, tol);
+        let q = self.polygon(buffers, &call, broken, |_| T::zero(), roll_pitch, tol);
         if q.is_empty() {
             // With c = 0 the zero-torque safe point lies in this polygon; only offsets can
             // empty it.
@@ -218,10 +224,15 @@ impl<T: Real> Clamp<'_, T> {
     /// in the two buffers, the one holding the result returned. `base` and `dy` are given by
     /// their products with a row in coordinates (`row_base`, `row_dy`: the two steps' vectors
     /// have zeros the products skip).
+    ///
+    /// The rows `first` (bit `k`: the rows the request itself breaks, which are the ones that
+    /// cut) are clipped first: the polygon stays small, an empty one is found after fewer
+    /// clips, and most of the other rows then keep every vertex (a side test each).
     fn polygon<'b>(
         &self,
         buffers: &'b mut [Polygon<T>; 2],
         call: &CallBounds<T>,
+        first: u16,
         row_base: impl Fn(&RowVector4<T>) -> T,
         row_dy: impl Fn(&RowVector4<T>) -> T,
         tol: T,
@@ -230,12 +241,16 @@ impl<T: Real> Clamp<'_, T> {
         let span = self.span;
         let [poly, scratch] = buffers;
         poly.set_rectangle(-span, span, T::zero(), T::one());
-        let planes = p
-            .rows_in_coordinates
-            .iter()
-            .zip(call.rhs.iter())
-            .enumerate()
-            .filter(|(k, _)| call.enabled.contains(*k))
+        let enabled = call.enabled.bits();
+        let rows = || {
+            p.rows_in_coordinates
+                .iter()
+                .zip(call.rhs.iter())
+                .enumerate()
+        };
+        let planes = rows()
+            .filter(move |(k, _)| enabled & first & (1 << k) != 0)
+            .chain(rows().filter(move |(k, _)| enabled & !first & (1 << k) != 0))
             .map(|(_, (row, rhs))| {
                 // dx is the first coordinate axis.
                 let a = row[0];

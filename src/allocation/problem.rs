@@ -582,13 +582,10 @@ impl<T: Real> AllocationProblem<T> {
     }
 }
 
-/// Whether every component is finite: `Σ_k 0 · v_k = 0` (`0 · x` is `±0` for finite `x`
-/// and NaN for `±∞` and NaN, and NaN spreads through the sum), four products and a compare
-/// without branches instead of four classifications.
+/// Whether every component is finite ([`crate::scalar::all_finite`]).
 #[inline(always)]
 pub fn is_finite_request<T: Real>(v: &Vector4<T>) -> bool {
-    let zero = T::zero();
-    (v[0] * zero + v[1] * zero) + (v[2] * zero + v[3] * zero) == zero
+    crate::scalar::all_finite(v.iter().copied())
 }
 
 /// The null vector of a 3×4 matrix of rank 3 by cofactors (a generalised cross product),

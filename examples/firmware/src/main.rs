@@ -453,6 +453,20 @@ fn profile() -> ! {
                 core::hint::black_box(flight.control(core::hint::black_box(&s), &setpoint));
             }
             marker(31);
+            // Markers 32..33: the control step with four arms folded.
+            let mut flight = flight;
+            for name in [0, 1] {
+                flight = match name {
+                    0 => flight.begin_fold_four(),
+                    _ => flight.complete(),
+                }
+                .unwrap_or_else(|e| e.state);
+            }
+            marker(32);
+            for _ in 0..20 {
+                core::hint::black_box(flight.control(core::hint::black_box(&s), &setpoint));
+            }
+            marker(33);
         }
     }
     debug::exit(debug::EXIT_SUCCESS);
