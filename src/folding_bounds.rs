@@ -228,8 +228,13 @@ impl<T: Real> FoldingBounds<T> {
         angular_acceleration_b: &Vector3<T>,
         lead_time: T,
     ) -> Vector4<T> {
-        let rates = self.offset_rates(omega_b, angular_acceleration_b);
-        self.offsets(omega_b) + rates.map(|r| r.larger(T::zero()) * lead_time)
+        // `C_i` is symmetric: `ċ_i = 2 ω̇ᵀ (C_i ω)` shares the product `C_i ω` with `c_i`.
+        let two = T::one() + T::one();
+        Vector4::from_fn(|i, _| {
+            let c_omega = self.angular_velocity[i] * omega_b;
+            let rate = two * angular_acceleration_b.dot(&c_omega);
+            omega_b.dot(&c_omega) + rate.larger(T::zero()) * lead_time
+        })
     }
 
     /// `G u − c(ω)`: each hinge's holding torque (N m) at thrusts `u` and angular velocity
@@ -318,6 +323,39 @@ mod tests {
         let j = p.vehicle_inertia(cfg).unwrap();
         let b = FoldingBounds::new(&p, &g, &m, &j, &FoldingBoundSettings::default()).unwrap();
         (m, b)
+    }
+
+    #[test]
+    fn the_predicted_offsets_are_c_plus_the_lead_times_the_growing_rates() {
+        // `predicted_offsets` shares `C_i ω` between `c_i` and `ċ_i` (it needs `C_i`
+        // symmetric); checked against `offsets` and `offset_rates` on their own.
+        for cfg in Configuration::ALL {
+            let p = VehicleParams::experimental();
+            let g = Geometry::new(&p, cfg.fold_pattern());
+            let m = Mixer::from_geometry(&g, &p.propeller);
+            let j = p.vehicle_inertia(cfg).unwrap();
+            let b = FoldingBounds::new(&p, &g, &m, &j, &FoldingBoundSettings::EXACT).unwrap();
+            for c in &b.angular_velocity {
+                assert!((c - c.transpose()).amax() <= 1e-15 * c.amax(), "{cfg}: {c}");
+            }
+            let omega = Vector3::new(0.7, -1.3, 4.2);
+            for alpha in [
+                Vector3::new(3.0, 1.0, -20.0),
+                Vector3::new(-3.0, -1.0, 20.0),
+            ] {
+                let lead = 0.004;
+                let expected = b.offsets(&omega)
+                    + b.offset_rates(&omega, &alpha)
+                        .map(|r: f64| r.max(0.0) * lead);
+                let got = b.predicted_offsets(&omega, &alpha, lead);
+                assert!(
+                    (got - expected).amax() < 1e-14,
+                    "{cfg}: {got} vs {expected}"
+                );
+                // Both branches of the lead: `α` and `−α` flip every rate's sign.
+                assert!(b.offset_rates(&omega, &alpha).iter().any(|r| *r != 0.0));
+            }
+        }
     }
 
     #[test]

@@ -153,8 +153,15 @@ struct Budget {
 /// Every budget the firmware checks (f32, instructions per call unless bytes).
 const BUDGETS: &[Budget] = &[
     Budget {
-        what: "active set: median on hover, any configuration",
-        limit: 2_200,
+        what: "active set: median on hover, any configuration but four arms folded",
+        limit: 1_000,
+        target: 1_000,
+    },
+    Budget {
+        // One thrust bound is active at every four-arms hover (the QP's minimum-norm
+        // collective puts the largest reversed thrust on its bound), so every call solves.
+        what: "active set: median on hover, four arms folded",
+        limit: 1_600,
         target: 1_000,
     },
     Budget {
@@ -164,22 +171,29 @@ const BUDGETS: &[Budget] = &[
     },
     Budget {
         what: "active set: max",
-        limit: 8_500,
+        limit: 8_000,
         target: 8_000,
     },
     Budget {
-        what: "hierarchical: median on hover, any configuration",
-        limit: 6_000,
+        what: "hierarchical: median on hover, any configuration but four arms folded",
+        limit: 1_000,
+        target: 1_000,
+    },
+    Budget {
+        // The hover request's collective 0 (minimum norm) is outside every four-arms box:
+        // each call clips the (f, y) polygon.
+        what: "hierarchical: median on hover, four arms folded",
+        limit: 3_700,
         target: 1_000,
     },
     Budget {
         what: "hierarchical: max",
-        limit: 9_800,
+        limit: 7_100,
         target: 6_000,
     },
     Budget {
         what: "control step: max",
-        limit: 4_100,
+        limit: 3_300,
         target: 3_000,
     },
     Budget {
@@ -195,7 +209,7 @@ const BUDGETS: &[Budget] = &[
     Budget {
         what: "stack to build the flight state, bytes",
         // Built in place (`FlightContext::with_qp_in`): one allocator at a time on the stack
-        // (11 188 B measured; 42 092 B when the context was returned by value).
+        // (11 180 B measured; 42 092 B when the context was returned by value).
         limit: 12_288,
         target: 16_384,
     },
@@ -349,7 +363,7 @@ impl Report {
             self.failed_budgets += 1;
         }
         hprintln!(
-            "budget {:<50} {:>7}  limit {:>6} {:<4}  target {:>6} {}",
+            "budget {:<70} {:>6}  limit {:>6} {:<4}  target {:>6} {}",
             b.what,
             value,
             b.limit,
@@ -522,6 +536,8 @@ fn main() -> ! {
     let settings = AllocationSettings::default();
     let (mut as_hover_worst, mut as_hard_worst, mut as_max) = (0u32, 0u32, 0u32);
     let (mut h_hover_worst, mut h_max) = (0u32, 0u32);
+    let (mut as_hover_four, mut h_hover_four) = (0u32, 0u32);
+    let four = Configuration::FourArmsFolded;
     hprintln!("allocator          configuration                 kind          median     max");
     for cfg in Configuration::ALL {
         let Ok(p) = AllocationProblem::new(&model, cfg, &settings) else {
@@ -567,7 +583,11 @@ fn main() -> ! {
                 match which {
                     0 => {
                         if kind == Kind::Hover {
-                            as_hover_worst = as_hover_worst.max(median);
+                            if cfg == four {
+                                as_hover_four = as_hover_four.max(median);
+                            } else {
+                                as_hover_worst = as_hover_worst.max(median);
+                            }
                         } else {
                             as_hard_worst = as_hard_worst.max(median);
                         }
@@ -575,7 +595,11 @@ fn main() -> ! {
                     }
                     1 => {
                         if kind == Kind::Hover {
-                            h_hover_worst = h_hover_worst.max(median);
+                            if cfg == four {
+                                h_hover_four = h_hover_four.max(median);
+                            } else {
+                                h_hover_worst = h_hover_worst.max(median);
+                            }
                         }
                         h_max = h_max.max(max);
                     }
@@ -706,17 +730,19 @@ fn main() -> ! {
     );
 
     report.budget(0, as_hover_worst);
-    report.budget(1, as_hard_worst);
-    report.budget(2, as_max);
-    report.budget(3, h_hover_worst);
-    report.budget(4, h_max);
-    report.budget(5, control_max);
+    report.budget(1, as_hover_four);
+    report.budget(2, as_hard_worst);
+    report.budget(3, as_max);
+    report.budget(4, h_hover_worst);
+    report.budget(5, h_hover_four);
+    report.budget(6, h_max);
+    report.budget(7, control_max);
     report.budget(
-        6,
+        8,
         size_of::<FlightState<'static, f32, ActiveSetAllocator<f32>>>() as u32,
     );
-    report.budget(7, step_stack as u32);
-    report.budget(8, build_stack as u32);
+    report.budget(9, step_stack as u32);
+    report.budget(10, build_stack as u32);
     hprintln!(
         "bound violations: {}; budgets over: {}",
         report.violations,
