@@ -398,8 +398,12 @@ fn hover_state(tilt: f32, rate: f32) -> VehicleState<f32> {
     }
 }
 
-/// `--features profile`: only `allocate` of one allocator on one configuration's hover
-/// requests, for an instruction trace (`qemu-system-arm -d in_asm,exec,nochain`).
+/// `--features profile`: only the profiled calls, 20 of each between `marker` calls, for an
+/// instruction trace (`qemu-system-arm -d in_asm,exec,nochain`; `profile_trace.py` counts
+/// it per symbol and segment): segments 1–12 the pseudoinverse, the active set and the clamp
+/// on unfolded hover, four-arms hover and unfolded infeasible requests; 13 the active set
+/// with four arms folded keeping its working set; 15 and 17 the control step, unfolded and
+/// with four arms folded.
 #[cfg(feature = "profile")]
 fn profile() -> ! {
     let model = VehicleModel::<f32>::with_settings(
