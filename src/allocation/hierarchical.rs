@@ -31,7 +31,7 @@
 //! the paper's sequence it never gives up more yaw or thrust than needed: where the paper
 //! zeroes `τ_z` before moving `f_Σ`, this keeps the largest `τ_z` that the moved `f_Σ` allows.
 
-use nalgebra::{RowVector4, Vector4};
+use nalgebra::Vector4;
 
 use super::holding_margin::HoldingMargin;
 use super::outcome::{Allocation, Termination};
@@ -54,6 +54,60 @@ pub struct HierarchicalAllocator<T> {
     /// The clipping's two polygon buffers, kept between calls so that no call clears or
     /// copies a polygon (their contents carry nothing from one call to the next).
     buffers: [Polygon<T>; 2],
+}
+
+/// The rows both polygons of one call clip by: the enabled rows in order (the rows the
+/// request breaks first: they are the ones that cut, so the polygon stays small, an empty one
+/// is found after fewer clips, and most later rows keep every vertex), and each row's
+/// products with the request's roll/pitch part `(0, r_x, r_y, 0)` and yaw part
+/// `(0, 0, 0, r_z)` in coordinates.
+struct PolygonRows<T> {
+    order: [u8; 12],
+    len: usize,
+    roll_pitch: [T; 12],
+    yaw: [T; 12],
+    rhs: [T; 12],
+}
+
+impl<T: Real> PolygonRows<T> {
+    fn new(
+        p: &AllocationProblem<T>,
+        call: &CallBounds<T>,
+        slacks: &[T; 12],
+        tol: T,
+        r: &Vector4<T>,
+    ) -> Self {
+        let enabled = call.enabled.bits();
+        let broken = slacks
+            .iter()
+            .enumerate()
+            .fold(0u16, |m, (k, s)| if *s < -tol { m | (1 << k) } else { m });
+        let mut order = [0u8; 12];
+        let mut len = 0;
+        for pass in [broken, !broken] {
+            for k in 0..12u8 {
+                if enabled & pass & (1 << k) != 0 {
+                    if let Some(slot) = order.get_mut(len) {
+                        *slot = k;
+                        len += 1;
+                    }
+                }
+            }
+        }
+        let rows = &p.rows_in_coordinates;
+        PolygonRows {
+            order,
+            len,
+            roll_pitch: core::array::from_fn(|k| rows[k][1] * r[1] + rows[k][2] * r[2]),
+            yaw: core::array::from_fn(|k| rows[k][3] * r[3]),
+            rhs: call.rhs,
+        }
+    }
+
+    /// The rows to clip by, in order.
+    fn order(&self) -> impl Iterator<Item = usize> + '_ {
+        self.order.iter().take(self.len).map(|k| usize::from(*k))
+    }
 }
 
 /// The clamp's read-only parts, borrowed for one call (the buffers are borrowed apart).
@@ -170,17 +224,13 @@ impl<T: Real> Clamp<'_, T> {
             *step = ClampStep::Exact;
             return self.finish(request, &direct, &call, Some(&direct_slacks), repaired);
         }
-        // The rows the request breaks (clipped first).
-        let broken =
-            direct_slacks
-                .iter()
-                .enumerate()
-                .fold(0u16, |m, (k, s)| if *s < -tol { m | (1 << k) } else { m });
+        // The planes of both polygons: the enabled rows, those the request breaks first; each
+        // row's products with the request's roll/pitch and yaw parts, once.
+        let rows = PolygonRows::new(p, &call, &direct_slacks, tol, &r);
         let tol = T::default_epsilon() * c(16.0);
         // Step 2: polygon in (f, y), w = (f, r_x, r_y, y r_z).
         let yaw = Vector4::new(T::zero(), T::zero(), T::zero(), r[3]);
-        let roll_pitch = |row: &RowVector4<T>| row[1] * r[1] + row[2] * r[2];
-        let q = self.polygon(buffers, &call, broken, roll_pitch, |row| row[3] * r[3], tol);
+        let q = self.polygon(buffers, &rows, |k| (rows.yaw[k], rows.roll_pitch[k]), tol);
         if !q.is_empty() {
             let (lo, hi) = q.x_range();
             let f = r[0].larger(lo).smaller(hi);
@@ -190,7 +240,7 @@ impl<T: Real> Clamp<'_, T> {
             return self.finish(request, &(p.basis * w), &call, None, repaired);
         }
         // Step 3: polygon in (f, ρ), w = (f, ρ r_x, ρ r_y, 0).
-        let q = self.polygon(buffers, &call, broken, |_| T::zero(), roll_pitch, tol);
+        let q = self.polygon(buffers, &rows, |k| (rows.roll_pitch[k], T::zero()), tol);
         if q.is_empty() {
             // With c = 0 the zero-torque safe point lies in this polygon; only offsets can
             // empty it.
@@ -221,44 +271,29 @@ impl<T: Real> Clamp<'_, T> {
     }
 
     /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`: clipped
-    /// in the two buffers, the one holding the result returned. `base` and `dy` are given by
-    /// their products with a row in coordinates (`row_base`, `row_dy`: the two steps' vectors
-    /// have zeros the products skip).
-    ///
-    /// The rows `first` (bit `k`: the rows the request itself breaks, which are the ones that
-    /// cut) are clipped first: the polygon stays small, an empty one is found after fewer
-    /// clips, and most of the other rows then keep every vertex (a side test each).
+    /// in the two buffers, the one holding the result returned. Row `k`'s plane is
+    /// `a_k x + b_k y + c_k ≥ 0` with `a_k` its first coordinate and `(b_k, c_k + b̂_k) =
+    /// products(k)`: its products with `dy` and `base` ([`PolygonRows`]).
     fn polygon<'b>(
         &self,
         buffers: &'b mut [Polygon<T>; 2],
-        call: &CallBounds<T>,
-        first: u16,
-        row_base: impl Fn(&RowVector4<T>) -> T,
-        row_dy: impl Fn(&RowVector4<T>) -> T,
+        rows: &PolygonRows<T>,
+        products: impl Fn(usize) -> (T, T),
         tol: T,
     ) -> &'b Polygon<T> {
         let p = self.problem;
         let span = self.span;
         let [poly, scratch] = buffers;
         poly.set_rectangle(-span, span, T::zero(), T::one());
-        let enabled = call.enabled.bits();
-        let rows = || {
-            p.rows_in_coordinates
-                .iter()
-                .zip(call.rhs.iter())
-                .enumerate()
-        };
-        let planes = rows()
-            .filter(move |(k, _)| enabled & first & (1 << k) != 0)
-            .chain(rows().filter(move |(k, _)| enabled & !first & (1 << k) != 0))
-            .map(|(_, (row, rhs))| {
-                // dx is the first coordinate axis.
-                let a = row[0];
-                let b = row_dy(row);
-                let c0 = row_base(row) - *rhs;
-                let scale = T::one() + a.abs() * span + b.abs() + c0.abs();
-                (a, b, c0, tol * scale)
-            });
+        let planes = rows.order().filter_map(|k| {
+            let (row, rhs) = (p.rows_in_coordinates.get(k)?, rows.rhs.get(k)?);
+            // dx is the first coordinate axis.
+            let a = row[0];
+            let (b, base) = products(k);
+            let c0 = base - *rhs;
+            let scale = T::one() + a.abs() * span + b.abs() + c0.abs();
+            Some((a, b, c0, tol * scale))
+        });
         clip_all(poly, scratch, planes)
     }
 
