@@ -188,7 +188,7 @@ const BUDGETS: &[Budget] = &[
     },
     Budget {
         what: "hierarchical: max",
-        limit: 7_100,
+        limit: 6_800,
         target: 6_000,
     },
     Budget {
