@@ -376,17 +376,17 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
                         Some(&slacks),
                     );
                 } else {
-                    self.working = WorkingSet::empty();
+                    self.working.clear();
                     self.pull_back(&call, &u, Termination::Inaccurate)
                 }
             }
             DualOutcome::Infeasible => {
-                self.working = WorkingSet::empty();
+                self.working.clear();
                 let (u, _) = self.margin.maximise(p, &call);
                 (u, Termination::MarginsUnreachable)
             }
             DualOutcome::IterationLimit => {
-                self.working = WorkingSet::empty();
+                self.working.clear();
                 let target = self.from_scaled * zv;
                 self.pull_back(&call, &target, Termination::IterationLimit)
             }

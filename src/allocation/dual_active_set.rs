@@ -92,6 +92,13 @@ impl<T: Real, const N: usize> WorkingSet<T, N> {
         self.len
     }
 
+    /// Empties the set. Only the length is reset: nothing reads the entries at or beyond it
+    /// (the factors, indices and multipliers are written before they are read), so the
+    /// cold start does not clear 150 bytes.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
     /// The rows in insertion order.
     pub fn indices(&self) -> &[u8] {
         &self.idx[..self.len.min(N)]
@@ -360,7 +367,7 @@ impl<T: Real, const N: usize, const M: usize> DualQp<T, N, M> {
         let mut z = match self.warm(f, b, enabled, ws, tol) {
             Some(z) => z,
             None => {
-                *ws = WorkingSet::empty();
+                ws.clear();
                 let mut z = [T::zero(); N];
                 for j in 0..N {
                     z[j] = -f[j];

@@ -403,7 +403,7 @@ fn hover_state(tilt: f32, rate: f32) -> VehicleState<f32> {
 /// it per symbol and segment): segments 1–12 the pseudoinverse, the active set and the clamp
 /// on unfolded hover, four-arms hover and unfolded infeasible requests; 13 the active set
 /// with four arms folded keeping its working set; 15 and 17 the control step, unfolded and
-/// with four arms folded.
+/// with four arms folded; 19 the latter with a working set that changes every call.
 #[cfg(feature = "profile")]
 fn profile() -> ! {
     let model = VehicleModel::<f32>::with_settings(
@@ -485,6 +485,16 @@ fn profile() -> ! {
                 core::hint::black_box(flight.control(core::hint::black_box(&s), &setpoint));
             }
             marker(33);
+            // Markers 34..35: the control step with four arms folded, alternating between two
+            // states whose torque requests put different thrusts on their bound (the working
+            // set changes every call).
+            let s2 = hover_state(-0.05, -2.0);
+            marker(34);
+            for k in 0..20 {
+                let st = if k % 2 == 0 { &s } else { &s2 };
+                core::hint::black_box(flight.control(core::hint::black_box(st), &setpoint));
+            }
+            marker(35);
         }
     }
     debug::exit(debug::EXIT_SUCCESS);
