@@ -122,6 +122,22 @@ fn allocators(model: &VehicleModel<f32>) {
     }
 }
 
+/// One control step, with measured hinges or without, its thrusts written out.
+fn control_step(flight: &mut FlightState<'_, f32, ActiveSetAllocator<f32>>) {
+    let out = if input(11) > 0.0 {
+        let hinges = HingeState {
+            angle: [input(1), input(2), input(3), input(4)],
+            rate: [input(5), input(6), input(7), input(8)],
+        };
+        flight.control_with_hinges(&state(), &setpoint(), &hinges)
+    } else {
+        flight.control(&state(), &setpoint())
+    };
+    for i in 0..4 {
+        output(i, out.thrusts[i]);
+    }
+}
+
 fn fly(model: VehicleModel<f32>) {
     let gains = Configuration::ALL.map(AttitudeGains::experimental);
     let settings = ControllerSettings::for_vehicle(&model);
@@ -135,18 +151,7 @@ fn fly(model: VehicleModel<f32>) {
     };
     let mut flight = FlightState::start(&mut ctx);
     for step in 0..64u32 {
-        let out = if input(11) > 0.0 {
-            let hinges = HingeState {
-                angle: [input(1), input(2), input(3), input(4)],
-                rate: [input(5), input(6), input(7), input(8)],
-            };
-            flight.control_with_hinges(&state(), &setpoint(), &hinges)
-        } else {
-            flight.control(&state(), &setpoint())
-        };
-        for i in 0..4 {
-            output(i, out.thrusts[i]);
-        }
+        control_step(&mut flight);
         let pick = (input(12) as u32).wrapping_add(step) % 10;
         let cfg = if input(13) > 0.0 {
             Configuration::TwoArmsFolded24
@@ -227,7 +232,8 @@ fn main() -> ! {
             report(&a.allocate_with(&request(), &offsets()));
         }
         if let Some(ctx) = ctx.as_mut() {
-            if let Ok(flight) = ctx.resume([input(0), input(1), input(2), input(3)], input(4) > 0.0) {
+            if let Ok(flight) = ctx.resume([input(0), input(1), input(2), input(3)], input(4) > 0.0)
+            {
                 hot_loop(flight);
             }
         }
@@ -242,18 +248,7 @@ fn main() -> ! {
 #[cfg(feature = "hot-path")]
 fn hot_loop(mut flight: FlightState<'_, f32, ActiveSetAllocator<f32>>) {
     loop {
-        let out = if input(11) > 0.0 {
-            let hinges = HingeState {
-                angle: [input(1), input(2), input(3), input(4)],
-                rate: [input(5), input(6), input(7), input(8)],
-            };
-            flight.control_with_hinges(&state(), &setpoint(), &hinges)
-        } else {
-            flight.control(&state(), &setpoint())
-        };
-        for i in 0..4 {
-            output(i, out.thrusts[i]);
-        }
+        control_step(&mut flight);
         flight = match input(12) as u32 % 6 {
             0 => flight
                 .fold_two_arms(Configuration::TwoArmsFolded24, input(14), input(15))
