@@ -310,10 +310,10 @@ fn a_reachable_folding_margin_is_kept_by_every_bound_enforcing_allocator() {
 
 #[test]
 fn with_four_arms_folded_and_no_active_bound_the_qp_is_the_pseudoinverse() {
-    // sec:contorl: the paper allocates with M_τ⁺ there. The QP's minimiser with no active
-    // bound is the minimum-norm thrusts about u_ref; the pseudoinverse adds the requested
-    // collective along the null vector. With the collective of u_ref = −1 N each (the
-    // paper's fold command) both must coincide, and all four propellers stay reversed.
+    // sec:contorl: the paper allocates with M_τ⁺ there. The pseudoinverse adds the requested
+    // collective along the null vector; the QP's regularisation pulls toward u_ref + n v₀, so
+    // with no active bound both must coincide — at the fold command's collective −4 N (the
+    // flight state's), all four propellers reversed — and a reference adds along n.
     let cfg = Configuration::FourArmsFolded;
     let p = problem(cfg);
     let tau = Vector4::new(-4.0, 0.02, -0.03, 0.01);
@@ -322,11 +322,12 @@ fn with_four_arms_folded_and_no_active_bound_the_qp_is_the_pseudoinverse() {
         pinv.clipped.is_empty() && pinv.folding_violated.is_empty(),
         "{pinv:?}"
     );
-    let settings = QpSettings {
-        reference: Vector4::repeat(-1.0),
-        ..QpSettings::default()
-    };
-    let qp = ActiveSetAllocator::new(p, settings).unwrap().allocate(&tau);
+    assert!(pinv.thrusts.iter().all(|u| *u < 0.0));
+    // λ = 1e-9 (the default): the torque is matched to 1e-9 relative (the recommended 1e-4
+    // biases it by up to 2e-4).
+    let qp = ActiveSetAllocator::new(p, QpSettings::default())
+        .unwrap()
+        .allocate(&tau);
     assert!(qp.active.is_empty(), "{qp:?}");
     assert!(
         (qp.thrusts - pinv.thrusts).amax() < 1e-6,
@@ -334,7 +335,61 @@ fn with_four_arms_folded_and_no_active_bound_the_qp_is_the_pseudoinverse() {
         qp.thrusts,
         pinv.thrusts
     );
+    assert!(
+        (qp.thrusts.sum() + 4.0).abs() < 1e-6,
+        "{}",
+        qp.thrusts.sum()
+    );
     assert!((qp.achieved - tau).fixed_rows::<3>(1).amax() < 1e-7);
+    // A reference of −0.5 N each adds −2 N of collective to the requested −2 N.
+    let settings = QpSettings {
+        reference: Vector4::repeat(-0.5),
+        ..QpSettings::default()
+    };
+    let half = Vector4::new(-2.0, 0.02, -0.03, 0.01);
+    let qp = ActiveSetAllocator::new(p, settings)
+        .unwrap()
+        .allocate(&half);
+    assert!(
+        (qp.thrusts - pinv.thrusts).amax() < 1e-6,
+        "{} vs {}",
+        qp.thrusts,
+        pinv.thrusts
+    );
+}
+
+#[test]
+fn with_four_arms_folded_the_qp_follows_the_requested_collective_until_a_bound_stops_it() {
+    // Σu = v₀ while every propeller stays reversed; v₀ = 0 is the minimum-norm allocation,
+    // which puts the largest reversed thrust on its bound (zero speed); a collective beyond
+    // the box stops at it. Clarabel solves the same objective.
+    let cfg = Configuration::FourArmsFolded;
+    let p = problem(cfg);
+    let mut qp = ActiveSetAllocator::new(p, QpSettings::recommended(cfg)).unwrap();
+    for v0 in [-1.0, -4.0, -8.0] {
+        let a = qp.allocate(&Vector4::new(v0, 0.01, 0.0, -0.005));
+        assert!(a.active.is_empty(), "{v0}: {a:?}");
+        assert!((a.thrusts.sum() - v0).abs() < 1e-6, "{v0}: {}", a.thrusts);
+    }
+    let zero = qp.allocate(&Vector4::new(0.0, 0.01, 0.0, -0.005));
+    assert!(!zero.active.upper_thrust().is_empty(), "{zero:?}");
+    let far = qp.allocate(&Vector4::new(-100.0, 0.0, 0.0, 0.0));
+    assert!(
+        (far.thrusts.sum() + 4.0 * 3.4).abs() < 1e-6,
+        "{}",
+        far.thrusts
+    );
+    let mut cl = ClarabelAllocator::new(p, QpSettings::recommended(cfg)).unwrap();
+    for v0 in [-1.0, -4.0, 0.0] {
+        let v = Vector4::new(v0, 0.01, 0.0, -0.005);
+        let (a, b) = (qp.allocate(&v), cl.allocate(&v));
+        assert!(
+            (a.thrusts - b.thrusts).amax() < 1e-6,
+            "{v0}: {} vs {}",
+            a.thrusts,
+            b.thrusts
+        );
+    }
 }
 
 #[test]

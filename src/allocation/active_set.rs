@@ -7,7 +7,8 @@
 //! wherever `M` is invertible (nearly diagonal: well conditioned in `f32` as in `f64`) and
 //! block diagonal with four arms folded (the collective direction, curved by `λ` alone, is
 //! orthogonal to the torque columns). `H_w = L Lᵀ` (Cholesky); in `z = Lᵀ w` the QP is
-//! `min ½ ‖z‖² + fᵀ z` with `f = L⁻¹ q_w = P v + f_ref`, `P = −L⁻¹ (MB)ᵀ S²`,
+//! `min ½ ‖z‖² + fᵀ z` with `f = L⁻¹ q_w = P v + f_ref`, `P = −L⁻¹ (MB)ᵀ S²` (with four
+//! arms folded its first column `−λ L⁻¹ Bᵀ n`: the collective's pull, [`super::qp`]),
 //! `f_ref = −λ L⁻¹ Bᵀ u_ref`, and each of the twelve rows becomes the unit row
 //! `â_k = L⁻¹ (a_k B)ᵀ / n_k`, `n_k = ‖L⁻¹ (a_k B)ᵀ‖`, with right-hand side `b_k / n_k`.
 //! Thrusts are `u = B L⁻ᵀ z`, multipliers `μ_k = λ_k / n_k` (thrust space, for
@@ -153,7 +154,13 @@ impl<T: Real> ActiveSetAllocator<T> {
             }
         }
         let check = |m: &Matrix4<T>| m.iter().all(|x| x.is_finite());
-        let request_map = -(l_inv * mb.transpose() * s2);
+        let mut request_map = -(l_inv * mb.transpose() * s2);
+        if !problem.thrust_commanded {
+            // The collective's pull `−λ n v₀` ([`QpObjective`]), in `z`: `−λ L⁻¹ Bᵀ n`.
+            let n = problem.basis.column(0).into_owned();
+            let first = request_map.column(0) - l_inv * b.transpose() * n * lam;
+            request_map.set_column(0, &first);
+        }
         let reference_term = -(l_inv * b.transpose() * settings.reference * lam);
         let from_scaled = b * l_inv.transpose();
         if !(check(&request_map)

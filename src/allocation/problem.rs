@@ -29,8 +29,8 @@
 //! folded `M`'s first row is zero; then `B = [n, M_τ⁺]` with `n` the null vector of `M_τ`
 //! scaled to `Σ n = 1`, so `w_0` is the collective thrust `Σ u` (which produces no wrench) and
 //! `w_{1..3}` the torque. In that configuration the request's first component is read as the
-//! desired collective `Σ u` by the pseudoinverse and the hierarchical clamp (0: minimum norm);
-//! the QP ignores it and uses its `u_ref`.
+//! desired collective `Σ u` by every allocator (0: minimum norm; the QP pulls toward
+//! `u_ref + n v₀`, [`super::qp`]).
 
 use nalgebra::{Matrix4, RowVector4, Vector4};
 

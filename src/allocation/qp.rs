@@ -15,9 +15,18 @@
 //!
 //! `λ > 0` makes the problem strictly convex: where `M` is invertible it only breaks ties
 //! (default `10⁻⁹`, a bias below `10⁻⁷` relative); with four arms folded, where `M`'s first
-//! row is zero, it selects the minimum-norm thrusts (the pseudoinverse) whenever no bound is
-//! active. `δ ≥ 0` (the problem's folding margin) keeps every hinge holding at least that
-//! torque.
+//! row is zero, it alone decides the collective thrust `Σ u`.
+//!
+//! **The collective with four arms folded.** There the request's first component `v₀` is the
+//! desired collective `Σ u` (as the pseudoinverse and the hierarchical clamp read it, and as
+//! the flight state commands it: `4 f` of the fold command), and the regularisation pulls
+//! toward `u_ref + n v₀`, `n` the null vector of `M`'s torque rows scaled to `Σ n = 1`: with
+//! no bound active the QP's thrusts are the pseudoinverse's, `u = n v₀ + M_τ⁺ τ` (plus `u_ref`'s
+//! part along `n`), and `v₀ = 0` is the minimum-norm allocation about `u_ref`. (Without the
+//! `n v₀` term the QP would ignore the commanded collective: every four-arms hover would put
+//! the largest reversed thrust on its bound, at zero speed, while the other allocators fly
+//! the commanded `−4 N`.) `δ ≥ 0` (the problem's folding margin) keeps every hinge holding at
+//! least that torque.
 //!
 //! **Always feasible.** With `δ = 0` and no idle margin, `u = 0` satisfies every constraint
 //! (`0 ∈ [u_lo, u_hi]` and `G 0 = 0`), so the QP always has a solution. A margin that no
@@ -44,7 +53,9 @@ pub struct QpSettings<T> {
     pub weights: Vector4<T>,
     /// `λ > 0`: regularisation toward `u_ref`, N⁻² (default `10⁻⁹`).
     pub regularization: T,
-    /// `u_ref`: thrusts the regularisation pulls toward, N (default 0: minimum norm).
+    /// `u_ref`: thrusts the regularisation pulls toward, N (default 0: minimum norm); with
+    /// four arms folded the request's collective is added along the null vector (module
+    /// docs).
     pub reference: Vector4<T>,
     /// Hard limit on active-set iterations (each one solve with the working set's factors;
     /// default 40, see [`super::active_set`] for the counts observed).
@@ -115,7 +126,8 @@ impl<T: Real> QpSettings<T> {
 pub struct QpObjective<T> {
     /// `H = Mᵀ S² M + λ I`.
     pub hessian: Matrix4<T>,
-    /// `Mᵀ S²` (maps the request into `q`).
+    /// `Mᵀ S²`, with four arms folded plus `λ n` in the first column (maps the request
+    /// into `q`; the collective `v₀` enters only there).
     pub request_map: Matrix4<T>,
     /// `λ u_ref`.
     pub reference_term: Vector4<T>,
@@ -127,14 +139,22 @@ impl<T: Real> QpObjective<T> {
         let s2 = Matrix4::from_diagonal(&settings.weights.component_mul(&settings.weights));
         let lam = settings.regularization;
         let m = problem.mixer;
+        let mut request_map = m.transpose() * s2;
+        if !problem.thrust_commanded {
+            // `M`'s first row is zero, so is this column: the collective pulls along `n`.
+            let n = problem.basis.column(0) * lam;
+            let first = request_map.column(0) + n;
+            request_map.set_column(0, &first);
+        }
         QpObjective {
             hessian: m.transpose() * s2 * m + Matrix4::identity() * lam,
-            request_map: m.transpose() * s2,
+            request_map,
             reference_term: settings.reference * lam,
         }
     }
 
-    /// `q = −Mᵀ S² v − λ u_ref` for a request `v` (already within reach).
+    /// `q = −Mᵀ S² v − λ u_ref` for a request `v` (already within reach; with four arms
+    /// folded `− λ n v₀` too).
     pub fn linear_term(&self, request: &Vector4<T>) -> Vector4<T> {
         -(self.request_map * request) - self.reference_term
     }

@@ -29,7 +29,7 @@ use hinged_quad::allocation::{
 };
 use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{PositionSetpoint, VehicleState};
-use hinged_quad::states::{FlightContext, FlightState};
+use hinged_quad::states::{FlightContext, FlightState, TransitionSettings};
 use hinged_quad::{Configuration, FoldingBoundSettings, VehicleModel, VehicleParams};
 use nalgebra::{ComplexField, UnitQuaternion, Vector3, Vector4};
 
@@ -153,15 +153,8 @@ struct Budget {
 /// Every budget the firmware checks (f32, instructions per call unless bytes).
 const BUDGETS: &[Budget] = &[
     Budget {
-        what: "active set: median on hover, any configuration but four arms folded",
+        what: "active set: median on hover, any configuration",
         limit: 1_000,
-        target: 1_000,
-    },
-    Budget {
-        // One thrust bound is active at every four-arms hover (the QP's minimum-norm
-        // collective puts the largest reversed thrust on its bound), so every call solves.
-        what: "active set: median on hover, four arms folded",
-        limit: 1_600,
         target: 1_000,
     },
     Budget {
@@ -175,15 +168,8 @@ const BUDGETS: &[Budget] = &[
         target: 8_000,
     },
     Budget {
-        what: "hierarchical: median on hover, any configuration but four arms folded",
+        what: "hierarchical: median on hover, any configuration",
         limit: 1_000,
-        target: 1_000,
-    },
-    Budget {
-        // The hover request's collective 0 (minimum norm) is outside every four-arms box:
-        // each call clips the (f, y) polygon.
-        what: "hierarchical: median on hover, four arms folded",
-        limit: 3_700,
         target: 1_000,
     },
     Budget {
@@ -193,7 +179,7 @@ const BUDGETS: &[Budget] = &[
     },
     Budget {
         what: "control step: max",
-        limit: 3_300,
+        limit: 3_000,
         target: 3_000,
     },
     Budget {
@@ -209,7 +195,7 @@ const BUDGETS: &[Budget] = &[
     Budget {
         what: "stack to build the flight state, bytes",
         // Built in place (`FlightContext::with_qp_in`): one allocator at a time on the stack
-        // (11 180 B measured; 42 092 B when the context was returned by value).
+        // (11 148 B measured; 42 092 B when the context was returned by value).
         limit: 12_288,
         target: 16_384,
     },
@@ -266,10 +252,17 @@ const PER_KIND: usize = 200;
 /// The requests of one kind for a problem (the host benchmark's kinds, `testing`).
 fn requests(p: &AllocationProblem<f32>, weight: f32, kind: Kind, out: &mut [Vector4<f32>]) {
     let mut g = Rng(0x00be_5eed);
+    // Hover: the weight; with four arms folded the collective the flight state commands
+    // there (four times the fold command's thrust, −4 N), zero torque.
     let hover0 = if p.thrust_commanded {
         Vector4::new(weight, 0.0, 0.0, 0.0)
     } else {
-        Vector4::zeros()
+        Vector4::new(
+            4.0 * TransitionSettings::<f32>::default().fold_four_thrust,
+            0.0,
+            0.0,
+            0.0,
+        )
     };
     let (lo, hi) = (p.bounds.lower, p.bounds.upper);
     let mut v = hover0;
@@ -363,7 +356,7 @@ impl Report {
             self.failed_budgets += 1;
         }
         hprintln!(
-            "budget {:<70} {:>6}  limit {:>6} {:<4}  target {:>6} {}",
+            "budget {:<50} {:>7}  limit {:>6} {:<4}  target {:>6} {}",
             b.what,
             value,
             b.limit,
@@ -550,8 +543,6 @@ fn main() -> ! {
     let settings = AllocationSettings::default();
     let (mut as_hover_worst, mut as_hard_worst, mut as_max) = (0u32, 0u32, 0u32);
     let (mut h_hover_worst, mut h_max) = (0u32, 0u32);
-    let (mut as_hover_four, mut h_hover_four) = (0u32, 0u32);
-    let four = Configuration::FourArmsFolded;
     hprintln!("allocator          configuration                 kind          median     max");
     for cfg in Configuration::ALL {
         let Ok(p) = AllocationProblem::new(&model, cfg, &settings) else {
@@ -597,11 +588,7 @@ fn main() -> ! {
                 match which {
                     0 => {
                         if kind == Kind::Hover {
-                            if cfg == four {
-                                as_hover_four = as_hover_four.max(median);
-                            } else {
-                                as_hover_worst = as_hover_worst.max(median);
-                            }
+                            as_hover_worst = as_hover_worst.max(median);
                         } else {
                             as_hard_worst = as_hard_worst.max(median);
                         }
@@ -609,11 +596,7 @@ fn main() -> ! {
                     }
                     1 => {
                         if kind == Kind::Hover {
-                            if cfg == four {
-                                h_hover_four = h_hover_four.max(median);
-                            } else {
-                                h_hover_worst = h_hover_worst.max(median);
-                            }
+                            h_hover_worst = h_hover_worst.max(median);
                         }
                         h_max = h_max.max(max);
                     }
@@ -744,19 +727,17 @@ fn main() -> ! {
     );
 
     report.budget(0, as_hover_worst);
-    report.budget(1, as_hover_four);
-    report.budget(2, as_hard_worst);
-    report.budget(3, as_max);
-    report.budget(4, h_hover_worst);
-    report.budget(5, h_hover_four);
-    report.budget(6, h_max);
-    report.budget(7, control_max);
+    report.budget(1, as_hard_worst);
+    report.budget(2, as_max);
+    report.budget(3, h_hover_worst);
+    report.budget(4, h_max);
+    report.budget(5, control_max);
     report.budget(
-        8,
+        6,
         size_of::<FlightState<'static, f32, ActiveSetAllocator<f32>>>() as u32,
     );
-    report.budget(9, step_stack as u32);
-    report.budget(10, build_stack as u32);
+    report.budget(7, step_stack as u32);
+    report.budget(8, build_stack as u32);
     hprintln!(
         "bound violations: {}; budgets over: {}",
         report.violations,
