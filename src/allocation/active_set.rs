@@ -340,8 +340,8 @@ impl<T: Real> Allocator<T> for ActiveSetAllocator<T> {
         let (b, enabled, b_scale) = self.scaled_bounds(&call);
         // The solver's row scan in thrust space: `â_k · z − b̂_k = (a_k · u − b_k) / n_k` with
         // `u = B L⁻ᵀ z`, where the box rows are single thrusts and the folding rows `G u`
-        // (a third of the dense scan's work); the last scan's thrusts and slacks are kept
-        // for the accuracy check of an optimal exit.
+        // (32 products instead of the dense scan's 48, and the thrusts come with them); the
+        // last scan's thrusts and slacks are kept for the accuracy check of an optimal exit.
         let (from_scaled, inverse_norm) = (&self.from_scaled, &self.inverse_norm);
         let mut last_scan: Option<(Vector4<T>, [T; 12])> = None;
         let rows = Rows {

@@ -272,8 +272,9 @@ impl<T: Real> Clamp<'_, T> {
 
     /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`: clipped
     /// in the two buffers, the one holding the result returned. Row `k`'s plane is
-    /// `a_k x + b_k y + c_k ≥ 0` with `a_k` its first coordinate and `(b_k, c_k + b̂_k) =
-    /// products(k)`: its products with `dy` and `base` ([`PolygonRows`]).
+    /// `a_k x + b_k y + c_k ≥ 0` with `a_k` the row's first coordinate, `(b_k, β_k) =
+    /// products(k)` its products with `dy` and `base` ([`PolygonRows`]) and `c_k = β_k −`
+    /// its right-hand side.
     fn polygon<'b>(
         &self,
         buffers: &'b mut [Polygon<T>; 2],
