@@ -78,9 +78,10 @@ impl<T: Real> Polygon<T> {
             if sc >= T::zero() {
                 push(*cur);
             }
-            // A crossing strictly inside the edge (an endpoint on the line is kept as a vertex).
-            let crosses = (sc > T::zero() && sn < T::zero()) || (sc < T::zero() && sn > T::zero());
-            if crosses {
+            // A crossing strictly inside the edge (an endpoint on the line is kept as a vertex):
+            // sides of strictly opposite signs, one product and one compare (the sides are
+            // far from underflow: the rows are scaled and the tolerance is added).
+            if sc * sn < T::zero() {
                 let t = sc / (sc - sn);
                 push([
                     cur[0] + t * (next[0] - cur[0]),

@@ -437,7 +437,35 @@ impl<T: Real> AllocationProblem<T> {
 
     /// The interval `[t_lo, t_hi]` of `t` for which `u₀ + t w` meets every row of `call`
     /// (`None`: empty): each row `a·u ≥ b` is `(a·w) t + (a·u₀ − b) ≥ 0` ([`LineInterval`]).
+    ///
+    /// The rows' structure is used as in [`AllocationProblem::call_slacks`]: the box rows
+    /// `±e_i` need no products, the folding rows are `G w` and `G u₀` (tested against the
+    /// rows themselves).
     pub fn segment_interval(
+        &self,
+        call: &CallBounds<T>,
+        u0: &Vector4<T>,
+        w: &Vector4<T>,
+    ) -> Option<(T, T)> {
+        let (gw, gu) = (self.folding * w, self.folding * u0);
+        let enabled = call.enabled.bits();
+        let mut line = LineInterval::new();
+        for i in 0..4 {
+            let held = enabled & (1 << (8 + i)) != 0;
+            if !line.constrain(w[i], u0[i] - call.rhs[i])
+                || !line.constrain(-w[i], -u0[i] - call.rhs[i + 4])
+                || (held && !line.constrain(gw[i], gu[i] - call.rhs[i + 8]))
+            {
+                return None;
+            }
+        }
+        line.interval()
+    }
+
+    /// [`AllocationProblem::segment_interval`] through the general rows `a_k` (the reference
+    /// its structured form is tested against).
+    #[cfg(test)]
+    fn segment_interval_by_rows(
         &self,
         call: &CallBounds<T>,
         u0: &Vector4<T>,
@@ -763,6 +791,35 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_structured_segment_interval_is_the_rows_interval() {
+        let mut state = 0x1234_5678_9abc_def1u64;
+        let mut unit = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut some = 0;
+        for cfg in Configuration::ALL {
+            let p = problem(cfg);
+            for held in [ArmSet::ALL, ArmSet::from_flags([true, false, true, false])] {
+                let call = p.call_bounds(&FoldingOffsets {
+                    offsets: Vector4::new(0.001, 0.0, 0.002, 0.0),
+                    held,
+                });
+                for _ in 0..500 {
+                    let u0 = p.safe_thrusts + Vector4::from_fn(|_, _| unit() * 0.5);
+                    let w = Vector4::from_fn(|_, _| unit() * 8.0);
+                    let fast = p.segment_interval(&call, &u0, &w);
+                    assert_eq!(fast, p.segment_interval_by_rows(&call, &u0, &w), "{cfg}");
+                    some += usize::from(fast.is_some());
+                }
+            }
+        }
+        assert!(some > 1000, "{some}");
     }
 
     #[test]
