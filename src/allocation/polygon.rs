@@ -53,7 +53,8 @@ impl<T: Real> Polygon<T> {
     /// (Sutherland–Hodgman: the vertices on the non-negative side, and a vertex where an edge
     /// crosses strictly).
     pub fn clip_into(&self, out: &mut Polygon<T>, a: T, b: T, c: T, tol: T) {
-        let side = |p: &[T; 2]| a * p[0] + b * p[1] + c + tol;
+        let offset = c + tol;
+        let side = |p: &[T; 2]| a * p[0] + b * p[1] + offset;
         let vertices = self.vertices();
         let Some(first) = vertices.first() else {
             out.len = 0;
@@ -96,9 +97,11 @@ impl<T: Real> Polygon<T> {
     /// Whether every vertex has `a x + b y + c ≥ −tol` (clipping would keep them all, in
     /// order: [`Polygon::clip_into`] would copy the polygon).
     fn keeps_every_vertex(&self, a: T, b: T, c: T, tol: T) -> bool {
+        // The same side as `clip_into`'s, to the bit.
+        let offset = c + tol;
         self.vertices()
             .iter()
-            .all(|p| a * p[0] + b * p[1] + c + tol >= T::zero())
+            .all(|p| a * p[0] + b * p[1] + offset >= T::zero())
     }
 
     /// `[min x, max x]` over the polygon (`(0, 0)` when empty).
