@@ -262,7 +262,8 @@ impl<T: Real> Clamp<'_, T> {
         );
         let w = Vector4::new(f, rho * r[1], rho * r[2], T::zero());
         let u0 = p.basis * w;
-        let dir = p.basis * yaw;
+        // `B (0, 0, 0, r_z)`: the basis' last column times `r_z`.
+        let dir = p.basis.column(3) * yaw[3];
         let y = p
             .segment_interval(&call, &u0, &dir)
             .map_or(T::zero(), |(_, hi)| hi.larger(T::zero()).smaller(T::one()));
