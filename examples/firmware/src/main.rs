@@ -174,7 +174,7 @@ const BUDGETS: &[Budget] = &[
     },
     Budget {
         what: "hierarchical: max",
-        limit: 6_800,
+        limit: 6_200,
         target: 6_000,
     },
     Budget {
