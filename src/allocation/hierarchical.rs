@@ -61,18 +61,18 @@ pub struct HierarchicalAllocator<T> {
 /// is found after fewer clips, and most later rows keep every vertex), and each row's
 /// products with the request's roll/pitch part `(0, r_x, r_y, 0)` and yaw part
 /// `(0, 0, 0, r_z)` in coordinates.
-struct PolygonRows<T> {
+struct PolygonRows<'a, T> {
     order: [u8; 12],
     len: usize,
     roll_pitch: [T; 12],
     yaw: [T; 12],
-    rhs: [T; 12],
+    rhs: &'a [T; 12],
 }
 
-impl<T: Real> PolygonRows<T> {
+impl<'a, T: Real> PolygonRows<'a, T> {
     fn new(
         p: &AllocationProblem<T>,
-        call: &CallBounds<T>,
+        call: &'a CallBounds<T>,
         slacks: &[T; 12],
         tol: T,
         r: &Vector4<T>,
@@ -100,7 +100,7 @@ impl<T: Real> PolygonRows<T> {
             len,
             roll_pitch: core::array::from_fn(|k| rows[k][1] * r[1] + rows[k][2] * r[2]),
             yaw: core::array::from_fn(|k| rows[k][3] * r[3]),
-            rhs: call.rhs,
+            rhs: &call.rhs,
         }
     }
 
@@ -279,7 +279,7 @@ impl<T: Real> Clamp<'_, T> {
     fn polygon<'b>(
         &self,
         buffers: &'b mut [Polygon<T>; 2],
-        rows: &PolygonRows<T>,
+        rows: &PolygonRows<'_, T>,
         products: impl Fn(usize) -> (T, T),
         tol: T,
     ) -> &'b Polygon<T> {
