@@ -242,6 +242,20 @@ pub fn to_f64<T: Real>(value: T) -> f64 {
     nalgebra::try_convert(value).unwrap_or(f64::NAN)
 }
 
+/// Deterministic pseudo-random numbers in `[−0.5, 0.5)` for the core's unit tests
+/// (xorshift64; the seed must not be 0). The host's `testing::RequestGenerator` needs the
+/// `testing` feature, which the `no_std` core's tests do not assume.
+#[cfg(test)]
+pub(crate) fn test_numbers(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

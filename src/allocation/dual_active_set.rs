@@ -543,13 +543,7 @@ mod tests {
         // The warm start uses the factors as left: refactorising must change nothing. Random
         // 4-variable, 12-row QPs (unit rows), with requests that wander in and out of the
         // feasible set, and an iteration limit small enough to exit mid-solve sometimes.
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut unit = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut unit = crate::scalar::test_numbers(0x2545_f491_4f6c_dd1du64);
         let mut kept = 0;
         for _ in 0..40 {
             let mut rows = [[0.0; 4]; 12];

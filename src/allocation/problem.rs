@@ -795,13 +795,7 @@ mod tests {
 
     #[test]
     fn the_structured_segment_interval_is_the_rows_interval() {
-        let mut state = 0x1234_5678_9abc_def1u64;
-        let mut unit = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut unit = crate::scalar::test_numbers(0x1234_5678_9abc_def1u64);
         let mut some = 0;
         for cfg in Configuration::ALL {
             let p = problem(cfg);
