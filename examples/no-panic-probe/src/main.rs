@@ -122,6 +122,37 @@ fn allocators(model: &VehicleModel<f32>) {
     }
 }
 
+/// One of the transitions (`pick` modulo 10; an illegal one leaves the state), or time
+/// passing.
+fn transition(
+    flight: FlightState<'_, f32, ActiveSetAllocator<f32>>,
+    pick: u32,
+) -> FlightState<'_, f32, ActiveSetAllocator<f32>> {
+    let cfg = if input(13) > 0.0 {
+        Configuration::TwoArmsFolded24
+    } else {
+        Configuration::TwoArmsFolded13
+    };
+    match pick % 10 {
+        0 => flight
+            .fold_two_arms(cfg, input(14), input(15))
+            .unwrap_or_else(|e| e.state),
+        1 => flight
+            .unfold_two_arms(input(14), input(15))
+            .unwrap_or_else(|e| e.state),
+        2 => flight.begin_fold_four().unwrap_or_else(|e| e.state),
+        3 => flight.begin_unfold_four().unwrap_or_else(|e| e.state),
+        4 if input(10) > 0.0 => flight
+            .complete_rebased(input(14), input(15))
+            .unwrap_or_else(|e| e.state),
+        4 => flight.complete().unwrap_or_else(|e| e.state),
+        5 => flight.land().unwrap_or_else(|e| e.state),
+        6 => flight.take_off().unwrap_or_else(|e| e.state),
+        7 => flight.grasp().unwrap_or_else(|e| e.state),
+        _ => flight.advance(input(0)),
+    }
+}
+
 /// One control step, with measured hinges or without, its thrusts written out.
 fn control_step(flight: &mut FlightState<'_, f32, ActiveSetAllocator<f32>>) {
     let out = if input(11) > 0.0 {
@@ -152,30 +183,7 @@ fn fly(model: VehicleModel<f32>) {
     let mut flight = FlightState::start(&mut ctx);
     for step in 0..64u32 {
         control_step(&mut flight);
-        let pick = (input(12) as u32).wrapping_add(step) % 10;
-        let cfg = if input(13) > 0.0 {
-            Configuration::TwoArmsFolded24
-        } else {
-            Configuration::TwoArmsFolded13
-        };
-        flight = match pick {
-            0 => flight
-                .fold_two_arms(cfg, input(14), input(15))
-                .unwrap_or_else(|e| e.state),
-            1 => flight
-                .unfold_two_arms(input(14), input(15))
-                .unwrap_or_else(|e| e.state),
-            2 => flight.begin_fold_four().unwrap_or_else(|e| e.state),
-            3 => flight.begin_unfold_four().unwrap_or_else(|e| e.state),
-            4 if input(10) > 0.0 => flight
-                .complete_rebased(input(14), input(15))
-                .unwrap_or_else(|e| e.state),
-            4 => flight.complete().unwrap_or_else(|e| e.state),
-            5 => flight.land().unwrap_or_else(|e| e.state),
-            6 => flight.take_off().unwrap_or_else(|e| e.state),
-            7 => flight.grasp().unwrap_or_else(|e| e.state),
-            _ => flight.advance(input(0)),
-        };
+        flight = transition(flight, (input(12) as u32).wrapping_add(step));
     }
     output(7, flight.yaw_offset());
 }
@@ -207,8 +215,8 @@ fn main() -> ! {
 /// optimiser cannot see (null at run time: the program is only linked), so that its text is
 /// the code of `allocate` (the pseudoinverse, the hierarchical clamp, the active set, with and
 /// without offsets) and of the control step in every configuration (with and without
-/// measured hinges), with the transitions between them. `.ci/run` checks its size against
-/// issue 12's 64 KB (and links it with the same unlinkable panic handler).
+/// measured hinges), with every transition (the full probe's). `.ci/run` checks its size
+/// against issue 12's 64 KB (and links it with the same unlinkable panic handler).
 #[cfg(feature = "hot-path")]
 #[entry]
 fn main() -> ! {
@@ -249,18 +257,7 @@ fn main() -> ! {
 fn hot_loop(mut flight: FlightState<'_, f32, ActiveSetAllocator<f32>>) {
     loop {
         control_step(&mut flight);
-        flight = match input(12) as u32 % 6 {
-            0 => flight
-                .fold_two_arms(Configuration::TwoArmsFolded24, input(14), input(15))
-                .unwrap_or_else(|e| e.state),
-            1 => flight
-                .unfold_two_arms(input(14), input(15))
-                .unwrap_or_else(|e| e.state),
-            2 => flight.begin_fold_four().unwrap_or_else(|e| e.state),
-            3 => flight.begin_unfold_four().unwrap_or_else(|e| e.state),
-            4 => flight.complete().unwrap_or_else(|e| e.state),
-            _ => flight.advance(input(0)),
-        };
+        flight = transition(flight, input(12) as u32);
     }
 }
 
