@@ -146,7 +146,6 @@ fn widen(a: &Allocation<f32>) -> Allocation<f64> {
         termination: a.termination,
         iterations: a.iterations,
         active: a.active,
-        clipped: a.clipped,
         folding_violated: a.folding_violated,
         holding_shortfall: a.holding_shortfall as f64,
         margin_relaxed: a.margin_relaxed,

@@ -319,7 +319,7 @@ fn with_four_arms_folded_and_no_active_bound_the_qp_is_the_pseudoinverse() {
     let tau = Vector4::new(-4.0, 0.02, -0.03, 0.01);
     let pinv = PseudoinverseAllocator::new(p).allocate(&tau);
     assert!(
-        pinv.clipped.is_empty() && pinv.folding_violated.is_empty(),
+        pinv.clipped().is_empty() && pinv.folding_violated.is_empty(),
         "{pinv:?}"
     );
     assert!(pinv.thrusts.iter().all(|u| *u < 0.0));

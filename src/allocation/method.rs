@@ -226,7 +226,6 @@ impl<A: Allocator<f32>> Allocator<f64> for SinglePrecision<A> {
         out.status = a.status;
         out.active = a.active;
         out.folding_violated = a.folding_violated;
-        out.clipped = a.clipped;
         out.margin_relaxed = a.margin_relaxed;
         out
     }

@@ -289,8 +289,6 @@ pub struct Allocation<T> {
     pub iterations: u16,
     /// Constraints active at `u` (within the allocator's tolerance).
     pub active: ConstraintSet,
-    /// Propellers whose unconstrained thrust was clipped to its bounds (pseudoinverse only).
-    pub clipped: ArmSet,
     /// Arms whose folding bound `G_i u ≥ c_i + δ` is violated by the output beyond the
     /// tolerance (only the pseudoinverse, which does not enforce them, and an unreachable
     /// margin can report any).
@@ -301,4 +299,16 @@ pub struct Allocation<T> {
     /// The requested folding margin δ (or idle margin) could not be met at zero torque when
     /// the problem was built and was relaxed to 0.
     pub margin_relaxed: bool,
+}
+
+impl<T: PartialEq> Allocation<T> {
+    /// Propellers whose thrust differs from its raw thrust: the pseudoinverse's unconstrained
+    /// thrusts clipped to their bounds; for the allocators that enforce the bounds only
+    /// rounding (the final projection, the clamp's repair) can put one here. Derived from the
+    /// two thrust vectors, so the call does not pay for it.
+    pub fn clipped(&self) -> ArmSet {
+        ArmSet::from_flags(core::array::from_fn(|i| {
+            self.thrusts[i] != self.raw_thrusts[i]
+        }))
+    }
 }

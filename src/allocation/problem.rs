@@ -592,7 +592,6 @@ impl<T: Real> AllocationProblem<T> {
             termination,
             iterations,
             active,
-            clipped: ArmSet::NONE,
             folding_violated,
             holding_shortfall: (-worst).larger(T::zero()),
             margin_relaxed: self.margin_relaxed,

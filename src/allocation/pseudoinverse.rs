@@ -6,7 +6,7 @@
 
 use nalgebra::Vector4;
 
-use super::outcome::{Allocation, ArmSet, Termination};
+use super::outcome::{Allocation, Termination};
 use super::problem::{is_finite_request, AllocationProblem, FoldingOffsets};
 use super::Allocator;
 use crate::scalar::Real;
@@ -40,8 +40,7 @@ impl<T: Real> Allocator<T> for PseudoinverseAllocator<T> {
         }
         let raw = p.basis * p.within_reach(request);
         let call = p.call_bounds(offsets);
-        let mut out = p.finish(request, raw, &call, 0, Termination::ClosedForm);
-        out.clipped = ArmSet::from_flags(core::array::from_fn(|i| out.thrusts[i] != raw[i]));
-        out
+        // The clipped thrusts are the ones `finish` moved (`Allocation::clipped`).
+        p.finish(request, raw, &call, 0, Termination::ClosedForm)
     }
 }

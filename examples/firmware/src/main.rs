@@ -58,26 +58,50 @@ impl Counter {
         syst.clear_current();
         syst.enable_counter();
         let mut c = Counter { overhead: 0 };
-        c.overhead = (0..8).map(|_| c.ticks(|| ())).min().unwrap_or(0);
+        c.overhead = (0..8).map(|_| c.ticks(|| ()).0).min().unwrap_or(0);
         c
     }
 
-    /// Ticks taken by `f` (SysTick counts down, 24 bits).
+    /// Ticks taken by `f` (SysTick counts down, 24 bits), and its result (built in place:
+    /// moving it out happens after the second read).
     #[inline(always)]
-    fn ticks<R>(&self, f: impl FnOnce() -> R) -> u32 {
+    fn ticks<R>(&self, f: impl FnOnce() -> R) -> (u32, R) {
+        use core::sync::atomic::{compiler_fence, Ordering::SeqCst};
+        // The fences keep the call between the two reads (a volatile read orders only other
+        // volatile accesses).
         let t0 = SYST::get_current();
+        compiler_fence(SeqCst);
         let r = f();
+        compiler_fence(SeqCst);
         let t1 = SYST::get_current();
-        core::hint::black_box(r);
-        t0.wrapping_sub(t1) & 0x00ff_ffff
+        (t0.wrapping_sub(t1) & 0x00ff_ffff, core::hint::black_box(r))
     }
 
-    /// Instructions executed by `f` (the measurement's own cost removed).
+    /// Instructions executed by `f` (the measurement's own cost removed), and its result.
+    #[inline(always)]
+    fn measure<R>(&self, f: impl FnOnce() -> R) -> (u32, R) {
+        let (t, r) = self.ticks(f);
+        let t = t.saturating_sub(self.overhead);
+        (
+            (t * 1000 + TICKS_PER_INSTRUCTION_MILLI / 2) / TICKS_PER_INSTRUCTION_MILLI,
+            r,
+        )
+    }
+
+    /// Instructions executed by `f`.
     #[inline(always)]
     fn instructions<R>(&self, f: impl FnOnce() -> R) -> u32 {
-        let t = self.ticks(f).saturating_sub(self.overhead);
-        (t * 1000 + TICKS_PER_INSTRUCTION_MILLI / 2) / TICKS_PER_INSTRUCTION_MILLI
+        self.measure(f).0
     }
+}
+
+/// One allocate call, made as a flight stack makes it: a call of the allocator's
+/// `allocate` that the harness cannot inline into its own loop (inlined into `main`, the
+/// allocator's code is scheduled together with the harness', and its count is no longer the
+/// call's own).
+#[inline(never)]
+fn allocate_call<A: Allocator<f32>>(allocator: &mut A, request: &Vector4<f32>) -> Allocation<f32> {
+    allocator.allocate(request)
 }
 
 /// 100 instructions the counter must count as 100.
@@ -143,10 +167,11 @@ fn stack_used(sp: usize) -> usize {
 
 struct Budget {
     what: &'static str,
-    /// Asserted: the program fails above it. Set at the measured value (the counts are
-    /// exact and deterministic), so any regression fails CI and any gain is recorded here.
+    /// Asserted: the program fails above it (the counts are exact and deterministic, so a
+    /// regression past it fails CI). The target or, where the measurement leaves room, a
+    /// tighter guard.
     limit: u32,
-    /// Issue 12's target (reported, not yet asserted where it is not met).
+    /// Issue 12's target (reported next to the measurement).
     target: u32,
 }
 
@@ -174,7 +199,7 @@ const BUDGETS: &[Budget] = &[
     },
     Budget {
         what: "hierarchical: max",
-        limit: 6_200,
+        limit: 6_000,
         target: 6_000,
     },
     Budget {
@@ -422,15 +447,15 @@ fn profile() -> ! {
                     let mut h = HierarchicalAllocator::new(p);
                     marker(k);
                     for v in reqs.iter().take(20) {
-                        core::hint::black_box(pinv.allocate(core::hint::black_box(v)));
+                        core::hint::black_box(allocate_call(&mut pinv, core::hint::black_box(v)));
                     }
                     marker(k + 1);
                     for v in reqs.iter().take(20) {
-                        core::hint::black_box(a.allocate(core::hint::black_box(v)));
+                        core::hint::black_box(allocate_call(&mut a, core::hint::black_box(v)));
                     }
                     marker(k + 2);
                     for v in reqs.iter().take(20) {
-                        core::hint::black_box(h.allocate(core::hint::black_box(v)));
+                        core::hint::black_box(allocate_call(&mut h, core::hint::black_box(v)));
                     }
                     marker(k + 3);
                 }
@@ -446,7 +471,7 @@ fn profile() -> ! {
                 core::hint::black_box(a.allocate(&v));
                 marker(13);
                 for _ in 0..20 {
-                    core::hint::black_box(a.allocate(core::hint::black_box(&v)));
+                    core::hint::black_box(allocate_call(&mut a, core::hint::black_box(&v)));
                 }
                 marker(14);
             }
@@ -566,15 +591,13 @@ fn main() -> ! {
             requests(&p, weight, kind, reqs);
             for (name, which) in [("active set", 0), ("hierarchical", 1), ("pseudoinverse", 2)] {
                 for (k, v) in reqs.iter().enumerate() {
-                    let mut out = None;
-                    counts[k] = match which {
-                        0 => counter.instructions(|| out = Some(active_set.allocate(v))),
-                        1 => counter.instructions(|| out = Some(hierarchical.allocate(v))),
-                        _ => counter.instructions(|| out = Some(pinv.allocate(v))),
+                    let (n, a) = match which {
+                        0 => counter.measure(|| allocate_call(&mut active_set, v)),
+                        1 => counter.measure(|| allocate_call(&mut hierarchical, v)),
+                        _ => counter.measure(|| allocate_call(&mut pinv, v)),
                     };
-                    if let Some(a) = out {
-                        report.check(&p, &a, which != 2);
-                    }
+                    counts[k] = n;
+                    report.check(&p, &a, which != 2);
                 }
                 let (median, max) = median_max(counts);
                 hprintln!(
@@ -661,15 +684,12 @@ fn main() -> ! {
         for k in 0..steps {
             let s = hover_state(0.05 * (k as f32 * 0.1).sin(), 2.0 * (k as f32 * 0.05).cos());
             let sp = paint_stack();
-            let mut out = None;
-            let n = counter.instructions(|| out = Some(flight.control(&s, &setpoint)));
+            let (n, o) = counter.measure(|| flight.control(&s, &setpoint));
             *step_stack = (*step_stack).max(stack_used(sp));
             *control_max = (*control_max).max(n);
             this_max = this_max.max(n);
-            if let Some(o) = out {
-                if !o.thrusts.iter().all(|x| x.is_finite()) {
-                    report_violation();
-                }
+            if !o.thrusts.iter().all(|x| x.is_finite()) {
+                report_violation();
             }
         }
         hprintln!(

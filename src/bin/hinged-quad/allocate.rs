@@ -163,7 +163,7 @@ fn answer<T: Real>(a: &Allocation<T>) -> serde_json::Value {
         "margin_relaxed": a.margin_relaxed,
         "holding_shortfall_nm": to_f64(a.holding_shortfall),
         "folding_violated": arms(a.folding_violated),
-        "clipped": arms(a.clipped),
+        "clipped": arms(a.clipped()),
     })
 }
 

@@ -95,7 +95,7 @@ impl BoundActivity {
             return;
         };
         self.steps += 1;
-        let thrust = !a.active.thrust().is_empty() || !a.clipped.is_empty();
+        let thrust = !a.active.thrust().is_empty() || !a.clipped().is_empty();
         let folding = !a.active.folding().is_empty() || !a.folding_violated.is_empty();
         self.thrust += thrust as usize;
         self.folding += folding as usize;
@@ -335,7 +335,6 @@ mod tests {
             termination: Termination::ClosedForm,
             iterations: 0,
             active: ConstraintSet::EMPTY.with(9),
-            clipped: ArmSet::NONE,
             folding_violated: ArmSet::NONE.with(0),
             holding_shortfall: 0.0,
             margin_relaxed: false,
