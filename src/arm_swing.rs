@@ -154,12 +154,18 @@ impl<T: Real> ArmSwing<T> {
     /// `r_x(β) = a cos β + b sin β`: outward lever of the centre of mass, m.
     pub fn com_lever(&self, beta: T) -> T {
         let (s, co) = beta.sine_cosine();
-        self.com_outward * co + self.com_up * s
+        self.com_lever_at(s, co)
+    }
+
+    /// `r_x` from `sin β` and `cos β`.
+    fn com_lever_at(&self, sine: T, cosine: T) -> T {
+        self.com_outward * cosine + self.com_up * sine
     }
 
     /// `v_ref(β)`: the approach speed at hinge angle `β` under specific force `a`, rad/s.
     pub fn approach_speed(&self, beta: T, specific_force: T, settings: &ApproachSettings<T>) -> T {
-        let lost = (self.com_height(T::zero()) - self.com_height(beta)).larger(T::zero());
+        // `h(0) = b`.
+        let lost = (self.com_up - self.com_height(beta)).larger(T::zero());
         let v2 = settings.landing_speed * settings.landing_speed
             + c::<T>(2.0) * settings.braking_share * self.arm_mass * specific_force * lost
                 / self.hinge_inertia;
@@ -181,20 +187,38 @@ impl<T: Real> ArmSwing<T> {
         motor_time_constant: T,
         settings: &ApproachSettings<T>,
     ) -> Option<T> {
-        let finite = |x: T| crate::scalar::to_f64(x).is_finite();
+        self.unfold_thrust_limit_and_tilt(
+            beta,
+            beta_rate,
+            specific_force,
+            motor_time_constant,
+            settings,
+        )
+        .map(|(limit, _)| limit)
+    }
+
+    /// [`ArmSwing::unfold_thrust_limit`] and `cos β` (the share of the arm's thrust along
+    /// `z_B`), from one sine and cosine of `β`.
+    pub fn unfold_thrust_limit_and_tilt(
+        &self,
+        beta: T,
+        beta_rate: T,
+        specific_force: T,
+        motor_time_constant: T,
+        settings: &ApproachSettings<T>,
+    ) -> Option<(T, T)> {
         let tau = motor_time_constant;
-        if !(finite(beta) && finite(beta_rate) && finite(specific_force) && finite(tau))
-            || tau <= T::zero()
-        {
+        if !crate::scalar::all_finite([beta, beta_rate, specific_force, tau]) || tau <= T::zero() {
             return None;
         }
         let speed = -beta_rate;
         let ahead = (beta + beta_rate * tau).larger(T::zero());
         let wanted = self.approach_speed(ahead, specific_force, settings);
         let gain = (c::<T>(2.0) * tau).recip();
+        let (s, co) = beta.sine_cosine();
         let torque = self.hinge_inertia * gain * (wanted - speed)
-            + self.arm_mass * specific_force * self.com_lever(beta);
-        Some((torque / self.thrust_lever).larger(T::zero()))
+            + self.arm_mass * specific_force * self.com_lever_at(s, co);
+        Some(((torque / self.thrust_lever).larger(T::zero()), co))
     }
 }
 

@@ -8,6 +8,7 @@
 
 use nalgebra::{Matrix3, Matrix4, Matrix4x3};
 
+use crate::arm_swing::ArmSwing;
 use crate::configuration::Configuration;
 use crate::folding_bounds::{FoldingBoundSettings, FoldingBounds};
 use crate::geometry::Geometry;
@@ -181,6 +182,8 @@ pub struct VehicleModel<T> {
     /// Settings used for the folding bounds.
     pub settings: FoldingBoundSettings,
     configurations: [Option<ConfigurationModel<T>>; 5],
+    /// One arm's swing about its hinge (the approach law of a two-arms unfold), derived once.
+    pub arm_swing: ArmSwing<T>,
 }
 
 impl<T: Real> VehicleModel<T> {
@@ -195,6 +198,7 @@ impl<T: Real> VehicleModel<T> {
         settings: FoldingBoundSettings,
     ) -> Result<Self, ModelError> {
         params.validate()?;
+        let arm_swing = ArmSwing::new(&params)?;
         let mut configurations = [None; 5];
         for cfg in Configuration::ALL {
             configurations[cfg.index()] = ConfigurationModel::new(&params, cfg, &settings)?;
@@ -202,6 +206,7 @@ impl<T: Real> VehicleModel<T> {
         Ok(VehicleModel {
             params,
             settings,
+            arm_swing,
             configurations,
         })
     }
@@ -261,6 +266,24 @@ mod tests {
             .configuration(Configuration::TwoArmsFolded24Payload)
             .is_none());
         assert_eq!(m.configurations().count(), 4);
+    }
+
+    #[test]
+    fn a_propeller_inboard_of_its_hinge_is_an_error_naming_the_field() {
+        // Its thrust would fold the arm instead of holding it unfolded: no swing model (the
+        // approach law of a two-arms unfold needs one), so no vehicle model.
+        let mut p = VehicleParams::<f64>::experimental();
+        p.propeller_from_arm_com.x = p.hinge_from_arm_com.x - 0.01;
+        match VehicleModel::new(p) {
+            Err(ModelError::Parameter(e)) => assert_eq!(e.field, field::PROPELLER_FROM_ARM_COM),
+            other => panic!("expected a parameter error, got {other:?}"),
+        }
+        let m = VehicleModel::<f64>::experimental();
+        assert!(m.arm_swing.thrust_lever > 0.0);
+        assert_eq!(
+            m.arm_swing,
+            ArmSwing::new(&VehicleParams::experimental()).unwrap()
+        );
     }
 
     #[test]

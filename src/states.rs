@@ -60,7 +60,7 @@ use crate::allocation::{
     ActiveSetAllocator, Allocation, AllocationError, AllocationProblem, AllocationSettings,
     Allocator, ArmSet, FoldingOffsets, QpSettings,
 };
-use crate::arm_swing::{ApproachSettings, ArmSwing, HingeState};
+use crate::arm_swing::{ApproachSettings, HingeState};
 use crate::attitude_gains::AttitudeGains;
 use crate::configuration::{Configuration, FoldPattern};
 use crate::control::{
@@ -668,6 +668,51 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
             })
     }
 
+    /// The approach law during a two-arms unfold with the hinges measured
+    /// ([`Changing::control_with_hinges`]): each unfolding propeller's thrust limited
+    /// ([`crate::arm_swing::ArmSwing::unfold_thrust_limit`]; an arm whose measurement is not
+    /// finite keeps its thrust), and the staying arms' propellers making up
+    /// [`ApproachSettings::collective_share`] of the vertical thrust the limited ones no
+    /// longer give, in equal parts, within `f_max`. `collective` is the commanded `f_Σ`: the
+    /// specific force the hinges feel is `f_Σ / m_Σ`.
+    fn limit_unfolding(
+        &self,
+        thrusts: &mut Vector4<T>,
+        collective: T,
+        staying: ArmSet,
+        hinges: &HingeState<T>,
+    ) {
+        let swing = &self.model.arm_swing;
+        let specific_force = collective / self.mass(Configuration::Unfolded);
+        let settings = &self.settings.transitions.approach;
+        let tau = self.settings.motor_time_constant;
+        // A moving arm's thrust tilts with it: `f cos β` along `z_B`.
+        let mut missing = T::zero();
+        for i in 0..4 {
+            if staying.contains(i) {
+                continue;
+            }
+            let (beta, rate) = (hinges.angle[i], hinges.rate[i]);
+            if let Some((limit, tilt)) =
+                swing.unfold_thrust_limit_and_tilt(beta, rate, specific_force, tau, settings)
+            {
+                let allocated = thrusts[i];
+                thrusts[i] = allocated.smaller(limit);
+                missing += allocated - thrusts[i] * tilt;
+            }
+        }
+        let count = (0..4).filter(|&i| staying.contains(i)).count();
+        if count > 0 && missing > T::zero() {
+            let share = missing * settings.collective_share / c(count as f64);
+            let most = self.model.params.propeller.thrust_max;
+            for i in 0..4 {
+                if staying.contains(i) {
+                    thrusts[i] = (thrusts[i] + share).smaller(most);
+                }
+            }
+        }
+    }
+
     /// Thrusts for `request` with `configuration`'s allocator under the arms `held`, the
     /// folding rows offset by the model's `c(ω)` at the measured body rate, predicted over
     /// the next control period ([`Self::folding_offsets`]; zero for the paper's bound).
@@ -714,11 +759,11 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
         self.allocators.get(configuration).problem().safe_thrusts
     }
 
-    /// One step of the cascade of `fig:control` in `configuration` with the arms `held`.
+    /// One step of the cascade of `fig:control` in `configuration` with the arms `arms`.
     fn cascade(
         &mut self,
         configuration: Configuration,
-        held: ArmSet,
+        arms: StepArms<'_, T>,
         yaw_offset: T,
         state: &VehicleState<T>,
         setpoint: &PositionSetpoint<T>,
@@ -738,7 +783,7 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
         );
         self.attitude_step(
             configuration,
-            held,
+            arms,
             state,
             &cmd.attitude,
             cmd.total_thrust,
@@ -747,11 +792,13 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
     }
 
     /// Attitude control toward `desired` with the setpoint's yaw feed-forward, then
-    /// allocation (`first`: `f_Σ`, or the collective `Σ u` with four arms folded) and speeds.
+    /// allocation (`first`: `f_Σ`, or the collective `Σ u` with four arms folded), the
+    /// approach law's limit while arms unfold with their hinges measured
+    /// ([`FlightContext::limit_unfolding`]) and speeds.
     fn attitude_step(
         &mut self,
         configuration: Configuration,
-        held: ArmSet,
+        arms: StepArms<'_, T>,
         state: &VehicleState<T>,
         desired: &UnitQuaternion<T>,
         first: T,
@@ -765,8 +812,11 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
         let tau =
             attitude_control(&self.gains[configuration.index()], state, desired, &rate) + tau_ff;
         let request = Vector4::new(first, tau.x, tau.y, tau.z);
-        let allocation = self.allocate(configuration, &request, held, state);
-        let thrusts = allocation.thrusts;
+        let allocation = self.allocate(configuration, &request, arms.held, state);
+        let mut thrusts = allocation.thrusts;
+        if let Some(hinges) = arms.unfolding {
+            self.limit_unfolding(&mut thrusts, first, arms.held, hinges);
+        }
         ControlOutput {
             request,
             thrusts,
@@ -913,6 +963,25 @@ impl core::fmt::Display for ControlFault {
     }
 }
 
+/// The arms in one control step: whose folding bounds hold and, during a two-arms unfold
+/// with the hinges measured, the hinge state the approach law limits the unfolding
+/// propellers by.
+#[derive(Clone, Copy)]
+struct StepArms<'h, T> {
+    /// The arms whose folding bounds the allocator enforces.
+    held: ArmSet,
+    /// The measured hinges during a two-arms unfold (`None`: no limit).
+    unfolding: Option<&'h HingeState<T>>,
+}
+
+impl<T> StepArms<'_, T> {
+    /// Every folding bound held, no unfolding arm.
+    const ALL_HELD: Self = StepArms {
+        held: ArmSet::ALL,
+        unfolding: None,
+    };
+}
+
 fn check_inputs<T: Real>(
     state: &VehicleState<T>,
     setpoint: &PositionSetpoint<T>,
@@ -1009,7 +1078,7 @@ impl<'c, T: Real, A: Allocator<T>, C: SustainedConfiguration> Sustained<'c, T, A
         }
         self.ctx.attitude_step(
             C::CONFIGURATION,
-            ArmSet::ALL,
+            StepArms::ALL_HELD,
             state,
             desired,
             first,
@@ -1030,7 +1099,7 @@ impl<'c, T: Real, A: Allocator<T>, C: Hovering> Sustained<'c, T, A, C> {
     ) -> ControlOutput<T> {
         self.ctx.cascade(
             C::CONFIGURATION,
-            ArmSet::ALL,
+            StepArms::ALL_HELD,
             self.yaw_offset,
             state,
             setpoint,
@@ -1091,7 +1160,7 @@ impl<'c, T: Real, A: Allocator<T>> Sustained<'c, T, A, FourArms> {
         let collective = self.ctx.settings.transitions.fold_four_thrust * c(4.0);
         self.ctx.attitude_step(
             Configuration::FourArmsFolded,
-            ArmSet::ALL,
+            StepArms::ALL_HELD,
             state,
             &level,
             collective,
@@ -1266,9 +1335,12 @@ impl<'c, T: Real, A: Allocator<T>, From: Hovering, To: Hovering> Changing<'c, T,
         state: &VehicleState<T>,
         setpoint: &PositionSetpoint<T>,
     ) -> ControlOutput<T> {
-        let held = self.staying_arms();
+        let arms = StepArms {
+            held: self.staying_arms(),
+            unfolding: None,
+        };
         self.ctx
-            .cascade(To::CONFIGURATION, held, self.yaw_offset, state, setpoint)
+            .cascade(To::CONFIGURATION, arms, self.yaw_offset, state, setpoint)
     }
 }
 
@@ -1287,48 +1359,17 @@ impl<'c, T: Real, A: Allocator<T>, P: TwoArmsPair> Changing<'c, T, A, P, Unfolde
         setpoint: &PositionSetpoint<T>,
         hinges: &HingeState<T>,
     ) -> ControlOutput<T> {
-        let mut out = self.control(state, setpoint);
-        if out.fault.is_some() {
-            return out;
-        }
-        let Ok(swing) = ArmSwing::new(&self.ctx.model.params) else {
-            return out;
+        let arms = StepArms {
+            held: self.staying_arms(),
+            unfolding: Some(hinges),
         };
-        let staying = self.staying_arms();
-        // The specific force the hinges feel: the commanded collective's, `f_Σ / m_Σ` (the
-        // staying arms make up the collective share below).
-        let specific_force = out.request.x / self.ctx.mass(Configuration::Unfolded);
-        let settings = &self.ctx.settings.transitions.approach;
-        let tau = self.ctx.settings.motor_time_constant;
-        // A share of the vertical thrust the limited propellers no longer give (a moving
-        // arm's thrust tilts with it: `f cos β` along `z_B`) goes to the staying arms in
-        // equal parts ([`ApproachSettings::collective_share`]).
-        let mut missing = T::zero();
-        for i in 0..4 {
-            if staying.contains(i) {
-                continue;
-            }
-            let (beta, rate) = (hinges.angle[i], hinges.rate[i]);
-            if let Some(limit) =
-                swing.unfold_thrust_limit(beta, rate, specific_force, tau, settings)
-            {
-                let allocated = out.thrusts[i];
-                out.thrusts[i] = allocated.smaller(limit);
-                missing += allocated - out.thrusts[i] * beta.sine_cosine().1;
-            }
-        }
-        let count = (0..4).filter(|&i| staying.contains(i)).count();
-        if count > 0 && missing > T::zero() {
-            let share = missing * settings.collective_share / c(count as f64);
-            let most = self.ctx.model.params.propeller.thrust_max;
-            for i in 0..4 {
-                if staying.contains(i) {
-                    out.thrusts[i] = (out.thrusts[i] + share).smaller(most);
-                }
-            }
-        }
-        out.speeds = self.ctx.settings.propeller.speeds(&out.thrusts);
-        out
+        self.ctx.cascade(
+            Configuration::Unfolded,
+            arms,
+            self.yaw_offset,
+            state,
+            setpoint,
+        )
     }
 }
 

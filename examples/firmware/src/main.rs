@@ -3,13 +3,16 @@
 //!
 //! Every allocator in every configuration answers hover, aggressive, saturated, infeasible
 //! and non-finite requests; the flight state runs the control step in every hovering
-//! configuration and the transitions. Every answer's bounds are checked (on the solver's raw
-//! output, before the final clamp); instructions per call are counted with SysTick under
-//! `-icount shift=5` (each instruction advances virtual time by 32 ns, SysTick counts the
-//! board's 168 MHz clock: 5.376 ticks per instruction; the counts are calibrated against a
-//! block of known instructions and are exact); the stack high-water mark of each phase is
-//! measured by painting; the sizes of the flight types are printed. The program exits 0 only
-//! if every bound held and every budget ([`BUDGETS`]) was met. Run (needs `qemu-system-arm`):
+//! configuration and during a two-arms unfold with the hinges measured (the approach law),
+//! and the transitions. Each call is counted as a flight stack makes it: a call the harness
+//! cannot inline, its answer built in place. Every answer's bounds are checked (on the
+//! solver's raw output, before the final clamp); instructions per call are counted with
+//! SysTick under `-icount shift=5` (each instruction advances virtual time by 32 ns, SysTick
+//! counts the board's 168 MHz clock: 5.376 ticks per instruction; the counts are calibrated
+//! against a block of known instructions and are exact); the stack high-water mark of each
+//! phase is measured by painting; the sizes of the flight types are printed. The program
+//! exits 0 only if every bound held and every budget ([`BUDGETS`]) was met. Run (needs
+//! `qemu-system-arm`):
 //!
 //! ```sh
 //! cd examples/firmware && cargo run --release
@@ -27,6 +30,7 @@ use hinged_quad::allocation::{
     ActiveSetAllocator, Allocation, AllocationProblem, AllocationSettings, Allocator,
     FoldingOffsets, HierarchicalAllocator, PseudoinverseAllocator, QpSettings,
 };
+use hinged_quad::arm_swing::HingeState;
 use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{PositionSetpoint, VehicleState};
 use hinged_quad::states::{FlightContext, FlightState, TransitionSettings};
@@ -420,8 +424,9 @@ fn hover_state(tilt: f32, rate: f32) -> VehicleState<f32> {
 /// instruction trace (`qemu-system-arm -d in_asm,exec,nochain`; `profile_trace.py` counts
 /// it per symbol and segment): segments 1–12 the pseudoinverse, the active set and the clamp
 /// on unfolded hover, four-arms hover and unfolded infeasible requests; 13 the active set
-/// with four arms folded keeping its working set; 15 and 17 the control step, unfolded and
-/// with four arms folded; 19 the latter with a working set that changes every call.
+/// with four arms folded keeping its working set; 15 the control step unfolded, 17 with the
+/// hinges measured during a two-arms unfold, 19 with four arms folded, 21 the latter with a
+/// working set that changes every call.
 #[cfg(feature = "profile")]
 fn profile() -> ! {
     let model = VehicleModel::<f32>::with_settings(
@@ -489,8 +494,32 @@ fn profile() -> ! {
                 core::hint::black_box(flight.control(core::hint::black_box(&s), &setpoint));
             }
             marker(31);
-            // Markers 32..33: the control step with four arms folded.
+            // Markers 32..33: the control step with the hinges measured during a two-arms
+            // unfold (arms 2 and 4 at 1 rad, swinging at 26 rad/s).
             let mut flight = flight;
+            for name in [0, 1, 2] {
+                flight = match name {
+                    0 => flight.fold_two_arms(Configuration::TwoArmsFolded24, 0.3, 0.3),
+                    1 => flight.complete(),
+                    _ => flight.unfold_two_arms(0.3, 0.3),
+                }
+                .unwrap_or_else(|e| e.state);
+            }
+            let hinges = HingeState {
+                angle: [0.0, 1.0, 0.0, 1.0],
+                rate: [0.0, -26.0, 0.0, -26.0],
+            };
+            marker(32);
+            for _ in 0..20 {
+                core::hint::black_box(flight.control_with_hinges(
+                    core::hint::black_box(&s),
+                    &setpoint,
+                    &hinges,
+                ));
+            }
+            marker(33);
+            flight = flight.complete().unwrap_or_else(|e| e.state);
+            // Markers 34..35: the control step with four arms folded.
             for name in [0, 1] {
                 flight = match name {
                     0 => flight.begin_fold_four(),
@@ -498,21 +527,21 @@ fn profile() -> ! {
                 }
                 .unwrap_or_else(|e| e.state);
             }
-            marker(32);
+            marker(34);
             for _ in 0..20 {
                 core::hint::black_box(flight.control(core::hint::black_box(&s), &setpoint));
             }
-            marker(33);
-            // Markers 34..35: the control step with four arms folded, alternating between two
+            marker(35);
+            // Markers 36..37: the control step with four arms folded, alternating between two
             // states whose torque requests put different thrusts on their bound (the working
             // set changes every call).
             let s2 = hover_state(-0.05, -2.0);
-            marker(34);
+            marker(36);
             for k in 0..20 {
                 let st = if k % 2 == 0 { &s } else { &s2 };
                 core::hint::black_box(flight.control(core::hint::black_box(st), &setpoint));
             }
-            marker(35);
+            marker(37);
         }
     }
     debug::exit(debug::EXIT_SUCCESS);
@@ -676,15 +705,27 @@ fn main() -> ! {
     let setpoint = PositionSetpoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.3);
     let mut control_max = 0u32;
     let mut step_stack = 0usize;
+    // `hinged`: the control step with the hinges measured (`control_with_hinges`), arms 2
+    // and 4 swinging from folded (π/2) to their unfolded stop at 26 rad/s.
     let fly = |flight: &mut FlightState<'_, f32, ActiveSetAllocator<f32>>,
                steps: usize,
+               hinged: bool,
                control_max: &mut u32,
                step_stack: &mut usize| {
         let mut this_max = 0u32;
         for k in 0..steps {
             let s = hover_state(0.05 * (k as f32 * 0.1).sin(), 2.0 * (k as f32 * 0.05).cos());
+            let beta = core::f32::consts::FRAC_PI_2 * (1.0 - k as f32 / steps as f32);
+            let hinges = HingeState {
+                angle: [0.0, beta, 0.0, beta],
+                rate: [0.0, -26.0, 0.0, -26.0],
+            };
             let sp = paint_stack();
-            let (n, o) = counter.measure(|| flight.control(&s, &setpoint));
+            let (n, o) = if hinged {
+                counter.measure(|| flight.control_with_hinges(&s, &setpoint, &hinges))
+            } else {
+                counter.measure(|| flight.control(&s, &setpoint))
+            };
             *step_stack = (*step_stack).max(stack_used(sp));
             *control_max = (*control_max).max(n);
             this_max = this_max.max(n);
@@ -694,7 +735,14 @@ fn main() -> ! {
         }
         hprintln!(
             "control step in {:<26} max {:>6} instructions",
-            flight.configuration().map_or("changing", |c| c.name()),
+            flight.configuration().map_or(
+                if hinged {
+                    "unfolding, hinges measured"
+                } else {
+                    "changing"
+                },
+                |c| c.name()
+            ),
             this_max
         );
     };
@@ -727,19 +775,21 @@ fn main() -> ! {
             None => unreachable!(),
         }
     };
-    fly(&mut flight, 200, &mut control_max, &mut step_stack);
+    fly(&mut flight, 200, false, &mut control_max, &mut step_stack);
     for name in ["fold_two_arms", "complete"] {
         flight = transition(flight, name, &mut step_stack);
     }
-    fly(&mut flight, 200, &mut control_max, &mut step_stack);
-    for name in ["unfold_two_arms", "complete", "begin_fold_four", "complete"] {
+    fly(&mut flight, 200, false, &mut control_max, &mut step_stack);
+    flight = transition(flight, "unfold_two_arms", &mut step_stack);
+    fly(&mut flight, 200, true, &mut control_max, &mut step_stack);
+    for name in ["complete", "begin_fold_four", "complete"] {
         flight = transition(flight, name, &mut step_stack);
     }
-    fly(&mut flight, 200, &mut control_max, &mut step_stack);
+    fly(&mut flight, 200, false, &mut control_max, &mut step_stack);
     for name in ["begin_unfold_four", "complete"] {
         flight = transition(flight, name, &mut step_stack);
     }
-    fly(&mut flight, 200, &mut control_max, &mut step_stack);
+    fly(&mut flight, 200, false, &mut control_max, &mut step_stack);
     hprintln!(
         "control step: max {} instructions, stack {} B",
         control_max,
