@@ -123,6 +123,15 @@ pub struct ArmSwing<T> {
     pub arm_mass: T,
 }
 
+/// The approach law's limit on one unfolding arm ([`ArmSwing::unfold_thrust_limit`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnfoldLimit<T> {
+    /// The upper limit on the arm's thrust, N (≥ 0).
+    pub thrust: T,
+    /// `cos β`: the share of the arm's thrust along `z_B`.
+    pub tilt: T,
+}
+
 impl<T: Real> ArmSwing<T> {
     /// The swing of `params`' arms. An error if the thrust does not unfold the arm (`L ≤ 0`)
     /// or a parameter is not finite.
@@ -177,8 +186,8 @@ impl<T: Real> ArmSwing<T> {
     /// motors' time constant `τ_m` (s). The thrust commanded now acts about `τ_m` later, so
     /// the reference speed is taken where the arm will be then, `β + β̇ τ_m`, and the speed
     /// gain is `k = 1/(2 τ_m)`: the speed loop through the first-order motor,
-    /// `τ_m s² + s + k = 0`, is then damped at `ζ = 1/√2`. `None` when an input is not
-    /// finite or `τ_m ≤ 0`.
+    /// `τ_m s² + s + k = 0`, is then damped at `ζ = 1/√2`. With the limit, `cos β` (one
+    /// sine and cosine of `β` serve both). `None` when an input is not finite or `τ_m ≤ 0`.
     pub fn unfold_thrust_limit(
         &self,
         beta: T,
@@ -186,27 +195,7 @@ impl<T: Real> ArmSwing<T> {
         specific_force: T,
         motor_time_constant: T,
         settings: &ApproachSettings<T>,
-    ) -> Option<T> {
-        self.unfold_thrust_limit_and_tilt(
-            beta,
-            beta_rate,
-            specific_force,
-            motor_time_constant,
-            settings,
-        )
-        .map(|(limit, _)| limit)
-    }
-
-    /// [`ArmSwing::unfold_thrust_limit`] and `cos β` (the share of the arm's thrust along
-    /// `z_B`), from one sine and cosine of `β`.
-    pub fn unfold_thrust_limit_and_tilt(
-        &self,
-        beta: T,
-        beta_rate: T,
-        specific_force: T,
-        motor_time_constant: T,
-        settings: &ApproachSettings<T>,
-    ) -> Option<(T, T)> {
+    ) -> Option<UnfoldLimit<T>> {
         let tau = motor_time_constant;
         if !crate::scalar::all_finite([beta, beta_rate, specific_force, tau]) || tau <= T::zero() {
             return None;
@@ -218,7 +207,10 @@ impl<T: Real> ArmSwing<T> {
         let (s, co) = beta.sine_cosine();
         let torque = self.hinge_inertia * gain * (wanted - speed)
             + self.arm_mass * specific_force * self.com_lever_at(s, co);
-        Some(((torque / self.thrust_lever).larger(T::zero()), co))
+        Some(UnfoldLimit {
+            thrust: (torque / self.thrust_lever).larger(T::zero()),
+            tilt: co,
+        })
     }
 }
 
@@ -267,7 +259,7 @@ mod tests {
             for _ in 0..200 {
                 v = s.approach_speed((b - v * tau).max(0.0), g, &set);
             }
-            let f = s.unfold_thrust_limit(b, -v, g, tau, &set).unwrap();
+            let f = s.unfold_thrust_limit(b, -v, g, tau, &set).unwrap().thrust;
             assert!(
                 (f * 0.09 - 0.067 * g * s.com_lever(b)).abs() < 1e-9,
                 "{b}: {f}"
@@ -277,8 +269,9 @@ mod tests {
         let v = s.approach_speed(0.0, g, &set);
         let slow = s
             .unfold_thrust_limit(0.0, -(v - 1.0), g, tau, &set)
-            .unwrap();
-        let on = s.unfold_thrust_limit(0.0, -v, g, tau, &set).unwrap();
+            .unwrap()
+            .thrust;
+        let on = s.unfold_thrust_limit(0.0, -v, g, tau, &set).unwrap().thrust;
         assert!(((slow - on) * 0.09 - s.hinge_inertia / (2.0 * tau)).abs() < 1e-12);
         // At the stop the reference is the landing speed.
         assert!((s.approach_speed(0.0, g, &set) - 1.0).abs() < 1e-12);
@@ -290,14 +283,18 @@ mod tests {
         let set = ApproachSettings::default();
         let b = 0.5;
         let v = s.approach_speed(b, 9.81, &set);
-        assert_eq!(
-            s.unfold_thrust_limit(b, -(v + 5.0), 9.81, 0.02, &set),
-            Some(0.0)
-        );
-        let on = s.unfold_thrust_limit(b, -v, 9.81, 0.02, &set).unwrap();
+        let stopped = s.unfold_thrust_limit(b, -(v + 5.0), 9.81, 0.02, &set);
+        assert_eq!(stopped.map(|l| l.thrust), Some(0.0));
+        // The tilt is the arm's `cos β`.
+        assert!((stopped.unwrap().tilt - b.cos()).abs() < 1e-15);
+        let on = s
+            .unfold_thrust_limit(b, -v, 9.81, 0.02, &set)
+            .unwrap()
+            .thrust;
         assert!(
             s.unfold_thrust_limit(b, -(v - 1.0), 9.81, 0.02, &set)
                 .unwrap()
+                .thrust
                 > on
         );
         assert_eq!(s.unfold_thrust_limit(f64::NAN, 0.0, 9.81, 0.02, &set), None);

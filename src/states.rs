@@ -693,12 +693,12 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
                 continue;
             }
             let (beta, rate) = (hinges.angle[i], hinges.rate[i]);
-            if let Some((limit, tilt)) =
-                swing.unfold_thrust_limit_and_tilt(beta, rate, specific_force, tau, settings)
+            if let Some(limit) =
+                swing.unfold_thrust_limit(beta, rate, specific_force, tau, settings)
             {
                 let allocated = thrusts[i];
-                thrusts[i] = allocated.smaller(limit);
-                missing += allocated - thrusts[i] * tilt;
+                thrusts[i] = allocated.smaller(limit.thrust);
+                missing += allocated - thrusts[i] * limit.tilt;
             }
         }
         let count = (0..4).filter(|&i| staying.contains(i)).count();
