@@ -461,29 +461,32 @@ mod tests {
             ..PositionSetpoint::hold(Vector3::new(0.0, 1.0, 2.0), 0.3)
         };
         assert!(setpoint.is_finite());
+        // Every vector field of each, by name.
+        type StateField = fn(&mut VehicleState<f64>) -> &mut Vector3<f64>;
+        type SetpointField = fn(&mut PositionSetpoint<f64>) -> &mut Vector3<f64>;
+        let state_fields: [(&str, StateField); 4] = [
+            ("position_e", |s| &mut s.position_e),
+            ("velocity_e", |s| &mut s.velocity_e),
+            ("angular_velocity_b", |s| &mut s.angular_velocity_b),
+            ("angular_acceleration_b", |s| &mut s.angular_acceleration_b),
+        ];
+        let setpoint_fields: [(&str, SetpointField); 3] = [
+            ("position_e", |p| &mut p.position_e),
+            ("velocity_e", |p| &mut p.velocity_e),
+            ("acceleration_e", |p| &mut p.acceleration_e),
+        ];
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             for k in 0..3 {
-                let mut s = state;
-                s.position_e[k] = bad;
-                assert!(!s.is_finite());
-                let mut s = state;
-                s.velocity_e[k] = bad;
-                assert!(!s.is_finite());
-                let mut s = state;
-                s.angular_velocity_b[k] = bad;
-                assert!(!s.is_finite());
-                let mut s = state;
-                s.angular_acceleration_b[k] = bad;
-                assert!(!s.is_finite());
-                let mut p = setpoint;
-                p.position_e[k] = bad;
-                assert!(!p.is_finite());
-                let mut p = setpoint;
-                p.velocity_e[k] = bad;
-                assert!(!p.is_finite());
-                let mut p = setpoint;
-                p.acceleration_e[k] = bad;
-                assert!(!p.is_finite());
+                for (name, field) in state_fields {
+                    let mut s = state;
+                    field(&mut s)[k] = bad;
+                    assert!(!s.is_finite(), "state {name}[{k}] = {bad}");
+                }
+                for (name, field) in setpoint_fields {
+                    let mut p = setpoint;
+                    field(&mut p)[k] = bad;
+                    assert!(!p.is_finite(), "setpoint {name}[{k}] = {bad}");
+                }
             }
             for k in 0..4 {
                 let mut coords = state.attitude.coords;

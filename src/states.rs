@@ -701,14 +701,11 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
                 missing += allocated - thrusts[i] * limit.tilt;
             }
         }
-        let count = (0..4).filter(|&i| staying.contains(i)).count();
-        if count > 0 && missing > T::zero() {
-            let share = missing * settings.collective_share / c(count as f64);
+        if !staying.is_empty() && missing > T::zero() {
+            let share = missing * settings.collective_share / c(staying.len() as f64);
             let most = self.model.params.propeller.thrust_max;
-            for i in 0..4 {
-                if staying.contains(i) {
-                    thrusts[i] = (thrusts[i] + share).smaller(most);
-                }
+            for i in staying.iter() {
+                thrusts[i] = (thrusts[i] + share).smaller(most);
             }
         }
     }

@@ -155,13 +155,14 @@ impl<T: Real> ActiveSetAllocator<T> {
         }
         let check = |m: &Matrix4<T>| m.iter().all(|x| x.is_finite());
         let mut request_map = -(l_inv * mb.transpose() * s2);
+        let l_inv_bt = l_inv * b.transpose();
         if !problem.thrust_commanded {
             // The collective's pull `−λ n v₀` ([`QpObjective`]), in `z`: `−λ L⁻¹ Bᵀ n`.
             let n = problem.basis.column(0).into_owned();
-            let first = request_map.column(0) - l_inv * b.transpose() * n * lam;
+            let first = request_map.column(0) - l_inv_bt * n * lam;
             request_map.set_column(0, &first);
         }
-        let reference_term = -(l_inv * b.transpose() * settings.reference * lam);
+        let reference_term = -(l_inv_bt * settings.reference * lam);
         let from_scaled = b * l_inv.transpose();
         if !(check(&request_map)
             && check(&from_scaled)
@@ -169,6 +170,7 @@ impl<T: Real> ActiveSetAllocator<T> {
         {
             return Err(AllocationError::SingularObjective);
         }
+        let box_scaled: [T; 8] = core::array::from_fn(|k| problem.rhs[k] * inverse_norm[k]);
         Ok(ActiveSetAllocator {
             margin: HoldingMargin::new(&problem),
             problem,
@@ -181,10 +183,8 @@ impl<T: Real> ActiveSetAllocator<T> {
             from_scaled,
             working: WorkingSet::empty(),
             multipliers_valid: false,
-            box_scaled: core::array::from_fn(|k| problem.rhs[k] * inverse_norm[k]),
-            box_scale: (0..8).fold(T::one(), |m, k| {
-                m.larger((problem.rhs[k] * inverse_norm[k]).abs())
-            }),
+            box_scaled,
+            box_scale: box_scaled.iter().fold(T::one(), |m, x| m.larger(x.abs())),
             accuracy_factor: {
                 let eps = T::default_epsilon();
                 (eps * eps).cbrt() * c(16.0)

@@ -54,12 +54,12 @@ pub struct ArmSet(u8);
 impl ArmSet {
     /// No arm.
     pub const NONE: ArmSet = ArmSet(0);
-    /// The arms whose bits (`1 << i`) are set in `bits` (higher bits ignored).
     /// The set as bits (bit `i`: arm `i`).
     pub(crate) const fn bits(self) -> u8 {
         self.0
     }
 
+    /// The arms whose bits (`1 << i`) are set in `bits` (higher bits ignored).
     pub(crate) const fn from_bits(bits: u8) -> Self {
         ArmSet(bits & 0x0f)
     }

@@ -379,7 +379,8 @@ impl<T: Real> AllocationProblem<T> {
                 rhs[8 + i] = self.folding_margin + offsets.offsets[i];
             }
         }
-        // Every box row, and the held arms' folding rows.
+        // Every box row, and the held arms' folding rows (the mask, a no-op on arm bits, lets
+        // the optimiser see that no higher row is enabled: 3 instructions less per solve).
         let enabled = ConstraintSet::from_bits(0x00ff | (u16::from(held & 0x0f) << 8));
         CallBounds { rhs, enabled }
     }

@@ -224,7 +224,7 @@ const BUDGETS: &[Budget] = &[
     Budget {
         what: "stack to build the flight state, bytes",
         // Built in place (`FlightContext::with_qp_in`): one allocator at a time on the stack
-        // (11 148 B measured; 42 092 B when the context was returned by value).
+        // (11 140 B measured; 42 092 B when the context was returned by value).
         limit: 12_288,
         target: 16_384,
     },
