@@ -18,6 +18,7 @@ pub mod configuration;
 pub mod control;
 pub mod folding_bounds;
 pub mod geometry;
+pub mod inertia_consistency;
 pub mod mixer;
 pub mod model;
 pub mod scalar;
@@ -39,6 +40,9 @@ pub use host::*;
 pub use configuration::{Configuration, FoldPattern, PropellerDirection};
 pub use folding_bounds::{AngularVelocityTerms, FoldingBoundSettings, FoldingBounds, ForceModel};
 pub use geometry::Geometry;
+pub use inertia_consistency::{
+    inertia_findings, InertiaFinding, InertiaFindings, InertiaTolerance,
+};
 pub use mixer::Mixer;
 pub use model::{ConfigurationModel, ModelError, VehicleModel};
 pub use thrust_bounds::{feasible_interval, ThrustBounds};

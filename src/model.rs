@@ -226,6 +226,16 @@ impl<T: Real> VehicleModel<T> {
         self.configurations[configuration.index()].as_ref()
     }
 
+    /// Where the measured inertias the model uses disagree with the vehicle's parts, at the
+    /// default tolerances ([`crate::inertia_consistency`]); empty for a consistent vehicle.
+    /// Derived on demand (the model does not store it).
+    pub fn inertia_findings(&self) -> crate::inertia_consistency::InertiaFindings<T> {
+        crate::inertia_consistency::inertia_findings(
+            &self.params,
+            &crate::inertia_consistency::InertiaTolerance::default(),
+        )
+    }
+
     /// Every configuration the vehicle has, in [`Configuration::ALL`] order.
     pub fn configurations(&self) -> impl Iterator<Item = &ConfigurationModel<T>> {
         self.configurations.iter().flatten()

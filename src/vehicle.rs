@@ -256,19 +256,27 @@ impl<T: Real> VehicleParams<T> {
     pub fn experimental() -> Self {
         let m3 = |r: [[f64; 3]; 3]| Matrix3::from_fn(|i, j| c::<T>(r[i][j]));
         let v3 = |x: f64, y: f64, z: f64| Vector3::new(c::<T>(x), c(y), c(z));
+        // The whole-vehicle inertia tensors, `J = Σ m (|r|² I − r rᵀ)`: the products of inertia
+        // are `J_xy = −Σ m x y`. The source prints `J_Σ,2f` with `−1.07e-3` off the diagonal:
+        // its CAD convention, the product `P_xy = +Σ m x y`. Folding arms 2 and 4 (the
+        // quadrants with `x y > 0`) moves mass inward there, so the tensor entry is `+1.07e-3`
+        // (from the parts: `+1.068e-3`, see `inertia_consistency`); the 1-3 pair mirrors it.
         let two_24 = [
-            [4.12e-3, -1.07e-3, 0.0],
-            [-1.07e-3, 3.33e-3, 0.0],
-            [0.0, 0.0, 5.68e-3],
-        ];
-        let two_13 = [
             [4.12e-3, 1.07e-3, 0.0],
             [1.07e-3, 3.33e-3, 0.0],
             [0.0, 0.0, 5.68e-3],
         ];
+        let two_13 = [
+            [4.12e-3, -1.07e-3, 0.0],
+            [-1.07e-3, 3.33e-3, 0.0],
+            [0.0, 0.0, 5.68e-3],
+        ];
+        // `J_Σ,2f+D`: `J_Σ,2f` plus the 83 g payload as a point mass by the parallel-axis
+        // theorem about the combined centre of mass (`+1.531e-3` on x and y). The authors used
+        // `J_Σ,2f + diag(1e-3, 1e-3, 0)`, 9–12 % below the parallel-axis moments.
         let with_payload = [
-            [5.12e-3, -1.07e-3, 0.0],
-            [-1.07e-3, 4.33e-3, 0.0],
+            [5.651e-3, 1.07e-3, 0.0],
+            [1.07e-3, 4.861e-3, 0.0],
             [0.0, 0.0, 5.68e-3],
         ];
         VehicleParams {
@@ -754,7 +762,7 @@ mod tests {
         p.validate().unwrap();
         let unfolded = p.vehicle_inertia(Configuration::Unfolded).unwrap();
         assert!((unfolded - p.inertia.unfolded).amax() < 1e-15, "{unfolded}");
-        // The published J_{Σ,2f} has I_xy = −1.07e-3; the bodies themselves give +I_xy.
+        // The bodies give +I_xy for arms 2 and 4 folded, as the embedded tensor has it.
         let two = p.vehicle_inertia(Configuration::TwoArmsFolded24).unwrap();
         assert!(two[(0, 1)] > 0.0 && two[(0, 1)] == two[(1, 0)], "{two}");
         let mirror = p.vehicle_inertia(Configuration::TwoArmsFolded13).unwrap();

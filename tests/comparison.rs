@@ -432,15 +432,27 @@ fn bad_settings_and_scenarios_are_refused_by_name() {
     assert!(e.to_string().starts_with("folding_margin = NaN"), "{e}");
 }
 
-/// The flight model with the inertias derived from the geometry (the simulator's bodies,
-/// `I_xy > 0` with arms 2 and 4 folded) against the published ones (`I_xy < 0`): carrying the
-/// payload, the model that matches the plant tracks better (measured: mean 2.10 against
-/// 2.68 cm, largest 5.7 against 7.4 cm).
+/// Carrying the payload with the flight model's inertias from three sources: the measured ones
+/// (the shipped tensor entries, `I_xy > 0` with arms 2 and 4 folded), the ones derived from
+/// the parts (the simulator's bodies), and the two-arms product of inertia as the source
+/// prints it (`I_xy < 0`, a CAD product `P_xy = +Σ m x y`). The measured and the derived
+/// inertias agree (measured: mean 2.12 / 2.10 cm, largest 5.73 / 5.68 cm); the printed sign
+/// tracks worse (measured: mean 2.86 cm, largest 7.89 cm).
 #[test]
-fn derived_inertias_track_the_payload_better_than_the_published_ones() {
-    let fly_payload = |source| {
+fn the_measured_inertias_track_the_payload_as_the_parts_do_and_the_printed_sign_does_not() {
+    let fly_payload = |source, printed_sign: bool| {
         let mut v = hinged_quad::vehicle_file::Vehicle::experimental();
         v.params.inertia.source = source;
+        if printed_sign {
+            let pl = v.params.payload.as_mut().unwrap();
+            for j in [
+                &mut v.params.inertia.two_arms_folded_24,
+                &mut pl.vehicle_inertia,
+            ] {
+                j[(0, 1)] = -j[(0, 1)];
+                j[(1, 0)] = -j[(1, 0)];
+            }
+        }
         let cv = ComparisonVehicle::new(&v).expect("valid vehicle");
         let spec = RunSpec {
             scenario: Scenario::Payload,
@@ -450,18 +462,24 @@ fn derived_inertias_track_the_payload_better_than_the_published_ones() {
         };
         run(&cv, &spec, &RunSettings::default()).unwrap().summary
     };
-    let measured = fly_payload(hinged_quad::InertiaSource::Measured);
-    let derived = fly_payload(hinged_quad::InertiaSource::Derived);
+    let measured = fly_payload(hinged_quad::InertiaSource::Measured, false);
+    let derived = fly_payload(hinged_quad::InertiaSource::Derived, false);
+    let printed = fly_payload(hinged_quad::InertiaSource::Measured, true);
     println!(
-        "payload: measured inertias {:.4} / {:.4} m, derived {:.4} / {:.4} m",
+        "payload: measured inertias {:.4} / {:.4} m, derived {:.4} / {:.4} m, printed sign {:.4} / {:.4} m",
         measured.position_error_mean_m,
         measured.position_error_max_m,
         derived.position_error_mean_m,
-        derived.position_error_max_m
+        derived.position_error_max_m,
+        printed.position_error_mean_m,
+        printed.position_error_max_m
     );
-    assert!((0.024..0.029).contains(&measured.position_error_mean_m));
+    assert!((0.019..0.023).contains(&measured.position_error_mean_m));
     assert!((0.019..0.023).contains(&derived.position_error_mean_m));
-    assert!(derived.position_error_max_m < measured.position_error_max_m - 0.01);
+    assert!((measured.position_error_max_m - derived.position_error_max_m).abs() < 0.002);
+    assert!(printed.position_error_max_m > measured.position_error_max_m + 0.01);
+    assert!(printed.position_error_mean_m > measured.position_error_mean_m + 0.004);
+    assert_eq!(measured.unintended_hinge_events, 0);
     assert_eq!(derived.unintended_hinge_events, 0);
 }
 

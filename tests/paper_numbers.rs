@@ -54,10 +54,26 @@ fn unfolded_folding_bounds_reproduce_the_published_w_u_to_every_printed_digit() 
     );
 }
 
+/// The shipped vehicle with `J_Σ,2f` as the source prints it: the product of inertia in the
+/// CAD convention `P_xy = +Σ m x y` (−1.07e-3), where the shipped file has the tensor entry
+/// `J_xy = −Σ m x y` (+1.07e-3). The paper's `W_2f` was computed from the printed values.
+fn shipped_model_with_the_printed_two_arms_inertia() -> VehicleModel<f64> {
+    let mut params = shipped_model().params;
+    let j = &mut params.inertia.two_arms_folded_24;
+    assert_eq!(
+        (j[(0, 1)], j[(1, 0)]),
+        (1.07e-3, 1.07e-3),
+        "the shipped tensor entry"
+    );
+    j[(0, 1)] = -1.07e-3;
+    j[(1, 0)] = -1.07e-3;
+    VehicleModel::new(params).unwrap()
+}
+
 #[test]
 fn two_arms_folding_bounds_reproduce_the_published_w_2f_to_every_printed_digit() {
-    // sec:vehicleAgility, W_2f (arms 2 and 4 folded).
-    let m = shipped_model();
+    // sec:vehicleAgility, W_2f (arms 2 and 4 folded), from J_Σ,2f as printed (see above).
+    let m = shipped_model_with_the_printed_two_arms_inertia();
     let w = m
         .configuration(Configuration::TwoArmsFolded24)
         .unwrap()
@@ -73,6 +89,14 @@ fn two_arms_folding_bounds_reproduce_the_published_w_2f_to_every_printed_digit()
         ],
         "W_2f",
     );
+    // With the tensor entry the vehicle's geometry gives (the shipped file), W_2f's yaw column
+    // moves: the printed digits are the source's sign convention, not the vehicle's.
+    let shipped = shipped_model()
+        .configuration(Configuration::TwoArmsFolded24)
+        .unwrap()
+        .command_space_folding_bounds()
+        .unwrap();
+    assert!((shipped - w).amax() > 1e-3, "{shipped} vs {w}");
 }
 
 #[test]

@@ -18,12 +18,10 @@ fn the_derived_body_inertia_reproduces_the_measured_unfolded_inertia() {
     let m = model();
     let j = m.vehicle_inertia(&[0.0; 4]);
     assert!((j - m.params.inertia.unfolded).amax() < 1e-15);
-    // The folded configurations follow from the geometry. Against the file's measured J_Σ,2f
-    // the moments agree to 3 % and the xy product to 1 % in magnitude — with the opposite
-    // sign: folding arms 2 and 4 (the x y > 0 quadrants) inward must raise I_xy = −Σ m x y, as
-    // derived (+1.068e-3), while the file (and the paper's W_2f, which the model reproduces
-    // from it) has −1.07e-3: the source data's product of inertia looks sign-flipped (a CAD
-    // convention P_xy = +Σ m x y). The test pins this so a corrected file is noticed.
+    // The folded configurations follow from the geometry and agree with the file's measured
+    // tensors: moments to 3 %, the two-arms product of inertia I_xy = −Σ m x y to 0.3 % with
+    // the same sign (+1.068e-3 derived, +1.07e-3 in the file; the source prints −1.07e-3, a
+    // CAD product P_xy = +Σ m x y).
     let j2 = m.vehicle_inertia(&[0.0, FOLDED, 0.0, FOLDED]);
     let measured = m.params.inertia.two_arms_folded_24;
     for k in 0..3 {
@@ -32,8 +30,8 @@ fn the_derived_body_inertia_reproduces_the_measured_unfolded_inertia() {
             "J_2f[{k}][{k}]"
         );
     }
-    assert!((j2[(0, 1)].abs() - measured[(0, 1)].abs()).abs() < 0.01 * measured[(0, 1)].abs());
-    assert!(j2[(0, 1)] > 0.0 && measured[(0, 1)] < 0.0);
+    assert!((j2[(0, 1)] - measured[(0, 1)]).abs() < 0.003 * measured[(0, 1)].abs());
+    assert!(j2[(0, 1)] > 0.0 && measured[(0, 1)] > 0.0);
 }
 
 #[test]
@@ -492,5 +490,57 @@ proptest::proptest! {
                 );
             }
         }
+    }
+}
+
+/// The flight model's holding torque `G u − c(ω)` with the vehicle's own (measured) inertias
+/// against the simulator's stop torques, which integrate the parts (issue: a measured tensor
+/// of the wrong sign made the two differ by 0.18 N m with two arms folded). What is left is
+/// the measured inertias' own disagreement with the parts (moments within 3.4 %, see
+/// `inertia_consistency`), over the whole thrust box and |ω| ≤ 5 rad/s.
+#[test]
+fn the_flight_model_s_holding_torque_agrees_with_the_parts_in_every_configuration() {
+    let p = VehicleParams::<f64>::experimental();
+    let model = hinged_quad::VehicleModel::with_settings(p, FoldingBoundSettings::EXACT).unwrap();
+    // Measured over 4000 states per configuration (printed below); asserted a little above.
+    let limits = [1e-12, 3.0e-3, 3.0e-3, 1.5e-3, 2.0e-3];
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for (cfg, limit) in Configuration::ALL.into_iter().zip(limits) {
+        let cm = model.configuration(cfg).unwrap();
+        let m = if cfg.holds_payload() {
+            MultibodyModel::with_payload(&p).unwrap()
+        } else {
+            MultibodyModel::new(&p).unwrap()
+        };
+        let fold = cfg.fold_pattern();
+        let mut worst = 0.0f64;
+        for _ in 0..4000 {
+            let u: [f64; 4] = core::array::from_fn(|i| {
+                let f = uniform();
+                if fold.is_folded(i) {
+                    p.propeller.thrust_min * f
+                } else {
+                    p.propeller.thrust_max * f
+                }
+            });
+            let dir = Vector3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5);
+            let omega = dir.normalize() * (5.0 * uniform());
+            let mut s = SimState::at_rest(Vector3::zeros(), fold, u);
+            s.angular_velocity = omega;
+            let lambda = stop_torques_at(&m, s, u, true);
+            let model_torque = cm.folding_bounds.holding_torques(&Vector4::from(u), &omega);
+            for i in 0..4 {
+                let sign = if fold.is_folded(i) { 1.0 } else { -1.0 };
+                worst = worst.max((-sign * lambda[i] - model_torque[i]).abs());
+            }
+        }
+        println!("{cfg}: largest |flight model − parts| = {worst:.3e} N m (asserted ≤ {limit:e})");
+        assert!(worst <= limit, "{cfg}: {worst:e} N m");
     }
 }

@@ -131,6 +131,42 @@ pub struct AnalysisReport {
     pub agility: Option<AgilityReport>,
     /// Arm angle.
     pub arm_angle: Option<ArmAngleReport>,
+    /// Where the measured inertias disagree with the vehicle's parts
+    /// ([`crate::inertia_consistency`], default tolerances); empty when they agree.
+    pub inertia_findings: Vec<InertiaFindingReport>,
+}
+
+/// One [`crate::InertiaFinding`], for the report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct InertiaFindingReport {
+    /// The configuration.
+    pub configuration: String,
+    /// The vehicle-file field.
+    pub field: String,
+    /// Row and column of the entry (0-based).
+    pub entry: [u8; 2],
+    /// The file's value, kg m².
+    pub measured: f64,
+    /// The parts' value, kg m².
+    pub derived: f64,
+    /// `moment`, `product_magnitude`, `product_sign` or `body_not_physical`.
+    pub kind: &'static str,
+    /// The finding in words.
+    pub message: String,
+}
+
+impl From<&crate::InertiaFinding<f64>> for InertiaFindingReport {
+    fn from(f: &crate::InertiaFinding<f64>) -> Self {
+        InertiaFindingReport {
+            configuration: f.configuration.name().to_string(),
+            field: f.field.to_string(),
+            entry: [f.row, f.col],
+            measured: f.measured,
+            derived: f.derived,
+            kind: f.kind.name(),
+            message: f.to_string(),
+        }
+    }
 }
 
 fn v3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
@@ -219,6 +255,7 @@ pub fn analyze(name: &str, model: &VehicleModel<f64>) -> AnalysisReport {
         configurations,
         agility,
         arm_angle,
+        inertia_findings: model.inertia_findings().iter().map(Into::into).collect(),
     }
 }
 
@@ -311,6 +348,17 @@ impl AnalysisReport {
                     cmp.hinged.tau_x, cmp.hinged.tau_y, cmp.hinged.tau_z, cmp.hinged.f_sigma_min, cmp.hinged.f_sigma_max
                 );
             }
+        }
+        let _ = writeln!(s, "\n== Measured inertias against the parts ==");
+        if self.inertia_findings.is_empty() {
+            let _ = writeln!(
+                s,
+                "  every configuration agrees (moments within 5 %, products within 5 % of the \
+                 largest moment)"
+            );
+        }
+        for f in &self.inertia_findings {
+            let _ = writeln!(s, "  FINDING {}: {}", f.configuration, f.message);
         }
         if let Some(a) = &self.arm_angle {
             let d = &a.details;
