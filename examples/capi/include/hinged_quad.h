@@ -7,6 +7,11 @@
 #include <stdint.h>
 #include <stdbool.h>
 
+// The largest yaw (in magnitude) a transition accepts, rad: about 159 turns, where an
+// `f32` angle is still resolved to 6.1e-5 rad. A yaw that is not finite or larger is
+// refused with `HQ_STATUS_BAD_ARGUMENT` naming the argument, the state unchanged.
+#define HQ_YAW_LIMIT_RAD 1000.0
+
 // What a call returned.
 typedef enum HqStatus {
   // Success.
@@ -17,13 +22,20 @@ typedef enum HqStatus {
   HQ_STATUS_SINGULAR_MIXER = 2,
   // The vehicle has no such configuration (the payload one without a payload).
   HQ_STATUS_MISSING_CONFIGURATION = 3,
-  // A null pointer, storage too small or misaligned, or an enum value out of range.
+  // An argument is wrong: a NULL or misaligned pointer, storage too small or overlapping
+  // an object it is built from, an enum or boolean out of range, a number that is not
+  // finite or out of its stated range (the `HqError` names it).
   HQ_STATUS_BAD_ARGUMENT = 4,
-  // The transition is not one the paper's procedures allow from this state; the state is
-  // unchanged.
+  // The transition is not one the paper's procedures allow from this state (or the
+  // vehicle lacks its target); the state is unchanged.
   HQ_STATUS_ILLEGAL_TRANSITION = 5,
   // The allocator could not be set up (settings out of range, empty thrust box).
   HQ_STATUS_ALLOCATOR_SETUP = 6,
+  // A handle failed its check: NULL, misaligned, never initialised, overwritten,
+  // deinitialised, copied or moved from where it was built, or another kind of object
+  // (a model for a flight, an `f32` object for an `f64` one). Nothing was read through it
+  // but its tag, nothing was written.
+  HQ_STATUS_BAD_HANDLE = 7,
 } HqStatus;
 
 // The five configurations, in the library's order.
@@ -58,20 +70,22 @@ typedef enum HqBounds {
   HQ_BOUNDS_EXACT = 1,
 } HqBounds;
 
-// An `f32` allocator for one configuration (opaque; lives in caller storage).
+// An `f32` allocator for one configuration (opaque: a handle into caller storage, from
+// `hq_allocator_init`).
 typedef struct HqAllocator HqAllocator;
 
-// An `f64` allocator for one configuration (opaque; lives in caller storage).
+// An `f64` allocator for one configuration (opaque: a handle into caller storage, from
+// `hq_allocator64_init`).
 typedef struct HqAllocator64 HqAllocator64;
 
-// The flight: its context and the configuration state that borrows it (opaque; lives in
-// caller storage and must not move).
+// The flight (opaque: a handle into caller storage, from `hq_flight_init`; it refers to
+// itself and is bound to the address it was built at).
 typedef struct HqFlight HqFlight;
 
-// A vehicle model in `f32` (opaque; lives in caller storage).
+// A vehicle model in `f32` (opaque: a handle into caller storage, from `hq_model_init`).
 typedef struct HqModel HqModel;
 
-// A vehicle model in `f64` (opaque; lives in caller storage).
+// A vehicle model in `f64` (opaque: a handle into caller storage, from `hq_model64_init`).
 typedef struct HqModel64 HqModel64;
 
 // Every vehicle parameter (SI; matrices row by row; `_b`: body frame). The same meaning
@@ -129,14 +143,21 @@ typedef struct HqVehicleParams {
   float transition_times_s[4];
 } HqVehicleParams;
 
-// Why set-up failed.
+// What a call returned, and what was wrong.
 typedef struct HqError {
   // The status returned with it.
   enum HqStatus status;
-  // The parameter's path (`"mass.arm_kg"`, …), static and NUL-terminated; NULL when the
-  // error names none.
+  // What was wrong, static and NUL-terminated; NULL exactly when `status` is
+  // `HQ_STATUS_OK`. A parameter's path (`"mass.arm_kg"`, `"allocation.folding_margin"`:
+  // the vehicle file's and the settings' names); a C-only flag (`"has_payload"`,
+  // `"inertia_derived"`); an argument's name (`"storage"`, `"size"`, `"out"`,
+  // `"configuration"`, `"request"`, `"omega_b"`, `"current_yaw"`, `"dt"`, …), with a
+  // struct member after a dot (`"state.attitude_wxyz"`, `"setpoint.yaw"`,
+  // `"hinges.angle"`); a handle (`"model"`, `"allocator"`, `"flight"`) with
+  // `HQ_STATUS_BAD_HANDLE`; `"mixer"` for a singular mixer; `"gains"`; and for
+  // `HQ_STATUS_ILLEGAL_TRANSITION` the transition asked for (`"begin_fold_four"`, …).
   const char *field;
-  // The offending value (NaN when there is none).
+  // The offending value (for a pointer, its address; NaN when there is none).
   double value;
   // The configuration concerned (an `HqConfiguration` value), or -1.
   int32_t configuration;
@@ -176,7 +197,7 @@ typedef struct HqVehicleState {
   float position_e[3];
   // Velocity, inertial frame, m/s.
   float velocity_e[3];
-  // Attitude `R^{EB}` as a unit quaternion `(w, x, y, z)`.
+  // Attitude `R^{EB}` as a unit quaternion `(w, x, y, z)` (norm within 1e-3 of 1).
   float attitude_wxyz[4];
   // Angular velocity, body frame, rad/s.
   float angular_velocity_b[3];
@@ -210,7 +231,9 @@ typedef struct HqControlOutput {
   float request[4];
   // Whether an allocation ran (0 during a four-arms change, landed, after a fault).
   uint8_t allocated;
-  // 0: none; 1: non-finite state estimate; 2: non-finite setpoint (the safe command).
+  // 0: none; 1: the state estimate is refused (an entry not finite, or the attitude not
+  // a unit quaternion); 2: the setpoint is refused (not finite). With a fault the
+  // command is the safe one (the configuration's zero-torque thrusts).
   uint8_t fault;
   // The allocation, when one ran.
   struct HqAllocation allocation;
@@ -229,6 +252,9 @@ extern "C" {
 #endif // __cplusplus
 
 // Fills `out` with the paper's experimental vehicle (the library's embedded default).
+//
+// Requires: `out` is valid for writing an `HqVehicleParams`. Checks: `out` non-NULL and
+// aligned (else `HQ_STATUS_BAD_ARGUMENT`, the only error).
 enum HqStatus hq_params_experimental(struct HqVehicleParams *out);
 
 // Bytes of storage an `f32` model needs.
@@ -237,9 +263,19 @@ size_t hq_model_size(void);
 // Alignment an `f32` model's storage needs.
 size_t hq_model_align(void);
 
-// Validates `params` and derives every configuration, in `f32`, into `storage` (`size`
-// bytes, aligned as `hq_model_align`); `*out` then points into `storage`. `bounds` is an
-// `HqBounds` value. On failure `err` (may be NULL) says why.
+// Validates `params` and derives every configuration, in `f32`, into `storage`; `*out`
+// then points into `storage`. `bounds` is an `HqBounds` value. `err` (may be NULL) says
+// how the call went.
+//
+// Requires: `storage` is valid for writing `size` bytes and, from this call until
+// `hq_model_deinit`, used for nothing else and not moved; `params` is valid for reading an
+// `HqVehicleParams`; `out` for writing a pointer; `err` NULL or valid for writing an
+// `HqError`. Checks (`HQ_STATUS_BAD_ARGUMENT`, naming the argument): `storage` non-NULL
+// and aligned as `hq_model_align()`, `size ≥ hq_model_size()`, `out` and `params` non-NULL
+// and aligned, `bounds` an `HqBounds` value, the flags `has_payload` and `inertia_derived`
+// 0 or 1; then every parameter (`HQ_STATUS_INVALID_PARAMETER` naming its path) and every
+// configuration's mixer (`HQ_STATUS_SINGULAR_MIXER`). Once the arguments pass, the object
+// the storage held before (if any) is ended, also if the build then fails.
 enum HqStatus hq_model_init(uint8_t *storage,
                             size_t size,
                             const struct HqVehicleParams *params,
@@ -253,13 +289,38 @@ size_t hq_model64_size(void);
 // Alignment an `f64` model's storage needs.
 size_t hq_model64_align(void);
 
-// `hq_model_init` in `f64` (for hosts).
+// `hq_model_init` in `f64` (for hosts); the same requirements and checks, with
+// `hq_model64_size()`, `hq_model64_align()` and `hq_model64_deinit`.
 enum HqStatus hq_model64_init(uint8_t *storage,
                               size_t size,
                               const struct HqVehicleParams *params,
                               int32_t bounds,
                               struct HqModel64 **out,
                               struct HqError *err);
+
+// Ends an `f32` model: every later call with it (or a copy of the pointer) returns
+// `HQ_STATUS_BAD_HANDLE`, and its storage may be reused. Allocators and flights built from
+// it stay valid (they hold their own copy).
+//
+// Requires: `model` is NULL or points to at least 16 readable bytes. Checks: the handle
+// (`HQ_STATUS_BAD_HANDLE`, also for a model already ended).
+enum HqStatus hq_model_deinit(struct HqModel *model);
+
+// `hq_model_deinit` for an `f64` model.
+enum HqStatus hq_model64_deinit(struct HqModel64 *model);
+
+// The outcome of the last `hq_folding_margins` call on `model` (status `HQ_STATUS_OK` and
+// field NULL after a success or before any call), copied into `out`; returns
+// `HQ_STATUS_OK`, or `HQ_STATUS_BAD_HANDLE` with `out` saying so (field `"model"`) if
+// `model` fails its check, or `HQ_STATUS_BAD_ARGUMENT` if `out` is NULL or misaligned.
+// Calls from several threads on one model: their last error may mix fields of two errors.
+//
+// Requires: `model` is NULL or points to at least 16 readable bytes; `out` is valid for
+// writing an `HqError`.
+enum HqStatus hq_model_last_error(const struct HqModel *model, struct HqError *out);
+
+// `hq_model_last_error` for an `f64` model.
+enum HqStatus hq_model64_last_error(const struct HqModel64 *model, struct HqError *out);
 
 // Bytes of storage an `f32` allocator needs.
 size_t hq_allocator_size(void);
@@ -269,7 +330,20 @@ size_t hq_allocator_align(void);
 
 // Builds an allocator of `method` (an `HqMethod`) for `configuration` (an
 // `HqConfiguration`) of `model` into `storage`, with folding margin `δ` (N m) and idle
-// margin (N); the QP uses its recommended settings.
+// margin (N); the QP uses its recommended settings. `*out` then points into `storage`;
+// `err` (may be NULL) says how the call went.
+//
+// Requires: `storage` is valid for writing `size` bytes and, until `hq_allocator_deinit`,
+// used for nothing else and not moved; `model` NULL or pointing to at least 16 readable
+// bytes; `out` valid for writing a pointer; `err` NULL or valid for writing an `HqError`.
+// Checks: `storage` (non-NULL, aligned as `hq_allocator_align()`), `size ≥
+// hq_allocator_size()`, `out` (`HQ_STATUS_BAD_ARGUMENT`); `model` an `f32` model
+// (`HQ_STATUS_BAD_HANDLE`, field `"model"`); `storage` not overlapping it, `configuration`
+// and `method` in range (`HQ_STATUS_BAD_ARGUMENT`); the configuration exists
+// (`HQ_STATUS_MISSING_CONFIGURATION`); the margins finite and non-negative and the QP set
+// up (`HQ_STATUS_ALLOCATOR_SETUP`, naming the setting). Once the arguments pass, the object
+// the storage held before (if any) is ended, also if the build then fails. The allocator
+// does not refer to the model: the model may be ended first.
 enum HqStatus hq_allocator_init(uint8_t *storage,
                                 size_t size,
                                 const struct HqModel *model,
@@ -286,7 +360,8 @@ size_t hq_allocator64_size(void);
 // Alignment an `f64` allocator's storage needs.
 size_t hq_allocator64_align(void);
 
-// `hq_allocator_init` in `f64`.
+// `hq_allocator_init` in `f64`, from an `f64` model; the same requirements and checks,
+// with `hq_allocator64_size()`, `hq_allocator64_align()` and `hq_allocator64_deinit`.
 enum HqStatus hq_allocator64_init(uint8_t *storage,
                                   size_t size,
                                   const struct HqModel64 *model,
@@ -297,15 +372,36 @@ enum HqStatus hq_allocator64_init(uint8_t *storage,
                                   struct HqAllocator64 **out,
                                   struct HqError *err);
 
+// Ends an `f32` allocator (as `hq_model_deinit`).
+enum HqStatus hq_allocator_deinit(struct HqAllocator *allocator);
+
+// Ends an `f64` allocator (as `hq_model_deinit`).
+enum HqStatus hq_allocator64_deinit(struct HqAllocator64 *allocator);
+
+// The outcome of the last `hq_allocate` call on `allocator`, as `hq_model_last_error`
+// (field `"allocator"` if the handle fails its check).
+enum HqStatus hq_allocator_last_error(const struct HqAllocator *allocator, struct HqError *out);
+
+// `hq_allocator_last_error` for an `f64` allocator.
+enum HqStatus hq_allocator64_last_error(const struct HqAllocator64 *allocator, struct HqError *out);
+
 // Thrusts for `request = (f_Σ, τ_x, τ_y, τ_z)` (N, N m, body frame). `omega_b` (rad/s, body
-// frame) may be NULL; with the exact bound it offsets the folding rows by `c(ω)`. Every
-// request, finite or not, gets an answer.
+// frame) may be NULL; with the exact bound it offsets the folding rows by `c(ω)`.
+//
+// Requires: `allocator` NULL or pointing to at least 16 readable bytes; `request`, `out`
+// (and `omega_b` unless NULL) valid for their types; no other call on this allocator at the
+// same time. Checks: `allocator` an `f32` allocator (`HQ_STATUS_BAD_HANDLE`); `request`,
+// `out` non-NULL and aligned, `omega_b` aligned (`HQ_STATUS_BAD_ARGUMENT`, `out` not
+// written). Every request then gets an answer in `out`, in the thrust box: a request or rate
+// that is not finite, or rates whose `c(ω)` overflows, get the safe (zero-torque) thrusts
+// (answer status 2) and `HQ_STATUS_BAD_ARGUMENT` naming `"request"` or `"omega_b"`. The
+// outcome is kept for `hq_allocator_last_error`.
 enum HqStatus hq_allocate(struct HqAllocator *allocator,
                           const float (*request)[4],
                           const float (*omega_b)[3],
                           struct HqAllocation *out);
 
-// `hq_allocate` in `f64`.
+// `hq_allocate` in `f64`, on an `f64` allocator; the same requirements and checks.
 enum HqStatus hq_allocate64(struct HqAllocator64 *allocator,
                             const double (*request)[4],
                             const double (*omega_b)[3],
@@ -313,13 +409,21 @@ enum HqStatus hq_allocate64(struct HqAllocator64 *allocator,
 
 // Each hinge's holding torque `G u − c(ω)` (N m; all ≥ 0: no arm moves) for `thrusts` in
 // `configuration`; `omega_b` may be NULL (then `ω = 0`).
+//
+// Requires: `model` NULL or pointing to at least 16 readable bytes; `thrusts`, `out` (and
+// `omega_b` unless NULL) valid for their types. A model may be shared by threads. Checks:
+// `model` an `f32` model (`HQ_STATUS_BAD_HANDLE`); `thrusts`, `out` non-NULL and aligned,
+// `omega_b` aligned, `configuration` in range, thrusts and rates finite, and margins that
+// do not overflow (`HQ_STATUS_BAD_ARGUMENT` naming the argument); the configuration exists
+// (`HQ_STATUS_MISSING_CONFIGURATION`). `out` is written only on success. The outcome is kept
+// for `hq_model_last_error`.
 enum HqStatus hq_folding_margins(const struct HqModel *model,
                                  int32_t configuration,
                                  const float (*thrusts)[4],
                                  const float (*omega_b)[3],
                                  float (*out)[4]);
 
-// `hq_folding_margins` in `f64`.
+// `hq_folding_margins` in `f64`, on an `f64` model; the same requirements and checks.
 enum HqStatus hq_folding_margins64(const struct HqModel64 *model,
                                    int32_t configuration,
                                    const double (*thrusts)[4],
@@ -334,8 +438,21 @@ size_t hq_flight_align(void);
 
 // Builds the flight controller for `model` into `storage` (the QP on the active set in
 // every configuration, the experimental vehicle's attitude gains unless `gains` is given:
-// 5 configurations × 3 × 6 row-major `K` with `τ = −K x`), started unfolded. The storage
-// must stay in place for the flight's life.
+// 5 configurations × 3 × 6 row-major `K` with `τ = −K x`), started unfolded. `*out` then
+// points into `storage`; `err` (may be NULL) says how the call went.
+//
+// Requires: `storage` is valid for writing `size` bytes and, until `hq_flight_deinit`,
+// used for nothing else and not moved or copied (the flight refers to itself: a copy is
+// refused); `model` NULL or pointing to at least 16 readable bytes; `gains` NULL or valid
+// for reading; `out` valid for writing a pointer; `err` NULL or valid for writing an
+// `HqError`. Checks: `storage` (non-NULL, aligned as `hq_flight_align()`), `size ≥
+// hq_flight_size()`, `out` (`HQ_STATUS_BAD_ARGUMENT`); `model` an `f32` model
+// (`HQ_STATUS_BAD_HANDLE`, field `"model"`); `storage` not overlapping it and `gains`
+// aligned (`HQ_STATUS_BAD_ARGUMENT`); the gains finite in `f32` (`HQ_STATUS_INVALID_PARAMETER`,
+// field `"gains"` and the configuration); the controller settings derived from the model
+// (`HQ_STATUS_INVALID_PARAMETER`) and every allocator (`HQ_STATUS_ALLOCATOR_SETUP`), naming
+// the setting. Once the arguments pass, the object the storage held before (if any) is
+// ended, also if the build then fails. The flight holds its own copy of the model.
 enum HqStatus hq_flight_init(uint8_t *storage,
                              size_t size,
                              const struct HqModel *model,
@@ -343,7 +460,23 @@ enum HqStatus hq_flight_init(uint8_t *storage,
                              struct HqFlight **out,
                              struct HqError *err);
 
+// Ends a flight (as `hq_model_deinit`): its storage may then be reused.
+enum HqStatus hq_flight_deinit(struct HqFlight *flight);
+
+// The outcome of the last control step or transition on `flight`, as
+// `hq_model_last_error` (field `"flight"` if the handle fails its check).
+enum HqStatus hq_flight_last_error(const struct HqFlight *flight, struct HqError *out);
+
 // One control step: the cascade of the current state toward `setpoint` from `state`.
+//
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; `state`, `setpoint`,
+// `out` valid for their types; no other call on this flight at the same time. Checks:
+// `flight` (`HQ_STATUS_BAD_HANDLE`); `state`, `setpoint`, `out` non-NULL and aligned
+// (`HQ_STATUS_BAD_ARGUMENT`, `out` not written). Then `out` always holds the command to
+// send: a state estimate the core refuses (an entry not finite, the attitude not a unit
+// quaternion) or a setpoint it refuses (not finite) gets the safe command (`fault` 1 or 2)
+// and `HQ_STATUS_BAD_ARGUMENT` naming the member (`"state.attitude_wxyz"`,
+// `"setpoint.yaw"`, …). The outcome is kept for `hq_flight_last_error`.
 enum HqStatus hq_flight_control(struct HqFlight *flight,
                                 const struct HqVehicleState *state,
                                 const struct HqSetpoint *setpoint,
@@ -352,6 +485,11 @@ enum HqStatus hq_flight_control(struct HqFlight *flight,
 // [`hq_flight_control`] with the hinges measured: during a two-arms unfold the approach law
 // limits the unfolding propellers so that their arms land on the stop slowly (in every other
 // state the same as `hq_flight_control`).
+//
+// Requires and checks as `hq_flight_control`, and `hinges` (non-NULL, aligned: else
+// `HQ_STATUS_BAD_ARGUMENT`, `out` not written). Hinge angles or rates that are not finite
+// are not used: `out` holds the step without measured hinges and the call returns
+// `HQ_STATUS_BAD_ARGUMENT` naming `"hinges.angle"` or `"hinges.rate"`.
 enum HqStatus hq_flight_control_with_hinges(struct HqFlight *flight,
                                             const struct HqVehicleState *state,
                                             const struct HqSetpoint *setpoint,
@@ -359,51 +497,93 @@ enum HqStatus hq_flight_control_with_hinges(struct HqFlight *flight,
                                             struct HqControlOutput *out);
 
 // Advances a configuration change's clock by `dt` (s); it completes at its timeout.
+//
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time (as every call below). Checks: `flight` (`HQ_STATUS_BAD_HANDLE`);
+// `dt` finite and ≥ 0 (`HQ_STATUS_BAD_ARGUMENT`, field `"dt"`, the state unchanged).
 enum HqStatus hq_flight_advance(struct HqFlight *flight, float dt);
 
 // The caller saw the moving arms settle on their stops: the change completes.
+//
+// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); a change in progress
+// (`HQ_STATUS_ILLEGAL_TRANSITION`, field `"complete"`, the state unchanged).
 enum HqStatus hq_flight_complete(struct HqFlight *flight);
 
 // Completes a configuration change with the yaw target re-based from `current_yaw` to
 // `setpoint_yaw` (rad): the paper's post-transition yaw choice.
+//
+// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); both yaws finite and within
+// `HQ_YAW_LIMIT_RAD` (`HQ_STATUS_BAD_ARGUMENT`, field `"current_yaw"` or `"setpoint_yaw"`);
+// a change in progress (`HQ_STATUS_ILLEGAL_TRANSITION`); refused, the state is unchanged.
 enum HqStatus hq_flight_complete_rebased(struct HqFlight *flight,
                                          float current_yaw,
                                          float setpoint_yaw);
 
-// Unfolded → fold the pair of `configuration` (`HQ_CONFIGURATION_TWO_ARMS_FOLDED24` or `…13`); the yaw
-// target is re-based from `current_yaw` to `setpoint_yaw` (rad).
+// Unfolded → fold the pair of `configuration` (`HQ_CONFIGURATION_TWO_ARMS_FOLDED24` or `…13`);
+// the yaw target is re-based from `current_yaw` to `setpoint_yaw` (rad).
+//
+// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); `configuration` one of the two (else
+// `HQ_STATUS_BAD_ARGUMENT`, field `"configuration"`); both yaws finite and within
+// `HQ_YAW_LIMIT_RAD` (`HQ_STATUS_BAD_ARGUMENT`, field `"current_yaw"` or `"setpoint_yaw"`);
+// unfolded (`HQ_STATUS_ILLEGAL_TRANSITION`); refused, the state is unchanged.
 enum HqStatus hq_flight_fold_two_arms(struct HqFlight *flight,
                                       int32_t configuration,
                                       float current_yaw,
                                       float setpoint_yaw);
 
 // Two arms folded (with or without the payload) → unfolded.
+//
+// Checks as `hq_flight_complete_rebased` (two arms folded, else
+// `HQ_STATUS_ILLEGAL_TRANSITION`, field `"unfold_two_arms"`).
 enum HqStatus hq_flight_unfold_two_arms(struct HqFlight *flight,
                                         float current_yaw,
                                         float setpoint_yaw);
 
 // Unfolded → all four arms folding (constant reverse thrust).
+//
+// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); unfolded (`HQ_STATUS_ILLEGAL_TRANSITION`,
+// field `"begin_fold_four"`, the state unchanged).
 enum HqStatus hq_flight_begin_fold_four(struct HqFlight *flight);
 
 // Four arms folded → unfolding (constant forward thrust).
+//
+// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); four arms folded
+// (`HQ_STATUS_ILLEGAL_TRANSITION`, field `"begin_unfold_four"`, the state unchanged).
 enum HqStatus hq_flight_begin_unfold_four(struct HqFlight *flight);
 
 // Unfolded → landed (motors off).
+//
+// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); unfolded (`HQ_STATUS_ILLEGAL_TRANSITION`,
+// field `"land"`, the state unchanged).
 enum HqStatus hq_flight_land(struct HqFlight *flight);
 
 // Landed → unfolded.
+//
+// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); landed (`HQ_STATUS_ILLEGAL_TRANSITION`,
+// field `"take_off"`, the state unchanged).
 enum HqStatus hq_flight_take_off(struct HqFlight *flight);
 
 // Landed → grasping the payload (needs a vehicle with a payload).
+//
+// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); landed with a payload configuration
+// (`HQ_STATUS_ILLEGAL_TRANSITION`, field `"grasp"`, the state unchanged).
 enum HqStatus hq_flight_grasp(struct HqFlight *flight);
 
-// The current state's configuration (an `HqConfiguration` value), or -1 while arms move,
-// landed or grasping.
+// The current state's configuration (an `HqConfiguration` value), -1 while arms move,
+// landed or grasping, or -2 if `flight` fails its check (it is then not read).
+//
+// Requires: `flight` NULL or pointing to at least 16 readable bytes. Does not touch the
+// last error.
 int32_t hq_flight_configuration(const struct HqFlight *flight);
 
 // Copies the current state's name (`"unfolded"`, `"folding_two_arms_24"`, …) with a
 // terminating NUL into `buffer` (`capacity` bytes, truncated if shorter); returns the
-// name's length.
+// name's length. If `flight` fails its check, `buffer` gets the empty string and 0 is
+// returned.
+//
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; `buffer` NULL (then
+// only the length is returned) or valid for writing `capacity` bytes. Does not touch the
+// last error.
 size_t hq_flight_state_name(const struct HqFlight *flight, char *buffer, size_t capacity);
 
 #ifdef __cplusplus
