@@ -9,7 +9,8 @@
  *   target/fly > c.txt
  *   (cd examples/capi && cargo run --release --example reference) > rust.txt && diff c.txt rust.txt
  *
- * No heap: every object lives in static storage sized by the library's queries. */
+ * No heap: every object lives in static storage sized by the library's queries. The hostile
+ * calls are `adversarial.c`'s. */
 #include <math.h>
 #include <stdalign.h>
 #include <stdio.h>
@@ -162,8 +163,15 @@ int main(void) {
         } else if (strcmp(a, "complete") == 0) {
             failures += check(hq_flight_complete(flight), HQ_STATUS_OK, a);
         } else if (strcmp(a, "illegal") == 0) {
-            /* Two arms folded: all four cannot fold from here; the state stays. */
+            /* Two arms folded: all four cannot fold from here; the state stays, and the
+             * flight's last error names the transition. */
             failures += check(hq_flight_begin_fold_four(flight), HQ_STATUS_ILLEGAL_TRANSITION, a);
+            HqError last;
+            failures += check(hq_flight_last_error(flight, &last), HQ_STATUS_OK, "last error");
+            if (last.field == NULL || strcmp(last.field, "begin_fold_four") != 0) {
+                fprintf(stderr, "illegal: field %s\n", last.field ? last.field : "(null)");
+                failures++;
+            }
         } else if (strcmp(a, "unfold_two_arms") == 0) {
             failures += check(hq_flight_unfold_two_arms(flight, 0.3f, 0.3f), HQ_STATUS_OK, a);
         } else if (strcmp(a, "begin_fold_four") == 0) {
@@ -179,6 +187,10 @@ int main(void) {
         printf("state after %s: %s (configuration %d)\n", a, name,
                (int)hq_flight_configuration(flight));
     }
+    /* Ended, the objects are refused (and their storage could be reused). */
+    failures += check(hq_flight_deinit(flight), HQ_STATUS_OK, "flight deinit");
+    failures += check(hq_flight_advance(flight, 0.0f), HQ_STATUS_BAD_HANDLE, "ended flight");
+    failures += check(hq_model_deinit(model), HQ_STATUS_OK, "model deinit");
     if (failures) {
         fprintf(stderr, "%d failures\n", failures);
         return 1;

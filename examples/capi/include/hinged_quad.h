@@ -340,10 +340,11 @@ size_t hq_allocator_align(void);
 // hq_allocator_size()`, `out` (`HQ_STATUS_BAD_ARGUMENT`); `model` an `f32` model
 // (`HQ_STATUS_BAD_HANDLE`, field `"model"`); `storage` not overlapping it, `configuration`
 // and `method` in range (`HQ_STATUS_BAD_ARGUMENT`); the configuration exists
-// (`HQ_STATUS_MISSING_CONFIGURATION`); the margins finite and non-negative and the QP set
-// up (`HQ_STATUS_ALLOCATOR_SETUP`, naming the setting). Once the arguments pass, the object
-// the storage held before (if any) is ended, also if the build then fails. The allocator
-// does not refer to the model: the model may be ended first.
+// (`HQ_STATUS_MISSING_CONFIGURATION`); the margins non-negative and finite in the
+// allocator's scalar type, and the QP set up (`HQ_STATUS_ALLOCATOR_SETUP`, naming the
+// setting). Once the arguments pass, the object the storage held before (if any) is
+// ended, also if the build then fails. The allocator does not refer to the model: the
+// model may be ended first.
 enum HqStatus hq_allocator_init(uint8_t *storage,
                                 size_t size,
                                 const struct HqModel *model,

@@ -699,7 +699,8 @@ where
     let outcome = (|| {
         let slot = handle::slot::<O>(storage, size)?;
         let out = arg_mut(out, c"out")?;
-        let p = arg(params, c"params")?;
+        // Copied first: nothing is read through `params` once the storage is written.
+        let p = *arg(params, c"params")?;
         let settings = bounds_of(bounds)?;
         p.check_flags()?;
         handle::invalidate(slot);
@@ -755,6 +756,19 @@ where
                     .in_configuration(cfg),
             );
         };
+        // The margins come as f64 whatever the scalar type: checked as given (a negative
+        // one that rounds to -0 in f32, or one beyond f32's range, is refused with its own
+        // value), in the core's order.
+        for (name, v) in [
+            (c"allocation.idle_margin", idle_margin),
+            (c"allocation.folding_margin", folding_margin),
+        ] {
+            if !(v >= 0.0 && to_f64(hinged_quad::scalar::c::<T>(v)).is_finite()) {
+                return Err(HqError::new(HqStatus::AllocatorSetup, name)
+                    .with_value(v)
+                    .in_configuration(cfg));
+            }
+        }
         handle::invalidate(slot);
         let settings = AllocationSettings {
             idle_margin: hinged_quad::scalar::c(idle_margin),
@@ -966,10 +980,11 @@ pub extern "C" fn hq_allocator_align() -> usize {
 /// hq_allocator_size()`, `out` (`HQ_STATUS_BAD_ARGUMENT`); `model` an `f32` model
 /// (`HQ_STATUS_BAD_HANDLE`, field `"model"`); `storage` not overlapping it, `configuration`
 /// and `method` in range (`HQ_STATUS_BAD_ARGUMENT`); the configuration exists
-/// (`HQ_STATUS_MISSING_CONFIGURATION`); the margins finite and non-negative and the QP set
-/// up (`HQ_STATUS_ALLOCATOR_SETUP`, naming the setting). Once the arguments pass, the object
-/// the storage held before (if any) is ended, also if the build then fails. The allocator
-/// does not refer to the model: the model may be ended first.
+/// (`HQ_STATUS_MISSING_CONFIGURATION`); the margins non-negative and finite in the
+/// allocator's scalar type, and the QP set up (`HQ_STATUS_ALLOCATOR_SETUP`, naming the
+/// setting). Once the arguments pass, the object the storage held before (if any) is
+/// ended, also if the build then fails. The allocator does not refer to the model: the
+/// model may be ended first.
 #[no_mangle]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn hq_allocator_init(
@@ -1338,8 +1353,9 @@ pub unsafe extern "C" fn hq_flight_init(
         let slot = handle::slot::<HqFlight>(storage, size)?;
         let out = arg_mut(out, c"out")?;
         let m = source_model(model, storage, handle::size::<HqFlight>())?;
-        let given = optional(gains, c"gains")?;
-        let gains = match given {
+        // Copied first: nothing is read through `gains` once the storage is written.
+        let given = optional(gains, c"gains")?.copied();
+        let gains = match &given {
             Some(g) => Configuration::ALL.map(|c| AttitudeGains::from_rows(&g[c.index()])),
             None => Configuration::ALL.map(AttitudeGains::experimental),
         };
@@ -1352,7 +1368,7 @@ pub unsafe extern "C" fn hq_flight_init(
             &mut *ptr::addr_of_mut!((*flight).context).cast::<MaybeUninit<Context>>();
         let context =
             FlightContext::with_qp_in(context_slot, m, &gains, &AllocationSettings::default())
-                .map_err(|e| context_error(&e, given))?;
+                .map_err(|e| context_error(&e, given.as_ref()))?;
         let state = FlightState::start(context);
         ptr::addr_of_mut!((*flight).state).write(MaybeUninit::new(state));
         *out = handle::seal::<HqFlight>(slot);
