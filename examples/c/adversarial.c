@@ -880,6 +880,24 @@ static void flight_setup(void) {
               "wrong configuration or value");
     }
     gains[2][1][3] = 0.01;
+    /* Finite gains so large that the step's torque overflows: the safe thrusts, refused
+     * naming the request. */
+    static double big[5][3][6];
+    for (int c = 0; c < 5; c++)
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 6; j++) big[c][i][j] = 3e38;
+    expect("gains 3e38", hq_flight_init(scratch, STORAGE, model, &big, &f, &e), &e, HQ_STATUS_OK, NULL);
+    {
+        HqVehicleState st = hover_state();
+        HqSetpoint sp = hover_setpoint();
+        HqControlOutput o;
+        st.angular_velocity_b[0] = st.angular_velocity_b[1] = 1.0f;
+        HqStatus s = hq_flight_control(f, &st, &sp, &o);
+        HqError le;
+        hq_flight_last_error(f, &le);
+        expect("control with gains 3e38", s, &le, HQ_STATUS_BAD_ARGUMENT, "request");
+        truth("control with gains 3e38", in_box(o.thrusts) && o.allocation.status == 2, "not the safe thrusts");
+    }
     expect("gains misaligned", hq_flight_init(scratch, STORAGE, model, (const double(*)[5][3][6])(bad_storage + 4), &f, &e), &e,
            HQ_STATUS_BAD_ARGUMENT, "gains");
     expect("storage NULL", hq_flight_init(NULL, STORAGE, model, NULL, &f, &e), &e, HQ_STATUS_BAD_ARGUMENT, "storage");
@@ -989,33 +1007,98 @@ static void flight_control(void) {
         expect(what, s, &le, HQ_STATUS_BAD_ARGUMENT, "state.attitude_wxyz");
         truth(what, o.fault == 1 && in_box(o.thrusts), "not the safe command");
     }
-    /* Huge finite inputs: the command is in the box; an error names the member. */
-    const float huge[] = {3e38f, -3e38f, 1e20f};
-    for (int v = 0; v < 3; v++) {
+    /* Beyond HQ_INPUT_LIMIT (the setpoint's yaw: HQ_YAW_LIMIT_RAD): refused naming the
+     * member, the safe command sent. */
+    const float huge[] = {3e38f, -3e38f, 1e20f, 1.01e6f};
+    for (int v = 0; v < 4; v++) {
         for (int m = 0; m < 5; m++) {
             if (m == 2) continue;
-            HqVehicleState st = hover_state();
-            HqSetpoint sp = hover_setpoint();
-            ((float *)((char *)&st + state_members[m].offset))[0] = huge[v];
-            HqStatus s = hq_flight_control(flight, &st, &sp, &o);
-            HqError le = last_flight();
-            char what[128];
-            snprintf(what, sizeof what, "control %s[0] = %g", state_members[m].field, (double)huge[v]);
-            truth(what, in_box(o.thrusts), "thrusts outside the box or not finite");
-            truth(what, s == HQ_STATUS_OK ? le.field == NULL : same_field(le.field, state_members[m].field), "a wrong field");
+            for (int k = 0; k < state_members[m].count; k++) {
+                HqVehicleState st = hover_state();
+                HqSetpoint sp = hover_setpoint();
+                ((float *)((char *)&st + state_members[m].offset))[k] = huge[v];
+                HqStatus s = hq_flight_control(flight, &st, &sp, &o);
+                HqError le = last_flight();
+                char what[128];
+                snprintf(what, sizeof what, "control %s[%d] = %g", state_members[m].field, k, (double)huge[v]);
+                expect(what, s, &le, HQ_STATUS_BAD_ARGUMENT, state_members[m].field);
+                truth(what, le.value == (double)huge[v], "the value is not the entry");
+                truth(what, o.fault == 1 && in_box(o.thrusts) && !o.allocated, "not the safe command");
+            }
         }
         for (int m = 0; m < 6; m++) {
             HqVehicleState st = hover_state();
             HqSetpoint sp = hover_setpoint();
-            ((float *)((char *)&sp + setpoint_members[m].offset))[0] = huge[v];
+            float x = m == 3 && v == 3 ? 1000.5f : huge[v];
+            ((float *)((char *)&sp + setpoint_members[m].offset))[0] = x;
             HqStatus s = hq_flight_control(flight, &st, &sp, &o);
             HqError le = last_flight();
             char what[128];
-            snprintf(what, sizeof what, "control %s[0] = %g", setpoint_members[m].field, (double)huge[v]);
-            truth(what, in_box(o.thrusts), "thrusts outside the box or not finite");
-            truth(what, s == HQ_STATUS_OK ? le.field == NULL : same_field(le.field, setpoint_members[m].field), "a wrong field");
+            snprintf(what, sizeof what, "control %s[0] = %g", setpoint_members[m].field, (double)x);
+            expect(what, s, &le, HQ_STATUS_BAD_ARGUMENT, setpoint_members[m].field);
+            truth(what, o.fault == 2 && in_box(o.thrusts), "not the safe command");
+        }
+        for (int which = 0; which < 2; which++) {
+            HqVehicleState st = hover_state();
+            HqSetpoint sp = hover_setpoint();
+            HqHingeState h = {{0, 0, 0, 0}, {0, 0, 0, 0}};
+            (which ? h.rate : h.angle)[1] = huge[v];
+            HqStatus s = hq_flight_control_with_hinges(flight, &st, &sp, &h, &o);
+            HqError le = last_flight();
+            char what[128];
+            snprintf(what, sizeof what, "control with hinges %s[1] = %g", which ? "rate" : "angle", (double)huge[v]);
+            expect(what, s, &le, HQ_STATUS_BAD_ARGUMENT, which ? "hinges.rate" : "hinges.angle");
+            truth(what, o.fault == 0 && in_box(o.thrusts), "no command without the hinges");
         }
     }
+    end("control: NaN, inf, beyond-limit state, setpoint, hinges; quaternions");
+
+    /* Every entry at its limit at once, in every state the flight can be in (and through
+     * every transition): the cascade does not overflow, the step is a finite command. */
+    begin();
+    for (int sign = -1; sign <= 1; sign += 2) {
+        HqVehicleState st = hover_state();
+        HqSetpoint sp = hover_setpoint();
+        float L = sign * HQ_INPUT_LIMIT;
+        for (int i = 0; i < 3; i++) {
+            st.position_e[i] = st.velocity_e[i] = st.angular_velocity_b[i] = st.angular_acceleration_b[i] = L;
+            sp.position_e[i] = sp.velocity_e[i] = sp.acceleration_e[i] = -L;
+        }
+        sp.yaw = sign * HQ_YAW_LIMIT_RAD;
+        sp.yaw_rate = sp.yaw_acceleration = L;
+        HqHingeState h = {{L, L, L, L}, {L, L, L, L}};
+        const char *script[] = {"unfolded", "fold_two_arms", "complete", "unfold_two_arms", "complete_rebased",
+                                "begin_fold_four", "advance", "begin_unfold_four", "complete", "land", "take_off"};
+        build();
+        for (size_t i = 0; i < sizeof script / sizeof script[0]; i++) {
+            const char *t = script[i];
+            HqStatus ts = HQ_STATUS_OK;
+            if (strcmp(t, "fold_two_arms") == 0) ts = hq_flight_fold_two_arms(flight, 1, sp.yaw, -sp.yaw);
+            if (strcmp(t, "complete") == 0) ts = hq_flight_complete(flight);
+            if (strcmp(t, "unfold_two_arms") == 0) ts = hq_flight_unfold_two_arms(flight, sp.yaw, -sp.yaw);
+            if (strcmp(t, "complete_rebased") == 0) ts = hq_flight_complete_rebased(flight, -sp.yaw, sp.yaw);
+            if (strcmp(t, "begin_fold_four") == 0) ts = hq_flight_begin_fold_four(flight);
+            if (strcmp(t, "advance") == 0) ts = hq_flight_advance(flight, 1e30f);
+            if (strcmp(t, "begin_unfold_four") == 0) ts = hq_flight_begin_unfold_four(flight);
+            if (strcmp(t, "land") == 0) ts = hq_flight_land(flight);
+            if (strcmp(t, "take_off") == 0) ts = hq_flight_take_off(flight);
+            char what[128];
+            snprintf(what, sizeof what, "every input at %+g after %s (%s)", (double)L, t, name_of_state());
+            truth(what, ts == HQ_STATUS_OK, "the transition failed");
+            for (int hinged = 0; hinged < 2; hinged++) {
+                HqStatus s = hinged ? hq_flight_control_with_hinges(flight, &st, &sp, &h, &o)
+                                    : hq_flight_control(flight, &st, &sp, &o);
+                HqError le = last_flight();
+                expect(what, s, &le, HQ_STATUS_OK, NULL);
+                int finite = 1;
+                for (int k = 0; k < 4; k++) finite &= isfinite(o.request[k]) && isfinite(o.speeds[k]);
+                truth(what, o.fault == 0 && finite && in_box(o.thrusts), "a fault or an output not finite");
+            }
+        }
+    }
+    end("control: every input at its limit at once, in every state");
+
+    begin();
     /* NULL and misaligned pointers: nothing written. */
     HqVehicleState st = hover_state();
     HqSetpoint sp = hover_setpoint();
@@ -1045,7 +1128,7 @@ static void flight_control(void) {
     HqError le = last_flight();
     expect("control after the errors", s, &le, HQ_STATUS_OK, NULL);
     truth("control after the errors", o.fault == 0 && o.allocated && in_box(o.thrusts), "not flying");
-    end("control: NaN, inf, huge state, setpoint, hinges; quaternions; NULL, misaligned");
+    end("control: NULL and misaligned pointers");
 }
 
 /* One control step from hover: a finite request and no fault (attitude control is on). */

@@ -12,6 +12,13 @@
 // refused with `HQ_STATUS_BAD_ARGUMENT` naming the argument, the state unchanged.
 #define HQ_YAW_LIMIT_RAD 1000.0
 
+// The largest magnitude of any entry of a state estimate, a setpoint (but its yaw:
+// [`HQ_YAW_LIMIT_RAD`]) or a hinge state, in its SI unit: 1000 km, 1e6 m/s, 1e6 rad/s. Far
+// beyond any flight, and low enough that the `f32` cascade cannot overflow (its squares stay
+// below 1e30). An entry that is not finite or larger is refused: the step sends the safe
+// command and returns `HQ_STATUS_BAD_ARGUMENT` naming the member.
+#define HQ_INPUT_LIMIT 1.0e6
+
 // What a call returned.
 typedef enum HqStatus {
   // Success.

@@ -359,12 +359,24 @@ fn bounds_of(k: i32) -> Result<FoldingBoundSettings, HqError> {
 /// refused with `HQ_STATUS_BAD_ARGUMENT` naming the argument, the state unchanged.
 pub const HQ_YAW_LIMIT_RAD: f32 = 1000.0;
 
+/// The largest magnitude of any entry of a state estimate, a setpoint (but its yaw:
+/// [`HQ_YAW_LIMIT_RAD`]) or a hinge state, in its SI unit: 1000 km, 1e6 m/s, 1e6 rad/s. Far
+/// beyond any flight, and low enough that the `f32` cascade cannot overflow (its squares stay
+/// below 1e30). An entry that is not finite or larger is refused: the step sends the safe
+/// command and returns `HQ_STATUS_BAD_ARGUMENT` naming the member.
+pub const HQ_INPUT_LIMIT: f32 = 1.0e6;
+
 /// `Ok` for a yaw argument within [`HQ_YAW_LIMIT_RAD`] (NaN is not).
 fn yaw(name: &'static CStr, y: f32) -> Result<(), HqError> {
-    if y.abs() <= HQ_YAW_LIMIT_RAD {
-        Ok(())
-    } else {
-        Err(HqError::bad_argument(name).with_value(f64::from(y)))
+    within(name, core::slice::from_ref(&y), HQ_YAW_LIMIT_RAD)
+}
+
+/// `Ok` when every entry is at most `limit` in magnitude (NaN is not); else a bad argument
+/// naming `name` with the first entry that is not.
+fn within(name: &'static CStr, xs: &[f32], limit: f32) -> Result<(), HqError> {
+    match xs.iter().find(|x| x.is_nan() || x.abs() > limit) {
+        Some(x) => Err(HqError::bad_argument(name).with_value(f64::from(*x))),
+        None => Ok(()),
     }
 }
 
@@ -1197,9 +1209,8 @@ pub struct HqVehicleState {
 }
 
 impl HqVehicleState {
-    /// The member the core's check refused: the first with an entry that is not finite,
-    /// else the attitude (its norm is off).
-    fn refused(&self) -> HqError {
+    /// The first member with an entry beyond [`HQ_INPUT_LIMIT`] (or NaN).
+    fn out_of_range(&self) -> Option<HqError> {
         let members: [(&'static CStr, &[f32]); 5] = [
             (c"state.position_e", &self.position_e),
             (c"state.velocity_e", &self.velocity_e),
@@ -1212,11 +1223,7 @@ impl HqVehicleState {
         ];
         members
             .iter()
-            .find_map(|(name, xs)| finite(name, xs).err())
-            .unwrap_or_else(|| {
-                let norm = hinged_quad::scalar::norm(&Vector4::from(self.attitude_wxyz));
-                HqError::bad_argument(c"state.attitude_wxyz").with_value(f64::from(norm))
-            })
+            .find_map(|(name, xs)| within(name, xs, HQ_INPUT_LIMIT).err())
     }
 }
 
@@ -1239,23 +1246,36 @@ pub struct HqSetpoint {
 }
 
 impl HqSetpoint {
-    /// The first member with an entry that is not finite (what the core's check refused).
-    fn refused(&self) -> HqError {
-        let members: [(&'static CStr, &[f32]); 6] = [
-            (c"setpoint.position_e", &self.position_e),
-            (c"setpoint.velocity_e", &self.velocity_e),
-            (c"setpoint.acceleration_e", &self.acceleration_e),
-            (c"setpoint.yaw", core::slice::from_ref(&self.yaw)),
-            (c"setpoint.yaw_rate", core::slice::from_ref(&self.yaw_rate)),
+    /// The first member with an entry beyond [`HQ_INPUT_LIMIT`] (the yaw: beyond
+    /// [`HQ_YAW_LIMIT_RAD`]), or NaN.
+    fn out_of_range(&self) -> Option<HqError> {
+        let members: [(&'static CStr, &[f32], f32); 6] = [
+            (c"setpoint.position_e", &self.position_e, HQ_INPUT_LIMIT),
+            (c"setpoint.velocity_e", &self.velocity_e, HQ_INPUT_LIMIT),
+            (
+                c"setpoint.acceleration_e",
+                &self.acceleration_e,
+                HQ_INPUT_LIMIT,
+            ),
+            (
+                c"setpoint.yaw",
+                core::slice::from_ref(&self.yaw),
+                HQ_YAW_LIMIT_RAD,
+            ),
+            (
+                c"setpoint.yaw_rate",
+                core::slice::from_ref(&self.yaw_rate),
+                HQ_INPUT_LIMIT,
+            ),
             (
                 c"setpoint.yaw_acceleration",
                 core::slice::from_ref(&self.yaw_acceleration),
+                HQ_INPUT_LIMIT,
             ),
         ];
         members
             .iter()
-            .find_map(|(name, xs)| finite(name, xs).err())
-            .unwrap_or(HqError::bad_argument(c"setpoint"))
+            .find_map(|(name, xs, limit)| within(name, xs, *limit).err())
     }
 }
 
@@ -1470,14 +1490,14 @@ unsafe fn control_step(
     let sp = arg(setpoint, c"setpoint")?;
     let o = arg_mut(out, c"out")?;
     let q = s.attitude_wxyz;
-    let vs = VehicleState {
+    let mut vs = VehicleState {
         position_e: Vector3::from(s.position_e),
         velocity_e: Vector3::from(s.velocity_e),
         attitude: UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3])),
         angular_velocity_b: Vector3::from(s.angular_velocity_b),
         angular_acceleration_b: Vector3::from(s.angular_acceleration_b),
     };
-    let psp = PositionSetpoint {
+    let mut psp = PositionSetpoint {
         position_e: Vector3::from(sp.position_e),
         velocity_e: Vector3::from(sp.velocity_e),
         acceleration_e: Vector3::from(sp.acceleration_e),
@@ -1485,9 +1505,19 @@ unsafe fn control_step(
         yaw_rate: sp.yaw_rate,
         yaw_acceleration: sp.yaw_acceleration,
     };
+    // An input out of range takes the core's own way for a refused estimate or setpoint
+    // (its fault path, the safe command of whatever state the flight is in): the core is
+    // handed a NaN in its place.
+    let (state_refused, setpoint_refused) = (s.out_of_range(), sp.out_of_range());
+    if state_refused.is_some() {
+        vs.position_e.x = f32::NAN;
+    } else if setpoint_refused.is_some() {
+        psp.yaw = f32::NAN;
+    }
+    let refused = state_refused.or(setpoint_refused);
     let hinges_refused = hinges.and_then(|h| {
-        finite(c"hinges.angle", &h.angle)
-            .and(finite(c"hinges.rate", &h.rate))
+        within(c"hinges.angle", &h.angle, HQ_INPUT_LIMIT)
+            .and(within(c"hinges.rate", &h.rate, HQ_INPUT_LIMIT))
             .err()
     });
     let flight_state = state_of(h).assume_init_mut();
@@ -1503,11 +1533,22 @@ unsafe fn control_step(
         _ => flight_state.control(&vs, &psp),
     };
     *o = control_output(&c);
-    match c.fault {
-        None => hinges_refused.map_or(Ok(()), Err),
-        Some(ControlFault::NonFiniteState) => Err(s.refused()),
-        Some(ControlFault::NonFiniteSetpoint) => Err(sp.refused()),
+    if let Some(e) = refused {
+        return Err(e);
     }
+    match c.fault {
+        None => {}
+        // Every entry was in range: the attitude is not a unit quaternion.
+        Some(ControlFault::NonFiniteState) => {
+            let norm = hinged_quad::scalar::norm(&Vector4::from(q));
+            return Err(HqError::bad_argument(c"state.attitude_wxyz").with_value(f64::from(norm)));
+        }
+        Some(ControlFault::NonFiniteSetpoint) => return Err(HqError::bad_argument(c"setpoint")),
+    }
+    // What the step asked for must be finite (user gains large enough to overflow would
+    // make it not: the allocator then sent the safe thrusts).
+    finite(c"request", &o.request)?;
+    hinges_refused.map_or(Ok(()), Err)
 }
 
 fn control_output(c: &ControlOutput<f32>) -> HqControlOutput {
