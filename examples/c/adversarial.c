@@ -1051,6 +1051,35 @@ static void flight_control(void) {
             truth(what, o.fault == 0 && in_box(o.thrusts), "no command without the hinges");
         }
     }
+    /* During a two-arms unfold (where the hinges are used), refused hinges are not used:
+     * the step equals that of a twin flight that measures none. */
+    for (int v = 0; v < 3; v++)
+        for (int which = 0; which < 2; which++) {
+            HqError e;
+            HqFlight *twin;
+            build();
+            hq_flight_init(scratch, STORAGE, model, NULL, &twin, &e);
+            HqFlight *both[2] = {flight, twin};
+            for (int i = 0; i < 2; i++) {
+                hq_flight_fold_two_arms(both[i], 1, 0.3f, 0.3f);
+                hq_flight_complete(both[i]);
+                hq_flight_unfold_two_arms(both[i], 0.3f, 0.3f);
+            }
+            HqVehicleState st = hover_state();
+            HqSetpoint sp = hover_setpoint();
+            HqHingeState h = {{0, 1.2f, 0, 1.2f}, {0, -20, 0, -20}};
+            (which ? h.rate : h.angle)[3] = bad[v];
+            HqControlOutput plain;
+            HqStatus s = hq_flight_control_with_hinges(flight, &st, &sp, &h, &o);
+            HqError le = last_flight();
+            hq_flight_control(twin, &st, &sp, &plain);
+            char what[128];
+            snprintf(what, sizeof what, "unfolding, hinges %s[3] = %g", which ? "rate" : "angle", (double)bad[v]);
+            expect(what, s, &le, HQ_STATUS_BAD_ARGUMENT, which ? "hinges.rate" : "hinges.angle");
+            truth(what, strcmp(name_of_state(), "unfolding_two_arms_24") == 0, "not unfolding");
+            truth(what, in_box(o.thrusts) && memcmp(o.thrusts, plain.thrusts, sizeof o.thrusts) == 0,
+                  "not the step without measured hinges");
+        }
     end("control: NaN, inf, beyond-limit state, setpoint, hinges; quaternions");
 
     /* Every entry at its limit at once, in every state the flight can be in (and through
