@@ -88,35 +88,18 @@ static int all_finite(const double *x, int n) {
     return 1;
 }
 
-static HqError last_flight(void) {
-    HqError e;
-    hq_flight_last_error(flight, &e);
-    return e;
-}
-
-static HqError last_allocator(void) {
-    HqError e;
-    hq_allocator_last_error(allocator, &e);
-    return e;
-}
-
-static HqError last_allocator64(void) {
-    HqError e;
-    hq_allocator64_last_error(allocator64, &e);
-    return e;
-}
-
-static HqError last_model(void) {
-    HqError e;
-    hq_model_last_error(model, &e);
-    return e;
-}
-
-static HqError last_model64(void) {
-    HqError e;
-    hq_model64_last_error(model64, &e);
-    return e;
-}
+/* The last error of one of the objects (`last_flight()`, …). */
+#define LAST_ERROR_OF(name, function, object)                                                 \
+    static HqError name(void) {                                                               \
+        HqError e;                                                                            \
+        function(object, &e);                                                                 \
+        return e;                                                                             \
+    }
+LAST_ERROR_OF(last_flight, hq_flight_last_error, flight)
+LAST_ERROR_OF(last_allocator, hq_allocator_last_error, allocator)
+LAST_ERROR_OF(last_allocator64, hq_allocator64_last_error, allocator64)
+LAST_ERROR_OF(last_model, hq_model_last_error, model)
+LAST_ERROR_OF(last_model64, hq_model64_last_error, model64)
 
 static char state_name[64];
 static const char *name_of_state(void) {

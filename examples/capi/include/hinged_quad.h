@@ -313,7 +313,7 @@ enum HqStatus hq_model64_init(uint8_t *storage,
 // (`HQ_STATUS_BAD_HANDLE`, also for a model already ended).
 enum HqStatus hq_model_deinit(struct HqModel *model);
 
-// `hq_model_deinit` for an `f64` model.
+// `hq_model_deinit` for an `f64` model (the same requirements and checks).
 enum HqStatus hq_model64_deinit(struct HqModel64 *model);
 
 // The outcome of the last `hq_folding_margins` call on `model` (status `HQ_STATUS_OK` and
@@ -326,7 +326,7 @@ enum HqStatus hq_model64_deinit(struct HqModel64 *model);
 // writing an `HqError`.
 enum HqStatus hq_model_last_error(const struct HqModel *model, struct HqError *out);
 
-// `hq_model_last_error` for an `f64` model.
+// `hq_model_last_error` for an `f64` model (the same requirements and checks).
 enum HqStatus hq_model64_last_error(const struct HqModel64 *model, struct HqError *out);
 
 // Bytes of storage an `f32` allocator needs.
@@ -380,17 +380,17 @@ enum HqStatus hq_allocator64_init(uint8_t *storage,
                                   struct HqAllocator64 **out,
                                   struct HqError *err);
 
-// Ends an `f32` allocator (as `hq_model_deinit`).
+// Ends an `f32` allocator (as `hq_model_deinit`: the same requirements and checks).
 enum HqStatus hq_allocator_deinit(struct HqAllocator *allocator);
 
-// Ends an `f64` allocator (as `hq_model_deinit`).
+// Ends an `f64` allocator (as `hq_model_deinit`: the same requirements and checks).
 enum HqStatus hq_allocator64_deinit(struct HqAllocator64 *allocator);
 
 // The outcome of the last `hq_allocate` call on `allocator`, as `hq_model_last_error`
-// (field `"allocator"` if the handle fails its check).
+// (the same requirements and checks; field `"allocator"` if the handle fails its check).
 enum HqStatus hq_allocator_last_error(const struct HqAllocator *allocator, struct HqError *out);
 
-// `hq_allocator_last_error` for an `f64` allocator.
+// `hq_allocator_last_error` for an `f64` allocator (the same requirements and checks).
 enum HqStatus hq_allocator64_last_error(const struct HqAllocator64 *allocator, struct HqError *out);
 
 // Thrusts for `request = (f_Σ, τ_x, τ_y, τ_z)` (N, N m, body frame). `omega_b` (rad/s, body
@@ -468,11 +468,13 @@ enum HqStatus hq_flight_init(uint8_t *storage,
                              struct HqFlight **out,
                              struct HqError *err);
 
-// Ends a flight (as `hq_model_deinit`): its storage may then be reused.
+// Ends a flight (as `hq_model_deinit`: the same requirements and checks); its storage
+// may then be reused.
 enum HqStatus hq_flight_deinit(struct HqFlight *flight);
 
 // The outcome of the last control step or transition on `flight`, as
-// `hq_model_last_error` (field `"flight"` if the handle fails its check).
+// `hq_model_last_error` (the same requirements and checks; field `"flight"` if the handle
+// fails its check).
 enum HqStatus hq_flight_last_error(const struct HqFlight *flight, struct HqError *out);
 
 // One control step: the cascade of the current state toward `setpoint` from `state`.
@@ -507,12 +509,14 @@ enum HqStatus hq_flight_control_with_hinges(struct HqFlight *flight,
 // Advances a configuration change's clock by `dt` (s); it completes at its timeout.
 //
 // Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
-// flight at the same time (as every call below). Checks: `flight` (`HQ_STATUS_BAD_HANDLE`);
+// flight at the same time. Checks: `flight` (`HQ_STATUS_BAD_HANDLE`);
 // `dt` finite and ≥ 0 (`HQ_STATUS_BAD_ARGUMENT`, field `"dt"`, the state unchanged).
 enum HqStatus hq_flight_advance(struct HqFlight *flight, float dt);
 
 // The caller saw the moving arms settle on their stops: the change completes.
 //
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time.
 // Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); a change in progress
 // (`HQ_STATUS_ILLEGAL_TRANSITION`, field `"complete"`, the state unchanged).
 enum HqStatus hq_flight_complete(struct HqFlight *flight);
@@ -520,6 +524,8 @@ enum HqStatus hq_flight_complete(struct HqFlight *flight);
 // Completes a configuration change with the yaw target re-based from `current_yaw` to
 // `setpoint_yaw` (rad): the paper's post-transition yaw choice.
 //
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time.
 // Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); both yaws finite and within
 // `HQ_YAW_LIMIT_RAD` (`HQ_STATUS_BAD_ARGUMENT`, field `"current_yaw"` or `"setpoint_yaw"`);
 // a change in progress (`HQ_STATUS_ILLEGAL_TRANSITION`); refused, the state is unchanged.
@@ -530,6 +536,8 @@ enum HqStatus hq_flight_complete_rebased(struct HqFlight *flight,
 // Unfolded → fold the pair of `configuration` (`HQ_CONFIGURATION_TWO_ARMS_FOLDED24` or `…13`);
 // the yaw target is re-based from `current_yaw` to `setpoint_yaw` (rad).
 //
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time.
 // Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); `configuration` one of the two (else
 // `HQ_STATUS_BAD_ARGUMENT`, field `"configuration"`); both yaws finite and within
 // `HQ_YAW_LIMIT_RAD` (`HQ_STATUS_BAD_ARGUMENT`, field `"current_yaw"` or `"setpoint_yaw"`);
@@ -541,6 +549,8 @@ enum HqStatus hq_flight_fold_two_arms(struct HqFlight *flight,
 
 // Two arms folded (with or without the payload) → unfolded.
 //
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time.
 // Checks as `hq_flight_complete_rebased` (two arms folded, else
 // `HQ_STATUS_ILLEGAL_TRANSITION`, field `"unfold_two_arms"`).
 enum HqStatus hq_flight_unfold_two_arms(struct HqFlight *flight,
@@ -549,30 +559,40 @@ enum HqStatus hq_flight_unfold_two_arms(struct HqFlight *flight,
 
 // Unfolded → all four arms folding (constant reverse thrust).
 //
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time.
 // Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); unfolded (`HQ_STATUS_ILLEGAL_TRANSITION`,
 // field `"begin_fold_four"`, the state unchanged).
 enum HqStatus hq_flight_begin_fold_four(struct HqFlight *flight);
 
 // Four arms folded → unfolding (constant forward thrust).
 //
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time.
 // Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); four arms folded
 // (`HQ_STATUS_ILLEGAL_TRANSITION`, field `"begin_unfold_four"`, the state unchanged).
 enum HqStatus hq_flight_begin_unfold_four(struct HqFlight *flight);
 
 // Unfolded → landed (motors off).
 //
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time.
 // Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); unfolded (`HQ_STATUS_ILLEGAL_TRANSITION`,
 // field `"land"`, the state unchanged).
 enum HqStatus hq_flight_land(struct HqFlight *flight);
 
 // Landed → unfolded.
 //
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time.
 // Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); landed (`HQ_STATUS_ILLEGAL_TRANSITION`,
 // field `"take_off"`, the state unchanged).
 enum HqStatus hq_flight_take_off(struct HqFlight *flight);
 
 // Landed → grasping the payload (needs a vehicle with a payload).
 //
+// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+// flight at the same time.
 // Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); landed with a payload configuration
 // (`HQ_STATUS_ILLEGAL_TRANSITION`, field `"grasp"`, the state unchanged).
 enum HqStatus hq_flight_grasp(struct HqFlight *flight);

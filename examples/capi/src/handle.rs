@@ -77,6 +77,19 @@ pub(crate) trait Object {
     const NAME: &'static CStr;
 }
 
+/// Implements [`Object`] for an opaque C type: `object!(HqModel, VehicleModel<f32>, Model,
+/// 4, c"model")` (the type itself is declared where cbindgen can read it).
+macro_rules! object {
+    ($name:ty, $value:ty, $kind:ident, $scalar:literal, $field:literal) => {
+        impl $crate::handle::Object for $name {
+            type Value = $value;
+            const KIND: $crate::handle::Kind = $crate::handle::Kind::$kind;
+            const SCALAR: u8 = $scalar;
+            const NAME: &'static core::ffi::CStr = $field;
+        }
+    };
+}
+
 /// An object in caller storage.
 #[repr(C)]
 pub(crate) struct Handle<V> {
@@ -295,26 +308,11 @@ mod tests {
     use super::*;
 
     struct Probe;
-    impl Object for Probe {
-        type Value = [u64; 4];
-        const KIND: Kind = Kind::Allocator;
-        const SCALAR: u8 = 8;
-        const NAME: &'static CStr = c"probe";
-    }
+    object!(Probe, [u64; 4], Allocator, 8, c"probe");
     struct OtherKind;
-    impl Object for OtherKind {
-        type Value = [u64; 4];
-        const KIND: Kind = Kind::Model;
-        const SCALAR: u8 = 8;
-        const NAME: &'static CStr = c"other";
-    }
+    object!(OtherKind, [u64; 4], Model, 8, c"other");
     struct OtherScalar;
-    impl Object for OtherScalar {
-        type Value = [u64; 4];
-        const KIND: Kind = Kind::Allocator;
-        const SCALAR: u8 = 4;
-        const NAME: &'static CStr = c"other";
-    }
+    object!(OtherScalar, [u64; 4], Allocator, 4, c"other");
 
     #[repr(C, align(16))]
     struct Storage([u8; 256]);

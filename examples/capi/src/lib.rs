@@ -32,13 +32,14 @@
 #![allow(clippy::missing_safety_doc)]
 
 mod fields;
+#[macro_use]
 mod handle;
 
 use core::ffi::{c_char, CStr};
 use core::mem::{align_of, MaybeUninit};
 use core::ptr;
 
-use handle::{Handle, Kind, Object};
+use handle::{Handle, Object};
 use hinged_quad::allocation::{
     ActiveSetAllocator, Allocation, AllocationError, AllocationProblem, AllocationSettings,
     Allocator, AnyAllocator, FoldingOffsets, Method, QpSettings, Status, Termination,
@@ -670,30 +671,16 @@ pub struct HqAllocator64 {
     _opaque: [u8; 0],
 }
 
-impl Object for HqModel {
-    type Value = VehicleModel<f32>;
-    const KIND: Kind = Kind::Model;
-    const SCALAR: u8 = 4;
-    const NAME: &'static CStr = c"model";
-}
-impl Object for HqModel64 {
-    type Value = VehicleModel<f64>;
-    const KIND: Kind = Kind::Model;
-    const SCALAR: u8 = 8;
-    const NAME: &'static CStr = c"model";
-}
-impl Object for HqAllocator {
-    type Value = AllocatorWith<f32>;
-    const KIND: Kind = Kind::Allocator;
-    const SCALAR: u8 = 4;
-    const NAME: &'static CStr = c"allocator";
-}
-impl Object for HqAllocator64 {
-    type Value = AllocatorWith<f64>;
-    const KIND: Kind = Kind::Allocator;
-    const SCALAR: u8 = 8;
-    const NAME: &'static CStr = c"allocator";
-}
+object!(HqModel, VehicleModel<f32>, Model, 4, c"model");
+object!(HqModel64, VehicleModel<f64>, Model, 8, c"model");
+object!(HqAllocator, AllocatorWith<f32>, Allocator, 4, c"allocator");
+object!(
+    HqAllocator64,
+    AllocatorWith<f64>,
+    Allocator,
+    8,
+    c"allocator"
+);
 
 /// The shared body of `hq_model_init` / `hq_model64_init`.
 unsafe fn model_init<O, T>(
@@ -940,7 +927,7 @@ pub unsafe extern "C" fn hq_model_deinit(model: *mut HqModel) -> HqStatus {
     handle::deinit(model)
 }
 
-/// `hq_model_deinit` for an `f64` model.
+/// `hq_model_deinit` for an `f64` model (the same requirements and checks).
 #[no_mangle]
 pub unsafe extern "C" fn hq_model64_deinit(model: *mut HqModel64) -> HqStatus {
     handle::deinit(model)
@@ -959,7 +946,7 @@ pub unsafe extern "C" fn hq_model_last_error(model: *const HqModel, out: *mut Hq
     handle::last_error(model, out)
 }
 
-/// `hq_model_last_error` for an `f64` model.
+/// `hq_model_last_error` for an `f64` model (the same requirements and checks).
 #[no_mangle]
 pub unsafe extern "C" fn hq_model64_last_error(
     model: *const HqModel64,
@@ -1063,20 +1050,20 @@ pub unsafe extern "C" fn hq_allocator64_init(
     )
 }
 
-/// Ends an `f32` allocator (as `hq_model_deinit`).
+/// Ends an `f32` allocator (as `hq_model_deinit`: the same requirements and checks).
 #[no_mangle]
 pub unsafe extern "C" fn hq_allocator_deinit(allocator: *mut HqAllocator) -> HqStatus {
     handle::deinit(allocator)
 }
 
-/// Ends an `f64` allocator (as `hq_model_deinit`).
+/// Ends an `f64` allocator (as `hq_model_deinit`: the same requirements and checks).
 #[no_mangle]
 pub unsafe extern "C" fn hq_allocator64_deinit(allocator: *mut HqAllocator64) -> HqStatus {
     handle::deinit(allocator)
 }
 
 /// The outcome of the last `hq_allocate` call on `allocator`, as `hq_model_last_error`
-/// (field `"allocator"` if the handle fails its check).
+/// (the same requirements and checks; field `"allocator"` if the handle fails its check).
 #[no_mangle]
 pub unsafe extern "C" fn hq_allocator_last_error(
     allocator: *const HqAllocator,
@@ -1085,7 +1072,7 @@ pub unsafe extern "C" fn hq_allocator_last_error(
     handle::last_error(allocator, out)
 }
 
-/// `hq_allocator_last_error` for an `f64` allocator.
+/// `hq_allocator_last_error` for an `f64` allocator (the same requirements and checks).
 #[no_mangle]
 pub unsafe extern "C" fn hq_allocator64_last_error(
     allocator: *const HqAllocator64,
@@ -1185,12 +1172,7 @@ pub struct HqFlight {
     _opaque: [u8; 0],
 }
 
-impl Object for HqFlight {
-    type Value = Flight;
-    const KIND: Kind = Kind::Flight;
-    const SCALAR: u8 = 4;
-    const NAME: &'static CStr = c"flight";
-}
+object!(HqFlight, Flight, Flight, 4, c"flight");
 
 /// The vehicle's state estimate.
 #[repr(C)]
@@ -1397,14 +1379,16 @@ pub unsafe extern "C" fn hq_flight_init(
     report(err, outcome)
 }
 
-/// Ends a flight (as `hq_model_deinit`): its storage may then be reused.
+/// Ends a flight (as `hq_model_deinit`: the same requirements and checks); its storage
+/// may then be reused.
 #[no_mangle]
 pub unsafe extern "C" fn hq_flight_deinit(flight: *mut HqFlight) -> HqStatus {
     handle::deinit(flight)
 }
 
 /// The outcome of the last control step or transition on `flight`, as
-/// `hq_model_last_error` (field `"flight"` if the handle fails its check).
+/// `hq_model_last_error` (the same requirements and checks; field `"flight"` if the handle
+/// fails its check).
 #[no_mangle]
 pub unsafe extern "C" fn hq_flight_last_error(
     flight: *const HqFlight,
@@ -1569,7 +1553,7 @@ fn control_output(c: &ControlOutput<f32>) -> HqControlOutput {
 /// Advances a configuration change's clock by `dt` (s); it completes at its timeout.
 ///
 /// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
-/// flight at the same time (as every call below). Checks: `flight` (`HQ_STATUS_BAD_HANDLE`);
+/// flight at the same time. Checks: `flight` (`HQ_STATUS_BAD_HANDLE`);
 /// `dt` finite and ≥ 0 (`HQ_STATUS_BAD_ARGUMENT`, field `"dt"`, the state unchanged).
 #[no_mangle]
 pub unsafe extern "C" fn hq_flight_advance(flight: *mut HqFlight, dt: f32) -> HqStatus {
@@ -1585,6 +1569,8 @@ pub unsafe extern "C" fn hq_flight_advance(flight: *mut HqFlight, dt: f32) -> Hq
 
 /// The caller saw the moving arms settle on their stops: the change completes.
 ///
+/// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+/// flight at the same time.
 /// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); a change in progress
 /// (`HQ_STATUS_ILLEGAL_TRANSITION`, field `"complete"`, the state unchanged).
 #[no_mangle]
@@ -1595,6 +1581,8 @@ pub unsafe extern "C" fn hq_flight_complete(flight: *mut HqFlight) -> HqStatus {
 /// Completes a configuration change with the yaw target re-based from `current_yaw` to
 /// `setpoint_yaw` (rad): the paper's post-transition yaw choice.
 ///
+/// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+/// flight at the same time.
 /// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); both yaws finite and within
 /// `HQ_YAW_LIMIT_RAD` (`HQ_STATUS_BAD_ARGUMENT`, field `"current_yaw"` or `"setpoint_yaw"`);
 /// a change in progress (`HQ_STATUS_ILLEGAL_TRANSITION`); refused, the state is unchanged.
@@ -1616,6 +1604,8 @@ pub unsafe extern "C" fn hq_flight_complete_rebased(
 /// Unfolded → fold the pair of `configuration` (`HQ_CONFIGURATION_TWO_ARMS_FOLDED24` or `…13`);
 /// the yaw target is re-based from `current_yaw` to `setpoint_yaw` (rad).
 ///
+/// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+/// flight at the same time.
 /// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); `configuration` one of the two (else
 /// `HQ_STATUS_BAD_ARGUMENT`, field `"configuration"`); both yaws finite and within
 /// `HQ_YAW_LIMIT_RAD` (`HQ_STATUS_BAD_ARGUMENT`, field `"current_yaw"` or `"setpoint_yaw"`);
@@ -1646,6 +1636,8 @@ pub unsafe extern "C" fn hq_flight_fold_two_arms(
 
 /// Two arms folded (with or without the payload) → unfolded.
 ///
+/// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+/// flight at the same time.
 /// Checks as `hq_flight_complete_rebased` (two arms folded, else
 /// `HQ_STATUS_ILLEGAL_TRANSITION`, field `"unfold_two_arms"`).
 #[no_mangle]
@@ -1665,6 +1657,8 @@ pub unsafe extern "C" fn hq_flight_unfold_two_arms(
 
 /// Unfolded → all four arms folding (constant reverse thrust).
 ///
+/// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+/// flight at the same time.
 /// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); unfolded (`HQ_STATUS_ILLEGAL_TRANSITION`,
 /// field `"begin_fold_four"`, the state unchanged).
 #[no_mangle]
@@ -1676,6 +1670,8 @@ pub unsafe extern "C" fn hq_flight_begin_fold_four(flight: *mut HqFlight) -> HqS
 
 /// Four arms folded → unfolding (constant forward thrust).
 ///
+/// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+/// flight at the same time.
 /// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); four arms folded
 /// (`HQ_STATUS_ILLEGAL_TRANSITION`, field `"begin_unfold_four"`, the state unchanged).
 #[no_mangle]
@@ -1687,6 +1683,8 @@ pub unsafe extern "C" fn hq_flight_begin_unfold_four(flight: *mut HqFlight) -> H
 
 /// Unfolded → landed (motors off).
 ///
+/// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+/// flight at the same time.
 /// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); unfolded (`HQ_STATUS_ILLEGAL_TRANSITION`,
 /// field `"land"`, the state unchanged).
 #[no_mangle]
@@ -1696,6 +1694,8 @@ pub unsafe extern "C" fn hq_flight_land(flight: *mut HqFlight) -> HqStatus {
 
 /// Landed → unfolded.
 ///
+/// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+/// flight at the same time.
 /// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); landed (`HQ_STATUS_ILLEGAL_TRANSITION`,
 /// field `"take_off"`, the state unchanged).
 #[no_mangle]
@@ -1705,6 +1705,8 @@ pub unsafe extern "C" fn hq_flight_take_off(flight: *mut HqFlight) -> HqStatus {
 
 /// Landed → grasping the payload (needs a vehicle with a payload).
 ///
+/// Requires: `flight` NULL or pointing to at least 16 readable bytes; no other call on this
+/// flight at the same time.
 /// Checks: `flight` (`HQ_STATUS_BAD_HANDLE`); landed with a payload configuration
 /// (`HQ_STATUS_ILLEGAL_TRANSITION`, field `"grasp"`, the state unchanged).
 #[no_mangle]
