@@ -1402,6 +1402,11 @@ unsafe fn state_of<'a>(h: *mut Handle<Flight>) -> &'a mut MaybeUninit<State> {
     &mut *ptr::addr_of_mut!((*h).value.state)
 }
 
+/// [`state_of`] for reading only (the getters, given a `const` pointer).
+unsafe fn state_ref<'a>(h: *mut Handle<Flight>) -> &'a MaybeUninit<State> {
+    &*ptr::addr_of!((*h).value.state)
+}
+
 /// Applies the transition `f` (the one called `requested`) to the flight state, taken out
 /// and put back: refused, the state is put back unchanged.
 unsafe fn transition(
@@ -1723,7 +1728,7 @@ pub unsafe extern "C" fn hq_flight_grasp(flight: *mut HqFlight) -> HqStatus {
 pub unsafe extern "C" fn hq_flight_configuration(flight: *const HqFlight) -> i32 {
     match handle::checked(flight) {
         None => -2,
-        Some(h) => state_of(h)
+        Some(h) => state_ref(h)
             .assume_init_ref()
             .configuration()
             .map_or(-1, |c| c.index() as i32),
@@ -1745,7 +1750,7 @@ pub unsafe extern "C" fn hq_flight_state_name(
     capacity: usize,
 ) -> usize {
     let name = match handle::checked(flight) {
-        Some(h) => state_of(h).assume_init_ref().name().as_bytes(),
+        Some(h) => state_ref(h).assume_init_ref().name().as_bytes(),
         None => &[],
     };
     if !buffer.is_null() && capacity > 0 {
