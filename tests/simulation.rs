@@ -6,7 +6,7 @@ use hinged_quad::geometry::Geometry;
 use hinged_quad::mixer::Mixer;
 use hinged_quad::simulation::{MultibodyModel, SimState, Simulator, SimulatorSettings, FOLDED};
 use hinged_quad::{Configuration, VehicleParams};
-use nalgebra::{UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector4};
 
 fn model() -> MultibodyModel {
     MultibodyModel::new(&VehicleParams::experimental())
@@ -56,50 +56,61 @@ fn with_hinges_locked_it_matches_a_single_rigid_body() {
     let mass = p.total_mass(false);
     let wrench = mixer * Vector4::from(u);
     let start = sim.vehicle_state();
-    // Reference: one rigid body, RK4 on (x, v, R, ω) with the same step.
+    // Reference: one rigid body, classical RK4 on (x, v, q, ω) with the quaternion's four
+    // components as coordinates (`q̇ = ½ q ⊗ (0, ω)`, rotations taken from q/|q|, normalised
+    // after each step): fourth order like the simulator's RKMK4, but another scheme.
     let (mut x, mut v, mut q, mut w) = (
         start.position_e,
         start.velocity_e,
-        start.attitude,
+        *start.attitude.quaternion(),
         start.angular_velocity_b,
     );
     let h = settings.step;
-    let deriv = |q: &UnitQuaternion<f64>, w: &Vector3<f64>| {
-        let acc = q * Vector3::new(0.0, 0.0, wrench[0]) / mass - Vector3::new(0.0, 0.0, p.gravity);
+    let deriv = |v: &Vector3<f64>, q: &Quaternion<f64>, w: &Vector3<f64>| {
+        let r = UnitQuaternion::new_normalize(*q);
+        let acc = r * Vector3::new(0.0, 0.0, wrench[0]) / mass - Vector3::new(0.0, 0.0, p.gravity);
         let tau = Vector3::new(wrench[1], wrench[2], wrench[3]);
-        (acc, jinv * (tau - w.cross(&(j * w))))
+        let q_dot = q * Quaternion::from_imag(*w) * 0.5;
+        (*v, acc, q_dot, jinv * (tau - w.cross(&(j * w))))
     };
     for _ in 0..(1.0 / h).round() as usize {
         sim.step(&u);
-        let (a1, b1) = deriv(&q, &w);
-        let (q2, w2) = (
-            q * UnitQuaternion::from_scaled_axis(w * h / 2.0),
-            w + b1 * h / 2.0,
+        let k1 = deriv(&v, &q, &w);
+        let k2 = deriv(
+            &(v + k1.1 * (h / 2.0)),
+            &(q + k1.2 * (h / 2.0)),
+            &(w + k1.3 * (h / 2.0)),
         );
-        let (a2, b2) = deriv(&q2, &w2);
-        let (q3, w3) = (
-            q * UnitQuaternion::from_scaled_axis(w2 * h / 2.0),
-            w + b2 * h / 2.0,
+        let k3 = deriv(
+            &(v + k2.1 * (h / 2.0)),
+            &(q + k2.2 * (h / 2.0)),
+            &(w + k2.3 * (h / 2.0)),
         );
-        let (a3, b3) = deriv(&q3, &w3);
-        let (q4, w4) = (q * UnitQuaternion::from_scaled_axis(w3 * h), w + b3 * h);
-        let (a4, b4) = deriv(&q4, &w4);
-        let vel = (v + (v + a1 * h / 2.0) * 2.0 + (v + a2 * h / 2.0) * 2.0 + (v + a3 * h)) / 6.0;
-        x += vel * h;
-        v += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * h / 6.0;
-        q *= UnitQuaternion::from_scaled_axis((w + w2 * 2.0 + w3 * 2.0 + w4) * h / 6.0);
-        w += (b1 + b2 * 2.0 + b3 * 2.0 + b4) * h / 6.0;
+        let k4 = deriv(&(v + k3.1 * h), &(q + k3.2 * h), &(w + k3.3 * h));
+        x += (k1.0 + k2.0 * 2.0 + k3.0 * 2.0 + k4.0) * (h / 6.0);
+        v += (k1.1 + k2.1 * 2.0 + k3.1 * 2.0 + k4.1) * (h / 6.0);
+        q = (q + (k1.2 + k2.2 * 2.0 + k3.2 * 2.0 + k4.2) * (h / 6.0)).normalize();
+        w += (k1.3 + k2.3 * 2.0 + k3.3 * 2.0 + k4.3) * (h / 6.0);
     }
+    let q = UnitQuaternion::new_normalize(q);
     let s = sim.vehicle_state();
-    // After 1 s of tumbling: same position (1e-5 m) and attitude (1e-5 rad).
-    assert!((s.position_e - x).norm() < 1e-5, "{} vs {x}", s.position_e);
+    println!(
+        "welded vs one rigid body after 1 s: position {:e} m, attitude {:e} rad, rate {:e} rad/s, |ω| {} rad/s",
+        (s.position_e - x).norm(),
+        s.attitude.angle_to(&q),
+        (s.angular_velocity_b - w).norm(),
+        w.norm()
+    );
+    // After 1 s of tumbling (up to 11 rad/s): measured 5.5e-12 m, 1.6e-11 rad and 6.5e-15
+    // rad/s (the second-order attitude step this simulator had: 7.0e-7 m, 1.9e-6 rad).
+    assert!((s.position_e - x).norm() < 2e-11, "{} vs {x}", s.position_e);
     assert!(
-        s.attitude.angle_to(&q) < 1e-5,
+        s.attitude.angle_to(&q) < 5e-11,
         "attitude differs by {}",
         s.attitude.angle_to(&q)
     );
     assert!(
-        (s.angular_velocity_b - w).norm() < 1e-4,
+        (s.angular_velocity_b - w).norm() < 1e-12,
         "{} vs {w}",
         s.angular_velocity_b
     );
@@ -145,7 +156,7 @@ fn without_gravity_and_thrust_momentum_is_conserved_and_energy_between_impacts()
     println!("with impacts: angular momentum {dh:e} relative over 10 s");
     // Contact switches and impacts are resolved at step ends, so a step across one is only
     // first-order accurate: over 10 s of tumbling with 30 impacts the drift is 5.1e-5
-    // relative (measured; asserted below 1e-4), against 9e-12 without impacts (below).
+    // relative (measured; asserted below 1e-4), against 8e-15 without impacts (below).
     assert!(
         dh < 1e-4,
         "angular momentum drifted by {dh:e} relative over 10 s"
@@ -172,11 +183,158 @@ fn without_gravity_and_thrust_momentum_is_conserved_and_energy_between_impacts()
     let de = (sim.energy() - e0).abs() / e0;
     let dh = (sim.angular_momentum() - h0).norm() / h0.norm();
     println!("free swing: energy {de:e}, angular momentum {dh:e} relative over 10 s");
-    // Measured 3.9e-15 and 9.4e-12 (README).
+    // Measured 1.2e-14 and 8.2e-15 at |ω| ≤ 0.02 rad/s (README; round-off: the
+    // second-order attitude step this simulator had gave 3.9e-15 and 9.4e-12).
     assert!(
-        de < 4e-14 && dh < 1e-10,
+        de < 4e-14 && dh < 4e-14,
         "energy {de:e}, angular momentum {dh:e} relative over 10 s"
     );
+}
+
+/// Largest relative change of the energy and of the angular momentum (about the centre of
+/// mass, frame `E`) over `seconds` without gravity and thrust, and whether any arm touched a
+/// stop on the way (a free hinge only: welded ones sit on their stops).
+fn conservation(s0: SimState, settings: SimulatorSettings, seconds: f64) -> (f64, f64, bool) {
+    let settings = SimulatorSettings {
+        gravity: false,
+        ..settings
+    };
+    let mut sim = Simulator::new(model(), settings, s0);
+    let (e0, h0) = (sim.energy(), sim.angular_momentum());
+    let (mut de, mut dh, mut touched) = (0.0f64, 0.0f64, false);
+    for _ in 0..(seconds / settings.step).round() as usize {
+        sim.step(&[0.0; 4]);
+        de = de.max((sim.energy() - e0).abs() / e0);
+        dh = dh.max((sim.angular_momentum() - h0).norm() / h0.norm());
+        touched |= sim
+            .state
+            .hinge_angle
+            .iter()
+            .any(|b| *b <= 0.0 || *b >= FOLDED);
+    }
+    (de, dh, touched && !settings.hinges_locked)
+}
+
+/// A tumble at `speed` rad/s about a generic axis with the arms free near the unfolded stop
+/// (the spin's centrifugal moment holds them off it: they swing between 0.04 and 0.31 rad).
+fn free_tumble(speed: f64) -> SimState {
+    let mut s = SimState::at_rest(Vector3::zeros(), FoldPattern::UNFOLDED, [0.0; 4]);
+    s.hinge_angle = [0.30, 0.28, 0.31, 0.29];
+    s.hinge_rate = [0.05, -0.04, 0.03, -0.02];
+    s.angular_velocity = Vector3::new(0.8, -0.5, 2.0).normalize() * speed;
+    s
+}
+
+/// Issue 24: energy and angular momentum conserved to 1e-10 relative over 1 s at
+/// |ω| = 5 rad/s, h = 1 ms, without gravity and thrust — free hinges between impacts, and
+/// welded hinges (two arms folded: a tumbling asymmetric rigid body) on both evaluation
+/// paths. The second-order attitude step this simulator had drifted 1.2e-9 (energy) and
+/// 8.2e-7 (angular momentum) on the free tumble, 1.2e-8 and 1.3e-6 welded (measured); the
+/// drifts scale as h⁴ (free: 2.3e-10 at h = 4 ms, 1.4e-11 at 2 ms, 6.6e-14 at 0.5 ms).
+#[test]
+fn at_five_radians_per_second_energy_and_angular_momentum_are_conserved_to_1e_10() {
+    let free = conservation(free_tumble(5.0), SimulatorSettings::default(), 1.0);
+    println!(
+        "free hinges, |ω| = 5 rad/s: energy {:e}, angular momentum {:e} relative over 1 s",
+        free.0, free.1
+    );
+    assert!(!free.2, "the test needs a motion without impacts");
+    let mut welded = SimState::at_rest(
+        Vector3::zeros(),
+        Configuration::TwoArmsFolded24.fold_pattern(),
+        [0.0; 4],
+    );
+    welded.angular_velocity = Vector3::new(-1.0, 2.0, 1.5).normalize() * 5.0;
+    for composite_rigid_body in [true, false] {
+        let settings = SimulatorSettings {
+            hinges_locked: true,
+            composite_rigid_body,
+            ..SimulatorSettings::default()
+        };
+        let (de, dh, _) = conservation(welded, settings, 1.0);
+        println!(
+            "welded (composite {composite_rigid_body}), |ω| = 5 rad/s: energy {de:e}, angular momentum {dh:e} relative over 1 s"
+        );
+        // Measured 4.7e-14 (energy) and 1.9e-12 (angular momentum) on both paths.
+        assert!(
+            de < 1e-13 && dh < 4e-12,
+            "welded: energy {de:e}, angular momentum {dh:e}"
+        );
+    }
+    // Measured 9.2e-13 (energy) and 9.0e-13 (angular momentum); h⁴: 2.3e-10 at h = 4 ms.
+    assert!(
+        free.0 < 2e-12 && free.1 < 2e-12,
+        "free: energy {:e}, angular momentum {:e} relative over 1 s",
+        free.0,
+        free.1
+    );
+}
+
+/// The attitude step is fourth order: the attitude after 0.4 s of the free tumble at
+/// |ω| = 5 rad/s (no stop reached) with h = 4, 2 and 1 ms, against h = 1/8 ms; the error
+/// falls 2⁴ = 16-fold per halving (the second-order step's fell 4-fold). The hinge angles
+/// and body rate are checked alike.
+#[test]
+fn the_attitude_converges_at_fourth_order_in_the_step() {
+    let seconds = 0.4;
+    let fly = |h: f64| {
+        let settings = SimulatorSettings {
+            step: h,
+            gravity: false,
+            ..SimulatorSettings::default()
+        };
+        let mut sim = Simulator::new(model(), settings, free_tumble(5.0));
+        for _ in 0..(seconds / h).round() as usize {
+            sim.step(&[0.0; 4]);
+            assert!(
+                (0..4).all(|i| sim.state.hinge_angle[i] > 0.0 && sim.state.hinge_angle[i] < FOLDED),
+                "the test needs a motion without impacts"
+            );
+        }
+        sim.state
+    };
+    let reference = fly(1e-3 / 8.0);
+    let errors: Vec<(f64, f64, f64)> = [4e-3, 2e-3, 1e-3]
+        .into_iter()
+        .map(|h| {
+            let s = fly(h);
+            let hinge = (0..4)
+                .map(|i| (s.hinge_angle[i] - reference.hinge_angle[i]).abs())
+                .fold(0.0, f64::max);
+            (
+                s.attitude.angle_to(&reference.attitude),
+                hinge,
+                (s.angular_velocity - reference.angular_velocity).norm(),
+            )
+        })
+        .collect();
+    for (k, e) in errors.iter().enumerate() {
+        println!(
+            "h = {} ms: attitude {:e} rad, hinge angles {:e} rad, body rate {:e} rad/s",
+            4 >> k,
+            e.0,
+            e.1,
+            e.2
+        );
+    }
+    for pair in errors.windows(2) {
+        let order = |a: f64, b: f64| (a / b).log2();
+        let (attitude, hinge, rate) = (
+            order(pair[0].0, pair[1].0),
+            order(pair[0].1, pair[1].1),
+            order(pair[0].2, pair[1].2),
+        );
+        println!(
+            "observed order: attitude {attitude:.2}, hinge angles {hinge:.2}, body rate {rate:.2}"
+        );
+        for (name, p) in [
+            ("attitude", attitude),
+            ("hinge angles", hinge),
+            ("body rate", rate),
+        ] {
+            assert!((3.7..4.3).contains(&p), "{name}: observed order {p:.2}");
+        }
+    }
 }
 
 #[test]

@@ -25,9 +25,12 @@
 //! `Δν = −M⁻¹ e_i β̇_i / (M⁻¹)_{ii}` sets `β̇_i = 0` and, being internal, conserves the system's
 //! momentum and angular momentum.
 //!
-//! **Integration.** Fixed step ([`SimulatorSettings::step`], default 1 ms), classical
-//! Runge–Kutta 4 on the smooth dynamics between events; stop contacts and impacts are
-//! resolved at the end of each step.
+//! **Integration.** Fixed step ([`SimulatorSettings::step`], default 1 ms), fourth order on
+//! the smooth dynamics between events: Runge–Kutta–Munthe-Kaas 4 (RKMK4), classical RK4 on
+//! `(p, v, ω, β, β̇)` and on the attitude's chart coordinate `θ`, `R^{EB} = R_0 exp([θ]×)`,
+//! whose rate is `dexp⁻¹_{−θ}(ω) ≈ ω + ½ θ × ω + θ × (θ × ω)/12` (see the `attitude` submodule: the
+//! scheme, its order, its cost and the alternatives). Stop contacts and impacts are resolved
+//! at the end of each step (first order across an event).
 //!
 //! **Composite rigid body.** While every arm rests on a stop and is pushed into it (most of
 //! a flight), the ten-speed system reduces exactly to one rigid body: with the composite mass
@@ -55,6 +58,7 @@
 //! the geometry ([`MultibodyModel::vehicle_inertia`]); they differ from the measured ones by the
 //! measurement's own inconsistencies.
 
+mod attitude;
 mod dynamics;
 mod model;
 mod stops;
@@ -238,6 +242,17 @@ impl Simulator {
         nu
     }
 
+    /// The slopes of `(p, θ, β)` at the RKMK stage state `s`, which the previous stage's
+    /// slopes `previous` reached over `dt` from the step's start: the speeds, with the body
+    /// rate `ω` replaced by the chart rate `dexp⁻¹(θ, ω)` at `θ = dt · previous_θ`.
+    fn stage_speeds(s: &SimState, previous: &Nu, dt: f64) -> Nu {
+        let mut nu = Self::speeds(s);
+        let theta = Vector3::new(previous[3], previous[4], previous[5]) * dt;
+        let rate = attitude::chart_rate(&theta, &s.angular_velocity);
+        nu.fixed_rows_mut::<3>(3).copy_from(&rate);
+        nu
+    }
+
     /// One integration step with the motors commanded to `command` (N).
     pub fn step(&mut self, command: &[f64; 4]) {
         let h = self.settings.step;
@@ -249,18 +264,19 @@ impl Simulator {
                 self.composite = self.model.composite(&s0.hinge_angle);
             }
         }
-        // RK4 on (p, v, R, ω, β, β̇) with the stop logic inside each evaluation.
+        // RKMK4 on (p, v, R, ω, β, β̇) with the stop logic inside each evaluation: stage j
+        // sits at R_0 exp([θ_j]×), and its slope of θ is dexp⁻¹(θ_j, ω_j) (see `attitude`).
         let (a1, l1) = self.evaluate(&s0);
         let v1 = Self::speeds(&s0);
         let s1 = Self::advance(&s0, &a1, &v1, h / 2.0);
         let (a2, _) = self.evaluate(&s1);
-        let v2 = Self::speeds(&s1);
+        let v2 = Self::stage_speeds(&s1, &v1, h / 2.0);
         let s2 = Self::advance(&s0, &a2, &v2, h / 2.0);
         let (a3, _) = self.evaluate(&s2);
-        let v3 = Self::speeds(&s2);
+        let v3 = Self::stage_speeds(&s2, &v2, h / 2.0);
         let s3 = Self::advance(&s0, &a3, &v3, h);
         let (a4, _) = self.evaluate(&s3);
-        let v4 = Self::speeds(&s3);
+        let v4 = Self::stage_speeds(&s3, &v3, h);
         let acc = (a1 + a2 * 2.0 + a3 * 2.0 + a4) / 6.0;
         let vel = (v1 + v2 * 2.0 + v3 * 2.0 + v4) / 6.0;
         let mut next = Self::advance(&s0, &acc, &vel, h);
