@@ -46,7 +46,7 @@ fn run(
 fn main() {
     let quick = !std::env::args().any(|a| a == "--bench");
     let (seconds, repeats) = if quick { (0.05, 1) } else { (10.0, 5) };
-    println!("| run (step 1 ms, RK4) | wall time per step | real-time factor |");
+    println!("| run (step 1 ms, RKMK4) | wall time per step | real-time factor |");
     println!("|---|---|---|");
     let w = 0.624 * 9.81 / 4.0;
     run(

@@ -1,7 +1,7 @@
 //! The attitude's step on the rotation group: Runge–Kutta–Munthe-Kaas of order 4 (RKMK4;
 //! H. Munthe-Kaas, "High order Runge–Kutta methods on manifolds", Appl. Numer. Math. 29
 //! (1999) 115–127; Hairer, Lubich, Wanner, *Geometric Numerical Integration*, 2nd ed.,
-//! Springer 2006, §IV.8.2, Algorithm 8.4).
+//! Springer 2006, §IV.8.2).
 //!
 //! **The chart.** Over one step from `R_0 = R^{EB}(t_0)` the attitude is written
 //! `R(t) = R_0 exp([θ(t)]×)`, `θ(t_0) = 0`, and the body rate `ω` (frame `B`, the kinematics
@@ -18,13 +18,16 @@
 //! `θ_1 = 0`, `θ_2 = (h/2) k_1`, `θ_3 = (h/2) k_2`, `θ_4 = h k_3`, its `θ`-slope is
 //! `k_j = dexp⁻¹(θ_j, ω_j)`, and the step ends at `R_0 exp([h (k_1 + 2 k_2 + 2 k_3 + k_4)/6]×)`.
 //! Truncating `dexp⁻¹` after the `ad^q` term keeps order `p` when `q ≥ p − 2` (HLW IV.8.2):
-//! for order 4 the series above, through `B_2`, is enough; the `B_4` term would change
-//! `k_j` by `O(h⁴)`.
+//! for order 4 the series above, through `B_2`, is enough (the next term, `B_4`, is
+//! `O(|θ|⁴ |ω|)`). It is also needed: without it the observed order is 3.00
+//! (`tests/simulation.rs`, `the_attitude_converges_at_fourth_order_in_the_step`, measured with
+//! the term removed).
 //!
 //! **Why this scheme.** What the simulator did before was the same four stages with
 //! `k_j = ω_j`, dropping the commutator `½ θ × ω`: RKMK with `q = 0`, second order in the
-//! attitude (issue 24: energy 4.3e-9 and angular momentum 3.8e-8 relative per second at
-//! `|ω| ≈ 1 rad/s`, h = 1 ms). RKMK4 adds two cross products per stage to the four
+//! attitude: with free hinges at `|ω| = 5 rad/s`, h = 1 ms, energy drifted 1.2e-9 and
+//! angular momentum 8.2e-7 relative in 1 s (now 9.2e-13 and 9.0e-13; `tests/simulation.rs`).
+//! RKMK4 adds two cross products per stage to the four
 //! evaluations of the multibody dynamics (1–7 µs per step, `benches/README.md`), so it costs
 //! nothing measurable; its stages stay exactly where they were, so the stop logic inside each
 //! evaluation and the impact resolution at the end of the step are untouched. It stays on the
