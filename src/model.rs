@@ -288,8 +288,11 @@ mod tests {
 
     #[test]
     fn a_singular_unfolded_mixer_is_an_error_naming_the_configuration() {
+        // Hinge 1 moved to x = −(the arm's reach along x): every propeller on the y axis, so
+        // no thrust makes a pitch torque (a plausible vehicle, unlike κ⁺ = 1e-18).
         let mut p = VehicleParams::<f64>::experimental();
-        p.propeller.kappa_forward = 1e-18;
+        let g = Geometry::new(&p, crate::configuration::FoldPattern::UNFOLDED);
+        p.body_com_from_hinge_1.x = g.propeller_from_body_com[0].x - g.hinge_from_body_com[0].x;
         match VehicleModel::new(p) {
             Err(ModelError::SingularMixer { configuration, .. }) => {
                 assert_eq!(configuration, Configuration::Unfolded)

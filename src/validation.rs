@@ -42,6 +42,74 @@ pub enum Problem {
     /// A quantity derived from valid-looking inputs is not finite (the inputs' magnitudes are
     /// too far apart for the arithmetic); `value` is the offending derived number.
     DerivedNotFinite,
+    /// Finite, but outside the physically plausible closed range `[low, high]` (in the
+    /// field's unit; for a signed quantity the range of its magnitude when `magnitude`; for
+    /// an inertia `value` is the principal moment outside it): no vehicle or flight the
+    /// library models has it (see [`crate::vehicle::plausible`]).
+    Implausible {
+        /// Smallest plausible value.
+        low: f64,
+        /// Largest plausible value.
+        high: f64,
+        /// Whether the range bounds the magnitude `|value|`.
+        magnitude: bool,
+    },
+}
+
+/// A closed range `[low, high]` of physically plausible values of one quantity, in its unit;
+/// with `magnitude`, the range of `|x|` (a signed quantity such as a length along an axis).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plausible {
+    /// Smallest plausible value (or magnitude).
+    pub low: f64,
+    /// Largest plausible value (or magnitude).
+    pub high: f64,
+    /// Whether the range bounds `|x|`.
+    pub magnitude: bool,
+}
+
+impl Plausible {
+    /// `[low, high]` for the value itself.
+    pub const fn new(low: f64, high: f64) -> Self {
+        Plausible {
+            low,
+            high,
+            magnitude: false,
+        }
+    }
+
+    /// `[low, high]` for the magnitude `|x|`.
+    pub const fn magnitude(low: f64, high: f64) -> Self {
+        Plausible {
+            low,
+            high,
+            magnitude: true,
+        }
+    }
+
+    /// Whether `x` (finite) lies in the range.
+    pub fn contains(&self, x: f64) -> bool {
+        let v = if self.magnitude { x.abs() } else { x };
+        v >= self.low && v <= self.high
+    }
+
+    /// `Ok` when `x` is finite and in the range, else the error naming `field`.
+    pub fn check<T: Real>(&self, field: &'static str, x: T) -> Result<(), ParameterError> {
+        finite(field, x)?;
+        if self.contains(to_f64(x)) {
+            Ok(())
+        } else {
+            Err(ParameterError::new(
+                field,
+                x,
+                Problem::Implausible {
+                    low: self.low,
+                    high: self.high,
+                    magnitude: self.magnitude,
+                },
+            ))
+        }
+    }
 }
 
 /// A value that fails validation: which field, which value, and what is wrong with it.
@@ -93,6 +161,18 @@ impl core::fmt::Display for ParameterError {
                 "{field}: principal moments violate J1 + J2 >= J3 (excess {v:e}); no rigid body has this inertia"
             ),
             Problem::Degenerate => write!(f, "{field} = {v}: degenerate geometry"),
+            Problem::Implausible {
+                low,
+                high,
+                magnitude,
+            } => {
+                let what = if magnitude { "its magnitude" } else { "it" };
+                let (v, low, high) = (Compact(v), Compact(low), Compact(high));
+                write!(
+                    f,
+                    "{field} = {v}: physically implausible ({what} must lie in [{low}, {high}])"
+                )
+            }
             Problem::DerivedNotFinite => write!(
                 f,
                 "{field}: a quantity derived from it is not finite ({v}); its magnitude is out of proportion with the other parameters"
@@ -102,6 +182,22 @@ impl core::fmt::Display for ParameterError {
 }
 
 impl core::error::Error for ParameterError {}
+
+/// A number written plainly between 10⁻³ and 10⁶ and in exponent form outside (`1e300`,
+/// `5e-324`): exact either way (the shortest text that reads back as it).
+#[derive(Clone, Copy, Debug)]
+pub struct Compact(pub f64);
+
+impl core::fmt::Display for Compact {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() || (1e-3..1e6).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
 
 /// `Ok` when `x` is finite.
 pub(crate) fn finite<T: Real>(field: &'static str, x: T) -> Result<(), ParameterError> {
@@ -197,6 +293,19 @@ mod tests {
             Problem::OutOfRange { .. }
         ));
         assert!(at_most("e", 1e9f64, 1e6).is_err() && at_most("e", -1e6f64, 1e6).is_ok());
+        let r = Plausible::new(0.1, 100.0);
+        assert!(r.check("g", 9.81f64).is_ok() && r.check("g", 0.1f32).is_ok());
+        for bad in [1e300, 5e-324, 0.0, -9.81, 100.5] {
+            let e = r.check("g", bad).unwrap_err();
+            assert_eq!((e.field, e.value), ("g", bad));
+            assert!(e.to_string().contains("implausible"), "{e}");
+        }
+        assert_eq!(
+            r.check("g", f64::NAN).unwrap_err().problem,
+            Problem::NotFinite
+        );
+        let m = Plausible::magnitude(0.0, 10.0);
+        assert!(m.check("x", -9.0f64).is_ok() && m.check("x", -11.0f64).is_err());
         let e = derived_finite("f", &[1.0f64, f64::INFINITY]).unwrap_err();
         assert_eq!(e.problem, Problem::DerivedNotFinite);
         assert!(e.to_string().starts_with("f: a quantity derived"));

@@ -190,6 +190,42 @@ pub mod field {
     pub const UNFOLD_FOUR: &str = "transition_times.unfold_four_arms_s";
 }
 
+/// The physically plausible range of every vehicle parameter ([`VehicleParams::validate`]
+/// refuses a value outside it, naming the field). The ranges are wide — from a gram-scale
+/// micro air vehicle to a one-tonne passenger multirotor, on any body a rotorcraft could
+/// hover on — and exist to refuse what no vehicle has (gravity `1e300` or `5e-324`, a
+/// `1e6` kg payload), before the derived model's arithmetic turns it into `NaN` or `inf`.
+pub mod plausible {
+    use crate::validation::Plausible;
+
+    /// `g`, m/s²: 0.1 (about Saturn's moon Enceladus, 0.11) to 100 (four times Jupiter's
+    /// 24.8).
+    pub const GRAVITY: Plausible = Plausible::new(0.1, 100.0);
+    /// `m_A`, `m_B`, `m_D`, kg: 0.1 g (an arm of a gram-scale micro air vehicle) to 1 t (a
+    /// passenger multirotor's central body).
+    pub const MASS: Plausible = Plausible::new(1e-4, 1e3);
+    /// Every component of the position vectors `d_{PA}^A`, `d_{HA}^A`, `d_{BH_1}^B`,
+    /// `d_{DB}^B`, m: at most 10 (no multirotor arm or offset is longer).
+    pub const LENGTH: Plausible = Plausible::magnitude(0.0, 10.0);
+    /// The principal moments of every inertia (`J_A`, every `J_Σ`), kg m²: 1e-12 (a 0.1 g
+    /// arm of 0.1 mm radius) to 1e5 (a tonne at 10 m).
+    pub const INERTIA: Plausible = Plausible::new(1e-12, 1e5);
+    /// `κ±`, m: 1e-5 to 1 (the reaction torque per unit thrust is about a tenth of the
+    /// propeller's diameter: propellers from 0.1 mm to 10 m).
+    pub const KAPPA: Plausible = Plausible::new(1e-5, 1.0);
+    /// `|f_min|`, `f_max`, N: 1 mN (a gram-scale propeller) to 100 kN (forty times what
+    /// each of four propellers needs to hover a tonne).
+    pub const THRUST: Plausible = Plausible::magnitude(1e-3, 1e5);
+    /// The state costs `q_{φθ}`, `q_ψ` and the rate costs, rad⁻² and s² rad⁻²: 0 to 1e12
+    /// (beyond it the Riccati equation's weights span more than the arithmetic resolves).
+    pub const STATE_COST: Plausible = Plausible::new(0.0, 1e12);
+    /// The thrust costs `r±`, N⁻²: 1e-12 to 1e12 (as [`STATE_COST`], and positive).
+    pub const THRUST_COST: Plausible = Plausible::new(1e-12, 1e12);
+    /// The measured transition times, s: 1 ms to 60 s (an arm swinging on its hinge under
+    /// thrust, not faster than a motor, not slower than a minute).
+    pub const TRANSITION_TIME: Plausible = Plausible::new(1e-3, 60.0);
+}
+
 /// The number of entries of [`VehicleParams::fields`].
 pub const FIELD_COUNT: usize = 30;
 
@@ -526,24 +562,31 @@ impl<T: Real> VehicleParams<T> {
 
     /// Checks every parameter; the first problem found is returned, naming its field.
     ///
-    /// Checks: finite values everywhere; positive masses, gravity and `κ`; `f_min < 0 < f_max`
-    /// and `f_des ∈ (f_min, 0)`; `θ ∈ (−45°, 45°)`; every inertia symmetric, positive definite
-    /// and physical (triangle inequality of the principal moments); a propeller that is not on
-    /// the hinge axis; non-negative state costs and positive thrust costs; positive
-    /// transition times.
+    /// Checks: finite values everywhere; every value in its physically plausible range
+    /// ([`plausible`]: gravity, masses, lengths, inertias, `κ±`, thrusts, costs, transition
+    /// times); `f_min < 0 < f_max` and `f_des ∈ (f_min, 0)`; `θ ∈ (−45°, 45°)`; every
+    /// inertia symmetric, positive definite and physical (triangle inequality of the
+    /// principal moments); a propeller that is not on the hinge axis; non-negative state
+    /// costs and positive thrust costs; positive transition times.
     pub fn validate(&self) -> Result<(), ParameterError> {
+        use plausible as r;
         positive(field::GRAVITY, self.gravity)?;
+        r::GRAVITY.check(field::GRAVITY, self.gravity)?;
         positive(field::ARM_MASS, self.arm_mass)?;
+        r::MASS.check(field::ARM_MASS, self.arm_mass)?;
         positive(field::BODY_MASS, self.body_mass)?;
+        r::MASS.check(field::BODY_MASS, self.body_mass)?;
         inertia(field::ARM_INERTIA, &self.arm_inertia)?;
-        finite_vector(field::PROPELLER_FROM_ARM_COM, &self.propeller_from_arm_com)?;
-        finite_vector(field::HINGE_FROM_ARM_COM, &self.hinge_from_arm_com)?;
-        finite_vector(field::BODY_COM_FROM_HINGE_1, &self.body_com_from_hinge_1)?;
+        length(field::PROPELLER_FROM_ARM_COM, &self.propeller_from_arm_com)?;
+        length(field::HINGE_FROM_ARM_COM, &self.hinge_from_arm_com)?;
+        length(field::BODY_COM_FROM_HINGE_1, &self.body_com_from_hinge_1)?;
         let quarter = core::f64::consts::FRAC_PI_4;
         in_range(field::ARM_ANGLE, self.arm_angle, -quarter, quarter)?;
         let p = &self.propeller;
         positive(field::KAPPA_FORWARD, p.kappa_forward)?;
+        r::KAPPA.check(field::KAPPA_FORWARD, p.kappa_forward)?;
         positive(field::KAPPA_REVERSE, p.kappa_reverse)?;
+        r::KAPPA.check(field::KAPPA_REVERSE, p.kappa_reverse)?;
         finite(field::THRUST_MIN, p.thrust_min)?;
         if p.thrust_min >= T::zero() {
             return Err(ParameterError::new(
@@ -552,7 +595,9 @@ impl<T: Real> VehicleParams<T> {
                 Problem::NotNegative,
             ));
         }
+        r::THRUST.check(field::THRUST_MIN, p.thrust_min)?;
         positive(field::THRUST_MAX, p.thrust_max)?;
+        r::THRUST.check(field::THRUST_MAX, p.thrust_max)?;
         in_range(
             field::THRUST_DESIGN_REVERSE,
             p.thrust_design_reverse,
@@ -583,26 +628,45 @@ impl<T: Real> VehicleParams<T> {
         }
         if let Some(pl) = &self.payload {
             positive(field::PAYLOAD_MASS, pl.mass)?;
-            finite_vector(field::PAYLOAD_COM, &pl.com_from_body_com)?;
+            r::MASS.check(field::PAYLOAD_MASS, pl.mass)?;
+            length(field::PAYLOAD_COM, &pl.com_from_body_com)?;
         }
         let a = &self.attitude_costs;
-        non_negative(field::COST_ROLL_PITCH, a.roll_pitch)?;
-        non_negative(field::COST_YAW, a.yaw)?;
-        non_negative(field::COST_ROLL_PITCH_RATE, a.roll_pitch_rate)?;
-        non_negative(field::COST_YAW_RATE, a.yaw_rate)?;
-        positive(field::COST_THRUST_FORWARD, a.thrust_forward)?;
-        positive(field::COST_THRUST_REVERSE, a.thrust_reverse)?;
+        let state_costs = [
+            (field::COST_ROLL_PITCH, a.roll_pitch),
+            (field::COST_YAW, a.yaw),
+            (field::COST_ROLL_PITCH_RATE, a.roll_pitch_rate),
+            (field::COST_YAW_RATE, a.yaw_rate),
+        ];
+        for (f, q) in state_costs {
+            non_negative(f, q)?;
+            r::STATE_COST.check(f, q)?;
+        }
+        for (f, cost) in [
+            (field::COST_THRUST_FORWARD, a.thrust_forward),
+            (field::COST_THRUST_REVERSE, a.thrust_reverse),
+        ] {
+            positive(f, cost)?;
+            r::THRUST_COST.check(f, cost)?;
+        }
         let t = &self.transition_times;
-        positive(field::FOLD_TWO, t.fold_two_arms)?;
-        positive(field::UNFOLD_TWO, t.unfold_two_arms)?;
-        positive(field::FOLD_FOUR, t.fold_four_arms)?;
-        positive(field::UNFOLD_FOUR, t.unfold_four_arms)?;
+        for (f, time) in [
+            (field::FOLD_TWO, t.fold_two_arms),
+            (field::UNFOLD_TWO, t.unfold_two_arms),
+            (field::FOLD_FOUR, t.fold_four_arms),
+            (field::UNFOLD_FOUR, t.unfold_four_arms),
+        ] {
+            positive(f, time)?;
+            r::TRANSITION_TIME.check(f, time)?;
+        }
         Ok(())
     }
 }
 
-fn finite_vector<T: Real>(field: &'static str, v: &Vector3<T>) -> Result<(), ParameterError> {
-    v.iter().try_for_each(|x| finite(field, *x))
+/// A position vector: finite, every component within [`plausible::LENGTH`].
+fn length<T: Real>(field: &'static str, v: &Vector3<T>) -> Result<(), ParameterError> {
+    v.iter()
+        .try_for_each(|x| plausible::LENGTH.check(field, *x))
 }
 
 /// The eigenvalues of a symmetric 3×3 matrix in ascending order, in closed form (the
@@ -668,7 +732,8 @@ fn inertia<T: Real>(field: &'static str, j: &Matrix3<T>) -> Result<(), Parameter
             Problem::NotPhysicalInertia,
         ));
     }
-    Ok(())
+    plausible::INERTIA.check(field, lo)?;
+    plausible::INERTIA.check(field, hi)
 }
 
 #[cfg(test)]

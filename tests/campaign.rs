@@ -396,3 +396,347 @@ cycles = 1
     let e = Campaign::parse("bounds = \"tight\"\n").unwrap_err();
     assert!(e.contains("tight"), "{e}");
 }
+
+#[test]
+fn a_campaign_file_may_change_a_spread_s_kind() {
+    // Laid over the default `{ normal = 0.03 }` key by key, this was a table of both kinds and
+    // refused on 299cf6b ("wanted exactly 1 element").
+    let c = Campaign::parse("[uncertainty]\nbody_mass = { uniform = 0.05 }\ninertia = \"fixed\"\n")
+        .unwrap();
+    assert_eq!(c.uncertainty.body_mass, Spread::Uniform(0.05));
+    assert_eq!(c.uncertainty.inertia, Spread::Fixed);
+    assert_eq!(c.uncertainty.kappa, Uncertainty::default().kappa);
+    let c = Campaign::parse("[uncertainty]\nmean_wind_speed = { normal = 0.2 }\n").unwrap();
+    assert_eq!(c.uncertainty.mean_wind_speed, Spread::Normal(0.2));
+    // Still one kind per spread, and unknown kinds are named.
+    let e =
+        Campaign::parse("[uncertainty]\nkappa = { normal = 0.1, uniform = 0.1 }\n").unwrap_err();
+    assert!(e.contains("uncertainty.kappa"), "{e}");
+    let e = Campaign::parse("[uncertainty]\nkappa = { cauchy = 0.1 }\n").unwrap_err();
+    assert!(e.contains("cauchy"), "{e}");
+}
+
+#[test]
+fn every_scenario_kind_refuses_a_key_it_does_not_have() {
+    // On 299cf6b the kinds without parameters ignored any key (serde's internally tagged
+    // unit variants): `payload_drop` with `mass_kg = 5` flew a plain payload drop.
+    for (kind, rest) in [
+        ("payload_drop", "mass_kg = 5"),
+        ("tunnel", "speed = 3"),
+        ("vertical_gap", "height = 2"),
+        ("payload", "mass_kg = 1"),
+        ("figure_eight", "omega = 2.0\ncycles = 1\nradius = 2"),
+        ("yaw_spin_up", "yaw_rate = 3\nramp = 1"),
+        ("climb_and_stop", "height = 1\nduration = 1\nspeed = 2"),
+        (
+            "attitude_recovery",
+            "configuration = \"unfolded\"\ntilt_deg = 10\nroll = 1",
+        ),
+    ] {
+        let text = format!("[[scenario]]\nkind = \"{kind}\"\n{rest}\n");
+        let e = ScenarioFile::parse(&text).unwrap_err();
+        let key = rest.lines().last().unwrap().split(' ').next().unwrap();
+        assert!(
+            e.contains("unknown field") && e.contains(key),
+            "{kind}: {e}"
+        );
+        // The same in a campaign file, and in JSON (as merge reads a campaign back).
+        let e = Campaign::parse(&text).unwrap_err();
+        assert!(e.contains(key), "{kind} in a campaign: {e}");
+        let json = format!("{{\"kind\": \"{kind}\", \"{key}\": 1}}");
+        assert!(serde_json::from_str::<Scenario>(&json).is_err(), "{json}");
+    }
+    // Every kind without a stray key still reads, with its defaults.
+    let file = ScenarioFile::parse(
+        "[[scenario]]\nkind = \"tunnel\"\n[[scenario]]\nkind = \"payload_drop\"\n[[scenario]]\nkind = \"attitude_recovery\"\nconfiguration = \"unfolded\"\ntilt_deg = 10\n",
+    )
+    .unwrap();
+    assert_eq!(file.scenario[0], Scenario::Tunnel);
+    assert_eq!(file.scenario[1], Scenario::PayloadDrop);
+    assert_eq!(
+        file.scenario[2],
+        Scenario::AttitudeRecovery {
+            configuration: Configuration::Unfolded,
+            tilt_deg: 10.0,
+            axis_deg: 30.0,
+            duration_s: 4.0
+        }
+    );
+}
+
+#[test]
+fn scenario_names_are_exact_and_two_scenarios_never_share_one() {
+    let eight = |omega, cycles| Scenario::FigureEight { omega, cycles };
+    // The rounded name where it is exact (every default name is unchanged) ...
+    assert_eq!(eight(2.75, 10).name(), "figure_eight_w2.75");
+    assert_eq!(
+        Scenario::ClimbAndStop {
+            height: 2.0,
+            duration: 1.0
+        }
+        .name(),
+        "climb_and_stop_h2.0_d1.0"
+    );
+    assert_eq!(
+        Scenario::stress_set()[0].name(),
+        "attitude_recovery_unfolded_t60"
+    );
+    // ... and the exact value where rounding would merge two scenarios (on 299cf6b both
+    // were `figure_eight_w2.75`, and their runs wrote one file).
+    assert_eq!(eight(2.751, 10).name(), "figure_eight_w2.751");
+    assert_ne!(eight(2.751, 10).name(), eight(2.754, 10).name());
+    assert_eq!(
+        Scenario::YawSpinUp { yaw_rate: 6.04 }.name(),
+        "yaw_spin_up_r6.04"
+    );
+    // Two different scenarios with one name (the cycles are not in it) are refused, in a
+    // scenario file and in a campaign; the same scenario twice is one scenario.
+    let text = "[[scenario]]\nkind = \"figure_eight\"\nomega = 2.75\ncycles = 1\n\n[[scenario]]\nkind = \"figure_eight\"\nomega = 2.75\ncycles = 2\n";
+    let e = ScenarioFile::parse(text).unwrap_err();
+    assert!(
+        e.contains("scenarios 1 and 2") && e.contains("figure_eight_w2.75"),
+        "{e}"
+    );
+    assert!(Campaign::parse(text)
+        .unwrap_err()
+        .contains("figure_eight_w2.75"));
+    let twice = "[[scenario]]\nkind = \"tunnel\"\n\n[[scenario]]\nkind = \"tunnel\"\n";
+    assert!(ScenarioFile::parse(twice).is_ok());
+}
+
+/// A campaign of `runs` draws flown as two shards: the campaign, the vehicle and the shard
+/// files.
+fn two_shards(runs: usize) -> (Campaign, ComparisonVehicle, Vec<campaign::ShardFile>) {
+    let v = vehicle();
+    let c = Campaign {
+        runs,
+        scenario: vec![hover(Configuration::Unfolded, 0.5)],
+        ..small_campaign(runs)
+    };
+    let quiet = |_: usize, _: usize, _: &str| {};
+    let shards = (1..=2)
+        .map(|k| {
+            let shard = Shard { index: k, count: 2 };
+            let (out, _) =
+                campaign::run_campaign(&v, &c, Some(shard), &RunSettings::default(), 2, &quiet)
+                    .unwrap();
+            serde_json::from_str(&report::campaign_json(&out)).unwrap()
+        })
+        .collect();
+    (c, v, shards)
+}
+
+/// Merges `shards` with the second one's fingerprint made for `vehicle` and `settings`
+/// (its digest consistent: only the difference is left); the field merge names.
+fn refused_field(
+    shards: &[campaign::ShardFile],
+    campaign: &Campaign,
+    vehicle: &ComparisonVehicle,
+    settings: &RunSettings,
+) -> String {
+    let mut other = shards[1].clone();
+    other.campaign = campaign.clone();
+    other.fingerprint = campaign::Fingerprint::new(campaign, vehicle, settings).unwrap();
+    match campaign::merge(vec![shards[0].clone(), other]) {
+        Err(campaign::MergeError::DifferentCampaign {
+            input: 1, field, ..
+        }) => field,
+        other => panic!("not refused as another campaign: {other:?}"),
+    }
+}
+
+#[test]
+fn merging_shards_that_differ_in_any_single_setting_is_refused_naming_it() {
+    use campaign::fingerprint::SettingsRecord;
+    let (c, v, shards) = two_shards(4);
+    assert!(campaign::merge(shards.clone()).is_ok());
+    // Every run setting, one at a time: a number moved, a boolean flipped, `null` (an
+    // infinite slew limit) made finite.
+    let base = RunSettings::default();
+    let record = serde_json::to_value(SettingsRecord::of(&base)).unwrap();
+    let keys: Vec<String> = record.as_object().unwrap().keys().cloned().collect();
+    assert_eq!(keys.len(), 19, "every setting of RunSettings is recorded");
+    for key in keys {
+        let mut changed = record.clone();
+        let x = &mut changed[key.as_str()];
+        *x = match x.clone() {
+            serde_json::Value::Bool(b) => (!b).into(),
+            serde_json::Value::Null => 50.0.into(),
+            n => (n.as_f64().unwrap() * 0.5 + 1e-3).into(),
+        };
+        let settings = serde_json::from_value::<SettingsRecord>(changed)
+            .unwrap()
+            .settings();
+        assert_ne!(settings, base, "{key}");
+        let field = refused_field(&shards, &c, &v, &settings);
+        assert_eq!(field, format!("fingerprint.settings.{key}"));
+    }
+    // Every vehicle parameter, one at a time (the same name: only the numbers differ).
+    let experimental = hinged_quad::VehicleParams::<f64>::experimental();
+    for f in hinged_quad::VehicleParams::<f64>::fields() {
+        let mut params = experimental;
+        let x = &mut (f.get_mut)(&mut params).unwrap()[0];
+        *x = if *x == 0.0 { 1e-3 } else { *x * 1.001 };
+        let file = hinged_quad::vehicle_file::Vehicle {
+            name: hinged_quad::vehicle_file::EXPERIMENTAL_NAME.into(),
+            params,
+        };
+        let other = ComparisonVehicle::new(&file).unwrap();
+        let field = refused_field(&shards, &c, &other, &base);
+        assert!(
+            field.starts_with(&format!("fingerprint.vehicle.{}", f.path)),
+            "{}: {field}",
+            f.path
+        );
+    }
+    // The inertias' source and the vehicle's name.
+    let mut derived = hinged_quad::vehicle_file::Vehicle::experimental();
+    derived.params.inertia.source = hinged_quad::InertiaSource::Derived;
+    let field = refused_field(
+        &shards,
+        &c,
+        &ComparisonVehicle::new(&derived).unwrap(),
+        &base,
+    );
+    assert_eq!(field, "fingerprint.vehicle.inertia.source");
+    let mut renamed = v.clone();
+    renamed.name = "another".into();
+    let mut other = shards[1].clone();
+    other.vehicle = "another".into();
+    other.fingerprint = campaign::Fingerprint::new(&c, &renamed, &base).unwrap();
+    let e = campaign::merge(vec![shards[0].clone(), other]).unwrap_err();
+    assert!(
+        matches!(e, campaign::MergeError::DifferentCampaign { ref field, .. } if field == "vehicle"),
+        "{e}"
+    );
+    // Every part of the campaign table.
+    let mut variants: Vec<(&str, Campaign)> = vec![
+        (
+            "campaign.name",
+            Campaign {
+                name: "other".into(),
+                ..c.clone()
+            },
+        ),
+        (
+            "campaign.runs",
+            Campaign {
+                runs: 5,
+                ..c.clone()
+            },
+        ),
+        (
+            "campaign.seed",
+            Campaign {
+                seed: 12,
+                ..c.clone()
+            },
+        ),
+        (
+            "campaign.allocators",
+            Campaign {
+                allocators: vec!["qp_active_set".into()],
+                ..c.clone()
+            },
+        ),
+        (
+            "campaign.folding_margin_nm",
+            Campaign {
+                folding_margin_nm: 0.001,
+                ..c.clone()
+            },
+        ),
+        (
+            "campaign.bounds",
+            Campaign {
+                bounds: "paper".into(),
+                ..c.clone()
+            },
+        ),
+        (
+            "campaign.scenario",
+            Campaign {
+                scenario: vec![hover(Configuration::Unfolded, 0.6)],
+                ..c.clone()
+            },
+        ),
+    ];
+    let mut air = c.clone();
+    air.conditions.air.drag_horizontal = 0.2;
+    variants.push(("campaign.conditions.air.drag_horizontal", air));
+    let mut spread = c.clone();
+    spread.uncertainty.kappa = Spread::Uniform(0.1);
+    variants.push(("campaign.uncertainty.kappa", spread));
+    for (want, variant) in variants {
+        let field = refused_field(&shards, &variant, &v, &base);
+        assert!(field.starts_with(want), "{want}: {field}");
+    }
+}
+
+#[test]
+fn merge_checks_every_record_against_the_campaign() {
+    let (_, _, shards) = two_shards(4);
+    let merged = campaign::merge(shards.clone()).unwrap();
+    assert_eq!(merged.runs, 4);
+    let tampered = |edit: &dyn Fn(&mut campaign::ShardFile)| {
+        let mut s = shards.clone();
+        edit(&mut s[1]);
+        campaign::merge(s).unwrap_err()
+    };
+    let record = |e: campaign::MergeError| match e {
+        campaign::MergeError::Record { draw, message } => (draw, message),
+        other => panic!("{other}"),
+    };
+    let (draw, m) = record(tampered(&|s| {
+        *s.draws[0].parameters.get_mut("kappa").unwrap() += 1e-9
+    }));
+    assert!(draw == 1 && m.contains("parameters.kappa"), "{m}");
+    let (_, m) = record(tampered(&|s| {
+        s.draws[0].parameters.insert("extra".into(), 1.0);
+    }));
+    assert!(m.contains("parameters.extra"), "{m}");
+    let (_, m) = record(tampered(&|s| {
+        let qp = s.draws[0].results["qp_active_set"].clone();
+        s.draws[0].results.insert("hierarchical paper".into(), qp);
+    }));
+    assert!(m.contains("allocators"), "{m}");
+    let (_, m) = record(tampered(&|s| {
+        s.draws[0]
+            .results
+            .get_mut("hierarchical")
+            .unwrap()
+            .insert("lost_tracking".into(), 0.5);
+    }));
+    assert!(m.contains("lost_tracking = 0.5"), "{m}");
+    let (_, m) = record(tampered(&|s| {
+        *s.draws[1]
+            .results
+            .get_mut("qp_active_set")
+            .unwrap()
+            .get_mut("yaw_error_max_deg")
+            .unwrap() *= 0.5
+    }));
+    assert!(m.contains("digest"), "{m}");
+    let e = tampered(&|s| s.fingerprint.digest = "fnv1a128:0".into());
+    assert!(
+        matches!(e, campaign::MergeError::Fingerprint { input: 1, .. }),
+        "{e}"
+    );
+    let e = tampered(&|s| s.shard = Some(Shard { index: 1, count: 2 }));
+    assert!(
+        matches!(e, campaign::MergeError::Sharding { input: 1, .. }),
+        "{e}"
+    );
+    let e = tampered(&|s| s.shard = None);
+    assert!(e.to_string().contains("a whole campaign"), "{e}");
+    // A text that is not a campaign.json is named too.
+    let e = campaign::merge_texts(&["{}"]).unwrap_err();
+    assert!(
+        matches!(e, campaign::MergeError::Unreadable { input: 0, .. }),
+        "{e}"
+    );
+    assert_eq!(
+        campaign::merge_texts(&[]).unwrap_err(),
+        campaign::MergeError::Empty
+    );
+}

@@ -351,3 +351,22 @@ fn the_readme_allocate_example_prints_what_the_readme_shows() {
         out["status"]
     );
 }
+
+/// The QP's options do not apply to the other methods: refused (on 299cf6b they were
+/// silently ignored), naming the option, before any line is read.
+#[test]
+fn qp_options_with_a_method_that_is_not_a_qp_are_refused() {
+    for method in ["pinv", "hierarchical"] {
+        for option in [["--weights", "1,40,40,10"], ["--regularization", "1e-4"]] {
+            let mut args = vec!["--method", method, "--configuration", "unfolded"];
+            args.extend(option);
+            let (code, lines, err) = allocate(&args, "{\"f_sigma\": 6.12, \"tau\": [0, 0, 0]}\n");
+            assert_eq!(code, Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains(option[0]) && err.contains("does not apply"),
+                "{err}"
+            );
+            assert!(lines.is_empty(), "{args:?} answered: {lines:?}");
+        }
+    }
+}

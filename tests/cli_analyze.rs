@@ -143,3 +143,46 @@ fn a_bad_vehicle_file_exits_2_naming_the_field() {
     assert_eq!(missing.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn an_implausible_vehicle_exits_2_naming_the_field_instead_of_printing_nan() {
+    // On 299cf6b `analyze` accepted each of these and printed NaN % and inf s.
+    let dir = std::env::temp_dir().join(format!("hq-implausible-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let shipped = include_str!("../vehicles/experimental.toml");
+    for (from, to, field) in [
+        (
+            "gravity_m_s2 = 9.81",
+            "gravity_m_s2 = 1e300",
+            "gravity_m_s2",
+        ),
+        (
+            "gravity_m_s2 = 9.81",
+            "gravity_m_s2 = 5e-324",
+            "gravity_m_s2",
+        ),
+        ("body_kg = 0.356", "body_kg = 1e300", "mass.body_kg"),
+        ("mass_kg = 0.083", "mass_kg = 1e6", "payload.mass_kg"),
+    ] {
+        assert!(shipped.contains(from), "{from}");
+        let file = dir.join("v.toml");
+        std::fs::write(&file, shipped.replace(from, to)).unwrap();
+        let out = hinged_quad()
+            .args(["analyze", "--vehicle"])
+            .arg(&file)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{to}: {err}");
+        assert!(
+            err.contains(field) && err.contains("implausible"),
+            "{to}: {err}"
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            !stdout.contains("NaN") && !stdout.contains("inf"),
+            "{stdout}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

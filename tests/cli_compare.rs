@@ -288,3 +288,438 @@ fn conditions_given_to_a_campaign_replace_its_nominal_ones() {
     assert_eq!(c["sensing"]["gyro_bias"], 0.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A small campaign: four draws of two half-second recoveries (one in each of two
+/// configurations) under the lab conditions with the default spreads.
+const TINY_CAMPAIGN: &str = r#"
+name = "tiny"
+runs = 4
+seed = 5
+
+[[scenario]]
+kind = "attitude_recovery"
+configuration = "unfolded"
+tilt_deg = 20
+duration_s = 0.5
+
+[[scenario]]
+kind = "attitude_recovery"
+configuration = "two_arms_folded_24"
+tilt_deg = 20
+duration_s = 0.5
+"#;
+
+/// A scratch directory for one test, emptied first.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("hinged-quad-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Flies the tiny campaign (file `campaign.toml` in `dir`) into `dir/out` with `extra`
+/// options; asserts success.
+fn fly_tiny(dir: &std::path::Path, out: &str, extra: &[&str]) -> std::path::PathBuf {
+    let o = hinged_quad()
+        .args(["compare", "--no-plots", "--jobs", "2", "--campaign"])
+        .arg(dir.join("campaign.toml"))
+        .arg("--out")
+        .arg(dir.join(out))
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{extra:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    dir.join(out).join("campaign.json")
+}
+
+/// `merge` of `inputs` into `dir/merged` with `extra` options: exit code and stderr.
+fn merge(
+    dir: &std::path::Path,
+    inputs: &[&std::path::Path],
+    extra: &[&str],
+) -> (Option<i32>, String) {
+    let o = hinged_quad()
+        .args(["merge", "--no-plots", "--out"])
+        .arg(dir.join("merged"))
+        .args(extra)
+        .args(inputs)
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// Shards flown with any other vehicle or setting are refused, naming the field (on
+/// 299cf6b only the campaign table and the vehicle's name were compared: every one of these
+/// merged).
+#[test]
+fn merge_refuses_shards_flown_with_another_setting_or_vehicle_and_names_the_field() {
+    let dir = scratch("merge-settings");
+    std::fs::write(dir.join("campaign.toml"), TINY_CAMPAIGN).unwrap();
+    // The experimental vehicle's file with a heavier arm, under the same name.
+    let shipped = include_str!("../vehicles/experimental.toml");
+    assert!(shipped.contains("arm_kg = 0.067"));
+    std::fs::write(
+        dir.join("heavy.toml"),
+        shipped.replace("arm_kg = 0.067", "arm_kg = 0.07"),
+    )
+    .unwrap();
+    let s1 = fly_tiny(&dir, "s1", &["--shard", "1/2"]);
+    let s2 = fly_tiny(&dir, "s2", &["--shard", "2/2"]);
+    let (code, err) = merge(&dir, &[&s1, &s2], &[]);
+    assert_eq!(code, Some(0), "{err}");
+    let heavy = dir.join("heavy.toml");
+    let heavy = heavy.to_str().unwrap();
+    for (options, field) in [
+        (
+            vec!["--motor-time-constant", "0.03"],
+            "fingerprint.settings.simulator.motor_time_constant",
+        ),
+        (
+            vec!["--inertia", "derived"],
+            "fingerprint.vehicle.inertia.source",
+        ),
+        (
+            vec!["--no-hinge-sensing"],
+            "fingerprint.settings.measured_hinges",
+        ),
+        (
+            vec!["--unfold-collective-share", "0.4"],
+            "fingerprint.settings.approach.collective_share",
+        ),
+        (vec!["--vehicle", heavy], "fingerprint.vehicle.mass.arm_kg"),
+        (vec!["--seed", "6"], "campaign.seed"),
+    ] {
+        let mut flags = vec!["--shard", "2/2"];
+        flags.extend(&options);
+        let other = fly_tiny(&dir, "other", &flags);
+        let (code, err) = merge(&dir, &[&s1, &other], &[]);
+        assert_eq!(code, Some(2), "{options:?} merged: {err}");
+        assert!(err.contains(field), "{options:?}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Edits a `campaign.json` and writes it to `path`.
+fn edited(
+    from: &std::path::Path,
+    path: &std::path::Path,
+    edit: impl FnOnce(&mut serde_json::Value),
+) -> std::path::PathBuf {
+    let mut j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(from).unwrap()).unwrap();
+    edit(&mut j);
+    std::fs::write(path, serde_json::to_string_pretty(&j).unwrap()).unwrap();
+    path.to_path_buf()
+}
+
+/// Tampered shards are refused with what was tampered with (on 299cf6b every edit but the
+/// duplicate and the missing draw merged, `runs = 10¹⁵` aborted in an allocation and
+/// `runs = 2⁶⁴ − 1` panicked with a capacity overflow).
+#[test]
+fn merge_refuses_tampered_draws_and_checks_counts_before_allocating() {
+    let dir = scratch("merge-tampered");
+    std::fs::write(dir.join("campaign.toml"), TINY_CAMPAIGN).unwrap();
+    let s1 = fly_tiny(&dir, "s1", &["--shard", "1/2"]);
+    let s2 = fly_tiny(&dir, "s2", &["--shard", "2/2"]);
+    let t = dir.join("tampered.json");
+    type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
+    let cases: Vec<(&str, Edit, &str)> = vec![
+        (
+            "a drawn parameter",
+            Box::new(|j| {
+                let p = &mut j["draws"][0]["parameters"]["body_mass"];
+                *p = serde_json::json!(p.as_f64().unwrap() + 0.01);
+            }),
+            "parameters.body_mass",
+        ),
+        (
+            "a renamed scenario",
+            Box::new(|j| {
+                j["draws"][0]["scenario"] = "attitude_recovery_unfolded_t21".into();
+            }),
+            "scenario",
+        ),
+        (
+            "a zeroed metric",
+            Box::new(|j| {
+                j["draws"][0]["results"]["qp_active_set"]["position_error_max_m"] = 0.0.into();
+            }),
+            "digest",
+        ),
+        (
+            "an extra allocator",
+            Box::new(|j| {
+                let qp = j["draws"][0]["results"]["qp_active_set"].clone();
+                j["draws"][0]["results"]["pinv"] = qp;
+            }),
+            "allocators",
+        ),
+        (
+            "a draw without results",
+            Box::new(|j| j["draws"][1]["results"] = serde_json::json!({})),
+            "allocators",
+        ),
+        (
+            "a duplicated draw",
+            Box::new(|j| {
+                let d = j["draws"][0].clone();
+                j["draws"].as_array_mut().unwrap().push(d);
+                j["runs"] = 3.into();
+            }),
+            "draw 1 is in two inputs",
+        ),
+        (
+            "a missing draw",
+            Box::new(|j| {
+                j["draws"].as_array_mut().unwrap().pop();
+                j["runs"] = 1.into();
+            }),
+            "draw 3 is in no input",
+        ),
+    ];
+    for (what, edit, needle) in cases {
+        let bad = edited(&s2, &t, edit);
+        let (code, err) = merge(&dir, &[&s1, &bad], &[]);
+        assert_eq!(code, Some(2), "{what} merged: {err}");
+        assert!(err.contains(needle), "{what}: {err}");
+    }
+    // A draw moved to the other shard's file: every draw once, but in the wrong shard.
+    let moved = std::cell::RefCell::new(None);
+    let short = edited(&s2, &dir.join("short.json"), |j| {
+        *moved.borrow_mut() = Some(j["draws"].as_array_mut().unwrap().remove(0));
+        j["runs"] = 1.into();
+    });
+    let long = edited(&s1, &dir.join("long.json"), |j| {
+        j["draws"]
+            .as_array_mut()
+            .unwrap()
+            .push(moved.take().unwrap());
+        j["runs"] = 3.into();
+    });
+    let (code, err) = merge(&dir, &[&long, &short], &[]);
+    assert_eq!(code, Some(2), "a draw in the wrong shard merged: {err}");
+    assert!(
+        err.contains("holds draw 1, which is not one of its shard's"),
+        "{err}"
+    );
+    // Counts far beyond any campaign are refused naming the field, before any allocation.
+    for runs in [
+        serde_json::json!(1_000_000_000_000_000u64),
+        serde_json::json!(u64::MAX),
+    ] {
+        let bad = edited(&s2, &t, |j| j["campaign"]["runs"] = runs.clone());
+        let (code, err) = merge(&dir, &[&bad], &[]);
+        assert_eq!(code, Some(2), "runs = {runs}: {err}");
+        assert!(err.contains(&format!("campaign.runs = {runs}")), "{err}");
+    }
+    let bad = edited(&s2, &t, |j| {
+        j["shard"] = serde_json::json!({"index": 2, "count": u64::MAX})
+    });
+    let (code, err) = merge(&dir, &[&bad], &[]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("more shards than the campaign's 4 draws"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// What the digests cannot see — a forged metric whose digest was recomputed with this
+/// code — `merge --verify K` finds by flying the draws again.
+#[test]
+fn merge_verify_flies_draws_again_and_refuses_a_forged_metric_with_a_recomputed_digest() {
+    use hinged_quad::comparison::campaign::DrawRecord;
+    let dir = scratch("merge-verify");
+    std::fs::write(dir.join("campaign.toml"), TINY_CAMPAIGN).unwrap();
+    let s1 = fly_tiny(&dir, "s1", &["--shard", "1/2"]);
+    let s2 = fly_tiny(&dir, "s2", &["--shard", "2/2"]);
+    let (code, err) = merge(&dir, &[&s1, &s2], &["--verify", "4"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("verified"), "{err}");
+    let forged = edited(&s2, &dir.join("forged.json"), |j| {
+        let fingerprint = j["fingerprint"]["digest"].as_str().unwrap().to_string();
+        let draw = &mut j["draws"][0];
+        draw["results"]["qp_active_set"]["position_error_max_m"] = 0.0.into();
+        let mut record: DrawRecord = serde_json::from_value(draw.clone()).unwrap();
+        record.digest = record.expected_digest(&fingerprint);
+        *draw = serde_json::to_value(record).unwrap();
+    });
+    let (code, err) = merge(&dir, &[&s1, &forged], &[]);
+    assert_eq!(
+        code,
+        Some(0),
+        "the digests cannot see a recomputed forgery: {err}"
+    );
+    let (code, err) = merge(&dir, &[&s1, &forged], &["--verify", "4"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("draw 1 flown again differs from its record")
+            && err.contains("results.qp_active_set.position_error_max_m"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Options that do not apply are refused, exit 2, naming the option (on 299cf6b `--bounds`
+/// and `--margin` were silently ignored by a campaign, and a setting out of range was
+/// found only by the runs: exit 4 after trying them, or flown).
+#[test]
+fn options_that_do_not_apply_or_are_implausible_are_refused_before_flying() {
+    for (args, needle) in [
+        (
+            vec!["--monte-carlo", "2", "--bounds", "foo"],
+            "--bounds does not apply to a campaign",
+        ),
+        (
+            vec!["--monte-carlo", "2", "--margin", "0.01"],
+            "--margin does not apply to a campaign",
+        ),
+        (
+            vec!["--monte-carlo", "2", "--unfold-collective-share", "2"],
+            "--unfold-collective-share = 2",
+        ),
+        (
+            vec!["--monte-carlo", "2", "--motor-time-constant", "0"],
+            "--motor-time-constant = 0",
+        ),
+        (
+            vec!["--monte-carlo", "2", "--motor-time-constant", "5"],
+            "--motor-time-constant = 5",
+        ),
+        (
+            vec!["--monte-carlo", "2", "--jobs", "100000"],
+            "--jobs = 100000",
+        ),
+        (
+            vec!["--monte-carlo", "1000000000000000"],
+            "--monte-carlo 1000000000000000",
+        ),
+        (
+            vec!["--monte-carlo", "18446744073709551615"],
+            "--monte-carlo 18446744073709551615",
+        ),
+        (
+            vec!["--monte-carlo", "3", "--shard", "1/4"],
+            "--shard 1/4: more shards",
+        ),
+        (
+            vec!["--scenario", "tunnel", "--unfold-collective-share=-1"],
+            "--unfold-collective-share = -1",
+        ),
+        (
+            vec!["--scenario", "tunnel", "--margin", "1e9"],
+            "--margin = 1000000000",
+        ),
+        (
+            vec!["--scenario", "tunnel", "--seed", "3"],
+            "--seed does not apply to the exact conditions",
+        ),
+        // Values that do not parse: clap names the option.
+        (vec!["--monte-carlo", "many"], "--monte-carlo"),
+        (
+            vec!["--monte-carlo", "18446744073709551616"],
+            "--monte-carlo",
+        ),
+        (vec!["--margin", "x"], "--margin"),
+        (vec!["--jobs=-1"], "--jobs"),
+    ] {
+        let out = hinged_quad().arg("compare").args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("[1/"), "{args:?} flew before refusing: {err}");
+    }
+}
+
+/// Every run writes its own CSV: names are exact (two eights at ω = 3.001 and 3.004 wrote
+/// one `figure_eight_w3.00` file on 299cf6b), two runs that would still share a file are
+/// refused before flying, and a tiny margin gets a short exact name (`--margin 1e-300` flew
+/// every run and then failed on a 300-character file name).
+#[test]
+fn every_run_writes_its_own_files_or_the_comparison_is_refused_before_flying() {
+    let dir = scratch("compare-names");
+    let eights = |a: f64, b: f64, cycles_b: u32| {
+        format!(
+            "[[scenario]]\nkind = \"figure_eight\"\nomega = {a}\ncycles = 1\n\n[[scenario]]\nkind = \"figure_eight\"\nomega = {b}\ncycles = {cycles_b}\n"
+        )
+    };
+    std::fs::write(dir.join("close.toml"), eights(4.001, 4.004, 1)).unwrap();
+    let o = hinged_quad()
+        .args([
+            "compare",
+            "--allocator",
+            "pinv",
+            "--bounds",
+            "exact",
+            "--margin",
+            "0",
+        ])
+        .args(["--no-plots", "--scenario-file"])
+        .arg(dir.join("close.toml"))
+        .arg("--out")
+        .arg(dir.join("close"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csvs = std::fs::read_dir(dir.join("close/runs")).unwrap().count();
+    assert_eq!(csvs, 2, "one CSV per run");
+    assert!(dir
+        .join("close/runs/figure_eight_w4.001__pinv.csv")
+        .is_file());
+    // Eights that differ only in their cycles would write one file: refused, nothing flown.
+    std::fs::write(dir.join("cycles.toml"), eights(4.0, 4.0, 2)).unwrap();
+    let o = hinged_quad()
+        .args([
+            "compare",
+            "--allocator",
+            "pinv",
+            "--no-plots",
+            "--scenario-file",
+        ])
+        .arg(dir.join("cycles.toml"))
+        .arg("--out")
+        .arg(dir.join("cycles"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("figure_eight_w4.00") && !err.contains("[1/"),
+        "{err}"
+    );
+    // A margin of 1e-300 flies and writes its runs under an exact, short name.
+    std::fs::write(
+        dir.join("one.toml"),
+        "[[scenario]]\nkind = \"figure_eight\"\nomega = 4.0\ncycles = 1\n",
+    )
+    .unwrap();
+    let o = hinged_quad()
+        .args([
+            "compare",
+            "--allocator",
+            "qp-active-set",
+            "--bounds",
+            "paper",
+            "--margin",
+            "1e-300",
+        ])
+        .args(["--no-plots", "--scenario-file"])
+        .arg(dir.join("one.toml"))
+        .arg("--out")
+        .arg(dir.join("tiny-margin"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir
+        .join("tiny-margin/runs/figure_eight_w4.00__qp_active_set__paper__delta1e-300.csv")
+        .is_file());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("qp_active_set paper δ=1e-300"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -160,9 +160,13 @@ fn malformed_toml_is_a_format_error() {
 
 #[test]
 fn a_mixer_that_must_be_invertible_but_is_singular_names_the_configuration() {
-    // κ⁺ = 1e-18 is positive (valid on its own) but leaves the unfolded yaw row empty.
+    // Hinge 1 at x = −0.0754 m, the arm's reach along x (0.09 m · cos(−45° + θ)): every
+    // propeller on the y axis, valid and plausible on its own, but no thrust pitches.
     assert_mentions(
-        &with_line("kappa_forward_m", "kappa_forward_m = 1e-18"),
+        &with_line(
+            "com_from_hinge_1_m",
+            "com_from_hinge_1_m = [0.07536893960465081, 0.071, -0.0017]",
+        ),
         &["unfolded", "singular"],
     );
 }
@@ -232,11 +236,76 @@ fn a_matrix_row_of_four_entries_is_refused_naming_the_row() {
 }
 
 #[test]
-fn magnitudes_whose_derived_model_overflows_are_refused() {
-    // Valid on their own (finite, positive), but m_Σ g overflows: the derived quantities are
-    // checked, not only the inputs.
-    assert_mentions(
-        &with_line("body_kg", "body_kg = 1e308"),
-        &["mass.body_kg", "derived", "not finite"],
-    );
+fn magnitudes_no_vehicle_has_are_refused_naming_the_field() {
+    // Each of these was accepted on 299cf6b (`analyze` then printed NaN % and inf s); 1e308
+    // was refused only when m_Σ g overflowed.
+    for (key, line, needle) in [
+        (
+            "gravity_m_s2",
+            "gravity_m_s2 = 1e300",
+            "gravity_m_s2 = 1e300",
+        ),
+        (
+            "gravity_m_s2",
+            "gravity_m_s2 = 5e-324",
+            "gravity_m_s2 = 5e-324",
+        ),
+        ("gravity_m_s2", "gravity_m_s2 = 0.05", "gravity_m_s2 = 0.05"),
+        ("body_kg", "body_kg = 1e300", "mass.body_kg = 1e300"),
+        ("body_kg", "body_kg = 1e308", "mass.body_kg = 1e308"),
+        ("arm_kg", "arm_kg = 1e300", "mass.arm_kg = 1e300"),
+        ("mass_kg", "mass_kg = 1e6", "payload.mass_kg = 1e6"),
+        (
+            "thrust_max_n",
+            "thrust_max_n = 1e9",
+            "propeller.thrust_max_n = 1e9",
+        ),
+        (
+            "thrust_min_n",
+            "thrust_min_n = -1e9",
+            "propeller.thrust_min_n = -1e9",
+        ),
+        (
+            "kappa_forward_m",
+            "kappa_forward_m = 1e-18",
+            "propeller.kappa_forward_m = 1e-18",
+        ),
+        (
+            "kappa_reverse_m",
+            "kappa_reverse_m = 3",
+            "propeller.kappa_reverse_m = 3",
+        ),
+        (
+            "com_from_hinge_1_m",
+            "com_from_hinge_1_m = [-0.045, 1e3, -0.0017]",
+            "body.com_from_hinge_1_m = 1000",
+        ),
+        (
+            "com_from_body_com_m",
+            "com_from_body_com_m = [0.0, 0.0, -20.0]",
+            "payload.com_from_body_com_m = -20",
+        ),
+        (
+            "inertia_kg_m2",
+            "inertia_kg_m2 = [[3.3e5, 0.0, 0.0], [0.0, 6.8e5, 0.0], [0.0, 0.0, 7.6e5]]",
+            "arm.inertia_kg_m2 = 330000",
+        ),
+        (
+            "roll_pitch_rad2",
+            "roll_pitch_rad2 = 1e20",
+            "attitude_costs.roll_pitch_rad2 = 1e20",
+        ),
+        (
+            "thrust_forward_n2",
+            "thrust_forward_n2 = 1e-20",
+            "attitude_costs.thrust_forward_n2 = 1e-20",
+        ),
+        (
+            "fold_two_arms_s",
+            "fold_two_arms_s = 1e4",
+            "transition_times.fold_two_arms_s = 10000",
+        ),
+    ] {
+        assert_mentions(&with_line(key, line), &[needle, "implausible"]);
+    }
 }

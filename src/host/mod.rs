@@ -8,6 +8,7 @@ pub mod certificate;
 pub mod comparison;
 #[cfg(feature = "lqr")]
 pub mod lqr;
+pub mod request_line;
 pub mod scenario;
 pub mod simulation;
 pub mod svg;

@@ -27,9 +27,11 @@ use serde::{Deserialize, Serialize};
 use crate::configuration::Configuration;
 use crate::control::PositionSetpoint;
 
-/// One experiment.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+/// One experiment. In a file (TOML or JSON) it is a table with its `kind` and exactly the
+/// parameters of that kind: a key the kind does not have is an error, also for the kinds
+/// without parameters (`tunnel`, `vertical_gap`, `payload`, `payload_drop`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Scenario {
     /// `eq:figEight`: `x = 0.75 sin ωt`, `y = 1.5 sin(ωt/2)`, `z = 1.5`, `ψ = atan2(ẏ, ẋ)`,
     /// flown for `cycles` periods `4π/ω` in the unfolded configuration.
@@ -117,6 +119,72 @@ mod configuration_name {
     }
 }
 
+/// The file form of a [`Scenario`], read before it becomes one: the same kinds and fields,
+/// the kinds without parameters as empty tables. serde ignores stray keys beside the tag of
+/// an internally tagged unit variant even with `deny_unknown_fields` (`payload_drop` with a
+/// `mass_kg` read as a plain payload drop); as a struct variant every kind refuses them.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum ScenarioTable {
+    FigureEight {
+        omega: f64,
+        cycles: u32,
+    },
+    Tunnel {},
+    VerticalGap {},
+    Payload {},
+    AttitudeRecovery {
+        #[serde(with = "configuration_name")]
+        configuration: Configuration,
+        tilt_deg: f64,
+        #[serde(default = "default_axis_deg")]
+        axis_deg: f64,
+        #[serde(default = "default_recovery_duration")]
+        duration_s: f64,
+    },
+    YawSpinUp {
+        yaw_rate: f64,
+    },
+    PayloadDrop {},
+    ClimbAndStop {
+        height: f64,
+        duration: f64,
+    },
+}
+
+impl From<ScenarioTable> for Scenario {
+    fn from(t: ScenarioTable) -> Self {
+        match t {
+            ScenarioTable::FigureEight { omega, cycles } => Scenario::FigureEight { omega, cycles },
+            ScenarioTable::Tunnel {} => Scenario::Tunnel,
+            ScenarioTable::VerticalGap {} => Scenario::VerticalGap,
+            ScenarioTable::Payload {} => Scenario::Payload,
+            ScenarioTable::AttitudeRecovery {
+                configuration,
+                tilt_deg,
+                axis_deg,
+                duration_s,
+            } => Scenario::AttitudeRecovery {
+                configuration,
+                tilt_deg,
+                axis_deg,
+                duration_s,
+            },
+            ScenarioTable::YawSpinUp { yaw_rate } => Scenario::YawSpinUp { yaw_rate },
+            ScenarioTable::PayloadDrop {} => Scenario::PayloadDrop,
+            ScenarioTable::ClimbAndStop { height, duration } => {
+                Scenario::ClimbAndStop { height, duration }
+            }
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Scenario {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        ScenarioTable::deserialize(d).map(Scenario::from)
+    }
+}
+
 /// A scenario file: `[[scenario]]` tables, each with its `kind` and parameters, e.g.
 ///
 /// ```toml
@@ -164,7 +232,7 @@ impl ScenarioFile {
                 }
             })?;
         }
-        Ok(())
+        unique_names(&self.scenario)
     }
 }
 
@@ -425,10 +493,15 @@ impl Scenario {
         Ok(())
     }
 
-    /// File-name-safe name, e.g. `figure_eight_w2.75`, `tunnel`.
+    /// File-name-safe name, e.g. `figure_eight_w2.75`, `tunnel`. Every number is written
+    /// rounded (`ω` to two decimals, a yaw rate, height or climb time to one, angles and the
+    /// recovery's length to none) when the rounded text is the value, else exactly (its
+    /// shortest round-trip decimal: `figure_eight_w2.751`), so that two scenarios that differ
+    /// in a parameter the name shows never share a name. The figure eight's number of cycles
+    /// is not in the name: [`unique_names`] refuses two eights that differ only in it.
     pub fn name(&self) -> String {
         match self {
-            Scenario::FigureEight { omega, .. } => format!("figure_eight_w{omega:.2}"),
+            Scenario::FigureEight { omega, .. } => format!("figure_eight_w{}", number(*omega, 2)),
             Scenario::Tunnel => "tunnel".into(),
             Scenario::VerticalGap => "vertical_gap".into(),
             Scenario::Payload => "payload".into(),
@@ -441,20 +514,25 @@ impl Scenario {
                 let mut axis = if *axis_deg == default_axis_deg() {
                     String::new()
                 } else {
-                    format!("_a{axis_deg:.0}")
+                    format!("_a{}", number(*axis_deg, 0))
                 };
                 if *duration_s != RECOVERY_DURATION {
-                    axis.push_str(&format!("_d{duration_s:.0}"));
+                    axis.push_str(&format!("_d{}", number(*duration_s, 0)));
                 }
                 format!(
-                    "attitude_recovery_{}_t{tilt_deg:.0}{axis}",
-                    configuration.name()
+                    "attitude_recovery_{}_t{}{axis}",
+                    configuration.name(),
+                    number(*tilt_deg, 0)
                 )
             }
-            Scenario::YawSpinUp { yaw_rate } => format!("yaw_spin_up_r{yaw_rate:.1}"),
+            Scenario::YawSpinUp { yaw_rate } => format!("yaw_spin_up_r{}", number(*yaw_rate, 1)),
             Scenario::PayloadDrop => "payload_drop".into(),
             Scenario::ClimbAndStop { height, duration } => {
-                format!("climb_and_stop_h{height:.1}_d{duration:.1}")
+                format!(
+                    "climb_and_stop_h{}_d{}",
+                    number(*height, 1),
+                    number(*duration, 1)
+                )
             }
         }
     }
@@ -636,6 +714,40 @@ impl Scenario {
             }
         }
     }
+}
+
+/// `x` with `decimals` decimals when that text reads back as `x`, else its shortest
+/// round-trip decimal (exact).
+fn number(x: f64, decimals: usize) -> String {
+    let rounded = format!("{x:.decimals$}");
+    if rounded.parse::<f64>() == Ok(x) {
+        rounded
+    } else {
+        format!("{x}")
+    }
+}
+
+/// Refuses two different scenarios with the same [`Scenario::name`] (their report files and
+/// their rows in a campaign's per-scenario statistics would be one); the error names both
+/// (1-based positions in `scenarios`) and the name. The same scenario listed twice is one
+/// scenario and passes.
+pub fn unique_names(scenarios: &[Scenario]) -> Result<(), String> {
+    let mut seen: Vec<(String, usize, &Scenario)> = Vec::with_capacity(scenarios.len());
+    for (k, s) in scenarios.iter().enumerate() {
+        let name = s.name();
+        if let Some((_, first, other)) = seen.iter().find(|(n, _, _)| *n == name) {
+            if *other != s {
+                return Err(format!(
+                    "scenarios {} and {} are different but both are named `{name}` (their reports would be one): change a parameter the name shows (a figure eight's cycles are not in its name)",
+                    first + 1,
+                    k + 1
+                ));
+            }
+            continue;
+        }
+        seen.push((name, k, s));
+    }
+    Ok(())
 }
 
 /// The spin-up's yaw at `t` (wrapped), rad: the integral of the rate profile `r s(τ)` up,

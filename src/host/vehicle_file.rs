@@ -201,11 +201,20 @@ fn write_numbers(shape: Shape, x: &[f64]) -> toml::Value {
 }
 
 /// Parses and validates a vehicle file's text; the model is built once to check the mixers.
+///
+/// An entry point for fuzzing: any text gives `Ok` or an error naming the field and value,
+/// never a panic.
 pub fn parse_vehicle(text: &str) -> Result<Vehicle, VehicleFileError> {
     let table: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| VehicleFileError::Format(e.to_string()))?;
-    let vehicle = from_table(&table).map_err(VehicleFileError::Format)?;
+    vehicle_from_table(&table)
+}
+
+/// A vehicle from the file's table (as [`to_table`] writes it), validated like
+/// [`parse_vehicle`]: every field, the plausible ranges, the mixers.
+pub fn vehicle_from_table(table: &toml::Table) -> Result<Vehicle, VehicleFileError> {
+    let vehicle = from_table(table).map_err(VehicleFileError::Format)?;
     vehicle.model().map_err(VehicleFileError::Invalid)?;
     Ok(vehicle)
 }
@@ -221,6 +230,14 @@ pub fn load_vehicle(path: &Path) -> Result<Vehicle, VehicleFileError> {
 
 /// Writes a vehicle in the file format (without comments).
 pub fn to_toml(vehicle: &Vehicle) -> String {
+    toml::to_string(&to_table(vehicle)).unwrap_or_default()
+}
+
+/// The vehicle as the file's table: its name and every parameter (every number as a float,
+/// `inertia.source` only when derived). Two vehicles have equal tables exactly when they
+/// are the same vehicle, so the table is the vehicle's canonical description (a campaign's
+/// fingerprint records it).
+pub fn to_table(vehicle: &Vehicle) -> toml::Table {
     let mut root = toml::Table::new();
     root.insert("name".into(), toml::Value::String(vehicle.name.clone()));
     for f in VehicleParams::<f64>::fields() {
@@ -249,7 +266,7 @@ pub fn to_toml(vehicle: &Vehicle) -> String {
             t.insert("source".into(), toml::Value::String(name.into()));
         }
     }
-    toml::to_string(&root).unwrap_or_default()
+    root
 }
 
 #[cfg(test)]

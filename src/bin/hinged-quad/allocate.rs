@@ -9,9 +9,10 @@ use hinged_quad::allocation::{
     method, Allocation, AllocationProblem, AllocationSettings, Allocator, AnyAllocator, ArmSet,
     FoldingOffsets, Method, QpSettings,
 };
+use hinged_quad::request_line::parse_request_line;
 use hinged_quad::scalar::{to_f64, Real};
 use hinged_quad::{Configuration, FoldingBoundSettings, FoldingBounds, VehicleModel};
-use nalgebra::{Vector3, Vector4};
+use nalgebra::Vector4;
 
 use crate::{vehicle, EXIT_BAD_VEHICLE, EXIT_IO, EXIT_MALFORMED_LINE, EXIT_USAGE};
 
@@ -30,10 +31,10 @@ pub struct AllocateArgs {
     /// Vehicle file (TOML); default: the embedded experimental vehicle.
     #[arg(long)]
     vehicle: Option<PathBuf>,
-    /// QP priority weights s_f,s_x,s_y,s_z (default 1,40,40,10).
+    /// QP priority weights s_f,s_x,s_y,s_z (default 1,40,40,10); QP methods only.
     #[arg(long, value_parser = parse_weights)]
     weights: Option<[f64; 4]>,
-    /// QP regularisation λ > 0 (default 1e-9; 1e-4 with four arms folded).
+    /// QP regularisation λ > 0 (default 1e-9; 1e-4 with four arms folded); QP methods only.
     #[arg(long)]
     regularization: Option<f64>,
     /// Folding margin δ ≥ 0, N m: every hinge holds at least this torque (default 0).
@@ -92,58 +93,24 @@ fn parse_weights(s: &str) -> Result<[f64; 4], String> {
 
 /// Runs `allocate`.
 pub fn allocate(args: &AllocateArgs) -> Result<(), ExitCode> {
-    let v = vehicle(args.vehicle.as_ref())?;
-    allocate_command(&v, args, args.f32)
-}
-
-/// One request line: `{"f_sigma": N, "tau": [x, y, z]}` with an optional
-/// `"omega": [x, y, z]` (rad/s, frame B; absent: zero).
-struct Request {
-    wrench: Vector4<f64>,
-    omega: Vector3<f64>,
-}
-
-/// `[x, y, z]` of numbers at `key`.
-fn three(
-    obj: &serde_json::Map<String, serde_json::Value>,
-    key: &str,
-) -> Result<Option<[f64; 3]>, String> {
-    let Some(value) = obj.get(key) else {
-        return Ok(None);
-    };
-    let a = value
-        .as_array()
-        .filter(|a| a.len() == 3)
-        .ok_or_else(|| format!("{key} = {value}: expected [x, y, z]"))?;
-    let mut out = [0.0; 3];
-    for k in 0..3 {
-        out[k] = a[k]
-            .as_f64()
-            .ok_or_else(|| format!("{key}[{k}] = {}: not a number", a[k]))?;
-    }
-    Ok(Some(out))
-}
-
-fn parse_request(line: &str) -> Result<Request, String> {
-    let v: serde_json::Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
-    let obj = v
-        .as_object()
-        .ok_or("expected an object {\"f_sigma\": .., \"tau\": [x, y, z]}")?;
-    for key in obj.keys() {
-        if key != "f_sigma" && key != "tau" && key != "omega" {
-            return Err(format!("unknown field {key:?}"));
+    let qp = matches!(
+        args.method,
+        Method::QpActiveSet | Method::QpActiveSetF32 | Method::QpClarabel
+    );
+    for (given, option) in [
+        (args.weights.is_some(), "--weights"),
+        (args.regularization.is_some(), "--regularization"),
+    ] {
+        if given && !qp {
+            eprintln!(
+                "error: {option} does not apply to --method {}: it sets the QP (qp-active-set, qp-active-set-f32, qp-clarabel)",
+                args.method
+            );
+            return Err(ExitCode::from(EXIT_USAGE));
         }
     }
-    let f = obj.get("f_sigma").ok_or("missing field \"f_sigma\"")?;
-    let f = f
-        .as_f64()
-        .ok_or_else(|| format!("f_sigma = {f}: not a number"))?;
-    let tau = three(obj, "tau")?.ok_or("missing field \"tau\"")?;
-    let omega = three(obj, "omega")?.unwrap_or([0.0; 3]);
-    Ok(Request {
-        wrench: Vector4::new(f, tau[0], tau[1], tau[2]),
-        omega: Vector3::from(omega),
-    })
+    let v = vehicle(args.vehicle.as_ref())?;
+    allocate_command(&v, args, args.f32)
 }
 
 fn arms(set: ArmSet) -> Vec<usize> {
@@ -187,7 +154,7 @@ fn serve<T: Real>(
         if parsed.as_ref().is_ok_and(|l| l.trim().is_empty()) {
             continue;
         }
-        let reply = match parsed.and_then(|line| parse_request(&line)) {
+        let reply = match parsed.and_then(|line| parse_request_line(&line)) {
             Ok(r) => {
                 let omega = r.omega.map(|x| hinged_quad::scalar::c::<T>(x));
                 let offsets = FoldingOffsets::new(bounds.offsets(&omega));

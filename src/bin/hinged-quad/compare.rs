@@ -28,20 +28,21 @@ pub struct CompareArgs {
     /// qp-clarabel, hierarchical, pinv, conventional (default: all).
     #[arg(long, value_delimiter = ',')]
     allocator: Vec<String>,
-    /// Parallel runs (default: the number of cores).
+    /// Parallel runs, 1 to 1024 (default: the number of cores).
     #[arg(long)]
     jobs: Option<usize>,
     /// Skip the SVG figures.
     #[arg(long)]
     no_plots: bool,
-    /// Folding margins δ ≥ 0 (N m, comma-separated): every allocator flies at δ = 0; QP
-    /// (active set) and the hierarchical clamp fly again at each positive δ with the
-    /// paper's bounds (default 0.005).
-    #[arg(long, value_delimiter = ',', default_value = "0.005")]
+    /// Folding margins δ in [0, 1000] (N m, comma-separated): every allocator flies at
+    /// δ = 0; QP (active set) and the hierarchical clamp fly again at each positive δ with
+    /// the paper's bounds (default 0.005). Not with a campaign (its `folding_margin_nm`).
+    #[arg(long, value_delimiter = ',')]
     margin: Vec<f64>,
     /// Folding bounds (comma-separated): exact (`G u ⪰ c(ω) + δ`, every flyer), paper
     /// (`G u ⪰ δ`, again for the allocators that enforce the bounds). Default: exact,paper.
-    #[arg(long, value_delimiter = ',', default_value = "exact,paper")]
+    /// Not with a campaign (its `bounds`).
+    #[arg(long, value_delimiter = ',')]
     bounds: Vec<String>,
     /// The flight model's configuration inertias: the file's measured (published) ones, or
     /// derived from the geometry (the simulator's bodies; gains then synthesised by LQR).
@@ -75,7 +76,8 @@ pub struct CompareArgs {
     /// manoeuvres under the lab conditions with model error and air drawn per run).
     #[arg(long)]
     monte_carlo: Option<usize>,
-    /// Seed of the draws (campaign) or of the noise (deterministic runs); default 1.
+    /// Seed of the draws (campaign) or of the noise (deterministic runs under lab or outdoor
+    /// conditions; the exact conditions have none); default 1.
     #[arg(long)]
     seed: Option<u64>,
     /// Campaign file (TOML): runs, seed, allocators, conditions, uncertainty, scenarios.
@@ -99,6 +101,56 @@ pub struct MergeArgs {
     /// Skip the SVG figures.
     #[arg(long)]
     no_plots: bool,
+    /// Fly K draws of the merged campaign again (chosen at random) and refuse the merge if
+    /// any metric differs from its record: what the digests cannot (a forger who recomputes
+    /// them), this verifies. Default 0.
+    #[arg(long, default_value_t = 0)]
+    verify: usize,
+    /// Parallel runs for --verify, 1 to 1024 (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+}
+
+/// The most threads `--jobs` accepts.
+const MAX_JOBS: usize = 1024;
+
+/// `--jobs`, checked (1 to [`MAX_JOBS`]), or the number of cores.
+fn jobs(jobs: Option<usize>) -> Result<usize, ExitCode> {
+    match jobs {
+        Some(n) if n == 0 || n > MAX_JOBS => {
+            eprintln!("error: --jobs = {n}: need 1 to {MAX_JOBS} parallel runs");
+            Err(ExitCode::from(EXIT_USAGE))
+        }
+        Some(n) => Ok(n),
+        None => Ok(std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)),
+    }
+}
+
+/// The run settings of the options (`--motor-time-constant`, `--no-hinge-sensing`,
+/// `--unfold-collective-share`), checked against their plausible ranges before anything
+/// flies; the error names the option.
+fn run_settings(args: &CompareArgs) -> Result<comparison::RunSettings, ExitCode> {
+    let mut settings = comparison::RunSettings::default();
+    settings.simulator.motor_time_constant = args.motor_time_constant;
+    settings.measured_hinges = !args.no_hinge_sensing;
+    settings.approach.collective_share = args.unfold_collective_share;
+    settings.validate().map_err(|e| {
+        let option = match &e {
+            comparison::ComparisonError::Setting(p) => match p.field {
+                "simulator.motor_time_constant" => "--motor-time-constant",
+                "transitions.approach.collective_share" => "--unfold-collective-share",
+                other => other,
+            },
+            _ => "settings",
+        };
+        let value = match &e {
+            comparison::ComparisonError::Setting(p) => p.value.to_string(),
+            _ => String::new(),
+        };
+        eprintln!("error: {option} = {value}: {e}");
+        ExitCode::from(EXIT_USAGE)
+    })?;
+    Ok(settings)
 }
 
 fn parse_conditions(s: &str) -> Result<comparison::FlightConditions, String> {
@@ -139,41 +191,68 @@ fn parse_inertia(s: &str) -> Result<hinged_quad::InertiaSource, String> {
 
 /// Runs `compare`.
 pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
+    let misuse = |msg: String| {
+        eprintln!("error: {msg}");
+        ExitCode::from(EXIT_USAGE)
+    };
     if args.monte_carlo.is_some() || args.campaign.is_some() {
+        for (given, option, instead) in [
+            (!args.margin.is_empty(), "--margin", "folding_margin_nm"),
+            (!args.bounds.is_empty(), "--bounds", "bounds"),
+        ] {
+            if given {
+                return Err(misuse(format!(
+                    "{option} does not apply to a campaign (--monte-carlo, --campaign): set `{instead}` in a campaign file"
+                )));
+            }
+        }
         return run_campaign(args);
     }
     if args.shard.is_some() {
-        eprintln!(
-            "error: --shard splits a campaign: use it with --monte-carlo N or --campaign FILE"
-        );
-        return Err(ExitCode::from(EXIT_USAGE));
+        return Err(misuse(
+            "--shard splits a campaign: use it with --monte-carlo N or --campaign FILE".into(),
+        ));
     }
     let conditions =
-        parse_conditions(args.conditions.as_deref().unwrap_or("exact")).map_err(|e| {
-            eprintln!("error: {e}");
-            ExitCode::from(EXIT_USAGE)
-        })?;
-    let mut settings = hinged_quad::comparison::RunSettings::default();
-    if let Some(bad) = args.margin.iter().find(|m| !(**m >= 0.0 && m.is_finite())) {
-        eprintln!("error: --margin = {bad}: must be a finite δ ≥ 0 (N m)");
-        return Err(ExitCode::from(EXIT_USAGE));
+        parse_conditions(args.conditions.as_deref().unwrap_or("exact")).map_err(misuse)?;
+    if args.seed.is_some() && conditions.is_exact() {
+        return Err(misuse(
+            "--seed does not apply to the exact conditions (they have no noise): use it with --conditions lab|outdoor or a campaign".into(),
+        ));
     }
-    let tau = args.motor_time_constant;
-    if !(tau > 0.0 && tau.is_finite()) {
-        eprintln!("error: --motor-time-constant = {tau}: must be a finite time > 0 (s)");
-        return Err(ExitCode::from(EXIT_USAGE));
+    let margins = if args.margin.is_empty() {
+        vec![0.005]
+    } else {
+        args.margin.clone()
+    };
+    let mut unique_margins: Vec<f64> = Vec::new();
+    for &m in &margins {
+        let range = comparison::plausible::FOLDING_MARGIN;
+        if !(m.is_finite() && range.contains(m)) {
+            return Err(misuse(format!(
+                "--margin = {m}: must be a δ in [0, {}] N m",
+                range.high
+            )));
+        }
+        if !unique_margins.contains(&m) {
+            unique_margins.push(m);
+        }
     }
-    settings.simulator.motor_time_constant = tau;
-    settings.measured_hinges = !args.no_hinge_sensing;
-    settings.approach.collective_share = args.unfold_collective_share;
+    let settings = run_settings(args)?;
+    let bound_names = if args.bounds.is_empty() {
+        vec!["exact".to_string(), "paper".to_string()]
+    } else {
+        args.bounds.clone()
+    };
     let mut bounds = Vec::new();
-    for b in &args.bounds {
+    for b in &bound_names {
         let parsed = match b.as_str() {
             "exact" => hinged_quad::FoldingBoundSettings::EXACT,
             "paper" => hinged_quad::FoldingBoundSettings::PAPER,
             other => {
-                eprintln!("error: --bounds: unknown bound `{other}` (expected exact or paper)");
-                return Err(ExitCode::from(EXIT_USAGE));
+                return Err(misuse(format!(
+                    "--bounds: unknown bound `{other}` (expected exact or paper)"
+                )));
             }
         };
         if !bounds.contains(&parsed) {
@@ -191,7 +270,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), ExitCode> {
             &args.scenario,
             &extra,
             &args.allocator,
-            &args.margin,
+            &unique_margins,
             &bounds,
         ),
         args.inertia,
@@ -240,6 +319,12 @@ fn run_campaign(args: &CompareArgs) -> Result<(), ExitCode> {
         None => Campaign::default(),
     };
     if let Some(n) = args.monte_carlo {
+        let most = campaign::MAX_RUNS;
+        if n == 0 || n > most {
+            return Err(misuse(format!(
+                "--monte-carlo {n}: the number of draws must be in 1..={most}"
+            )));
+        }
         c.runs = n;
     }
     if let Some(s) = args.seed {
@@ -266,20 +351,16 @@ fn run_campaign(args: &CompareArgs) -> Result<(), ExitCode> {
     }
     c.validate().map_err(|e| misuse(format!("campaign: {e}")))?;
     let shard = match &args.shard {
-        Some(s) => Some(Shard::parse(s).map_err(misuse)?),
+        Some(s) => {
+            let shard = Shard::parse(s).map_err(misuse)?;
+            shard.check(c.runs).map_err(|e| misuse(format!("--{e}")))?;
+            Some(shard)
+        }
         None => None,
     };
-    if args.jobs == Some(0) {
-        return Err(misuse("--jobs = 0: need at least one".into()));
-    }
+    let jobs = jobs(args.jobs)?;
+    let settings = run_settings(args)?;
     let cv = comparison_vehicle(args.vehicle.as_ref(), args.inertia)?;
-    let jobs = args.jobs.unwrap_or_else(|| {
-        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
-    });
-    let mut settings = comparison::RunSettings::default();
-    settings.simulator.motor_time_constant = args.motor_time_constant;
-    settings.measured_hinges = !args.no_hinge_sensing;
-    settings.approach.collective_share = args.unfold_collective_share;
     let flyers = c.flyers().map_err(misuse)?.len();
     eprintln!(
         "hinged-quad compare: campaign `{}`, {} draws{} × {flyers} allocators, {jobs} parallel",
@@ -342,11 +423,45 @@ pub fn merge(args: &MergeArgs) -> Result<(), ExitCode> {
         shards.push(s);
         timing.extend(t);
     }
-    let output = campaign::merge(shards).map_err(|e| {
+    let refused = |e: campaign::MergeError| {
         eprintln!("error: cannot merge: {e}");
         ExitCode::from(EXIT_USAGE)
-    })?;
+    };
+    let output = campaign::merge(shards).map_err(refused)?;
+    if args.verify > 0 {
+        let jobs = jobs(args.jobs)?;
+        let draws = random_draws(output.campaign.runs, args.verify);
+        eprintln!(
+            "hinged-quad merge: flying {} of the {} draws again to verify them ({draws:?})",
+            draws.len(),
+            output.campaign.runs
+        );
+        let bar = progress_bar(std::time::Instant::now());
+        campaign::fly_again(&output, &draws, jobs, &bar).map_err(refused)?;
+        eprintln!(
+            "verified: every metric of the {} draws flown again equals its record",
+            draws.len()
+        );
+    }
     write_campaign(&args.out, &output, &timing, !args.no_plots)
+}
+
+/// `k` distinct draws of `0..runs` chosen at random (every draw when `k ≥ runs`), ascending.
+/// The randomness is the process's hash seed (the operating system's entropy), so a forger
+/// cannot know which draws will be flown again.
+fn random_draws(runs: usize, k: usize) -> Vec<usize> {
+    use std::hash::BuildHasher;
+    if k >= runs {
+        return (0..runs).collect();
+    }
+    let state = std::collections::hash_map::RandomState::new();
+    let mut chosen = std::collections::BTreeSet::new();
+    let mut counter = 0u64;
+    while chosen.len() < k {
+        counter += 1;
+        chosen.insert((state.hash_one(counter) % runs as u64) as usize);
+    }
+    chosen.into_iter().collect()
 }
 
 /// What the deterministic comparison flies: `--scenario` values, scenario-file scenarios,
@@ -403,9 +518,7 @@ fn run_compare(
     if allocators.is_empty() {
         allocators = Flyer::ALL.to_vec();
     }
-    if jobs == Some(0) {
-        return Err(misuse("--jobs = 0: need at least one".into()));
-    }
+    let jobs = self::jobs(jobs)?;
     // The embedded vehicle comes with its generated gains; a file's (or other inertias')
     // are synthesised.
     let cv: ComparisonVehicle = comparison_vehicle(vehicle_path, inertia)?;
@@ -415,9 +528,8 @@ fn run_compare(
             "no run: the conventional quadcopter flies the figure eights only".into(),
         ));
     }
-    let jobs = jobs.unwrap_or_else(|| {
-        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
-    });
+    // Every run writes its own files: refused before anything flies if two would share one.
+    report::check_unique_stems(&plan).map_err(misuse)?;
     let simulated: f64 = plan.iter().map(|r| r.scenario.duration()).sum();
     eprintln!(
         "hinged-quad compare: {} runs ({} scenarios, each with the allocators that apply), {simulated:.0} s of flight, {jobs} parallel",

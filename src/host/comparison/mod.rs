@@ -151,9 +151,21 @@ fn allocator_label(name: &str, bounds: &str, margin: f64) -> String {
         format!("{name} {bounds}")
     };
     if margin > 0.0 {
-        format!("{name} δ={margin}")
+        format!("{name} δ={}", margin_text(margin))
     } else {
         name.to_string()
+    }
+}
+
+/// A folding margin as labels and file names write it: its shortest round-trip decimal when
+/// that has at most 12 characters (`0.005`), else its exponent form (`1e-300`, not three
+/// hundred zeros): exact either way, so two margins never share a text.
+pub fn margin_text(margin: f64) -> String {
+    let plain = format!("{margin}");
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{margin:e}")
     }
 }
 
@@ -332,72 +344,89 @@ pub struct RunSettings {
     pub allocation: AllocationSettings<f64>,
 }
 
+/// The largest folding margin `δ` a run or campaign accepts, N m: a hinge holding 1 kN m is
+/// beyond any multirotor arm (the experimental vehicle's propellers hold at most 0.7 N m).
+pub const MAX_FOLDING_MARGIN_NM: f64 = 1e3;
+
+/// The plausible range of every run setting ([`RunSettings::validate`] refuses a value
+/// outside it, naming the setting).
+pub mod plausible {
+    use crate::validation::Plausible;
+
+    /// `simulator.step`, s: 10 µs to 10 ms (the controller runs at the step; slower than
+    /// 100 Hz it cannot hold the attitude).
+    pub const STEP: Plausible = Plausible::new(1e-5, 1e-2);
+    /// `simulator.motor_time_constant`, s: 1 ns (instant motors, an idealisation the
+    /// README's assumptions flies with 1 µs) to 1 s (a large, slow rotor).
+    pub const MOTOR_TIME_CONSTANT: Plausible = Plausible::new(1e-9, 1.0);
+    /// `simulator.reversal_delay`, s: 0 to 2 (a rotor stopping and spinning up the other
+    /// way).
+    pub const REVERSAL_DELAY: Plausible = Plausible::new(0.0, 2.0);
+    /// `simulator.thrust_rate_limit`, N/s: 1e-3 to 1e9, or infinite (no slew limit).
+    pub const THRUST_RATE_LIMIT: Plausible = Plausible::new(1e-3, 1e9);
+    /// `record_interval`, s: the step to 1 s.
+    pub const RECORD_INTERVAL: Plausible = Plausible::new(1e-5, 1.0);
+    /// `hinge_tolerance_deg`: 0 to 90 (a folded arm is 90° from its unfolded stop).
+    pub const HINGE_TOLERANCE_DEG: Plausible = Plausible::new(0.0, 90.0);
+    /// `hinge_settle_s`, s: 0 to 10.
+    pub const HINGE_SETTLE_S: Plausible = Plausible::new(0.0, 10.0);
+    /// `tracking_failure_m` and `divergence_m`, m: 1 mm to 1 km.
+    pub const DISTANCE_M: Plausible = Plausible::new(1e-3, 1e3);
+    /// `allocation.idle_margin`, N: 0 to 100 kN (the vehicle's plausible thrusts,
+    /// [`crate::vehicle::plausible::THRUST`]).
+    pub const IDLE_MARGIN: Plausible = Plausible::new(0.0, 1e5);
+    /// A folding margin `δ`, N m: 0 to [`super::MAX_FOLDING_MARGIN_NM`].
+    pub const FOLDING_MARGIN: Plausible = Plausible::new(0.0, super::MAX_FOLDING_MARGIN_NM);
+}
+
 impl RunSettings {
-    /// Checks every setting: finite, positive where it is a time or a distance, a step no
-    /// longer than 10 ms and a record interval no shorter than the step.
+    /// Checks every setting against its plausible range ([`plausible`]: finite, a step of
+    /// 10 µs to 10 ms, a record interval no shorter than the step, …) and the approach
+    /// law's ([`crate::arm_swing::ApproachSettings::validate`]).
     pub fn validate(&self) -> Result<(), ComparisonError> {
+        use plausible as r;
         let sim = &self.simulator;
-        let checks: [(&'static str, f64, bool); 10] = [
-            (
-                "simulator.step",
-                sim.step,
-                sim.step > 0.0 && sim.step <= 0.01,
-            ),
+        let checks = [
+            ("simulator.step", sim.step, r::STEP),
             (
                 "simulator.motor_time_constant",
                 sim.motor_time_constant,
-                sim.motor_time_constant > 0.0 && sim.motor_time_constant.is_finite(),
+                r::MOTOR_TIME_CONSTANT,
             ),
             (
                 "simulator.reversal_delay",
                 sim.reversal_delay,
-                sim.reversal_delay >= 0.0 && sim.reversal_delay.is_finite(),
-            ),
-            (
-                "simulator.thrust_rate_limit",
-                sim.thrust_rate_limit,
-                sim.thrust_rate_limit > 0.0,
+                r::REVERSAL_DELAY,
             ),
             (
                 "record_interval",
                 self.record_interval,
-                self.record_interval >= sim.step && self.record_interval.is_finite(),
+                crate::validation::Plausible::new(sim.step, r::RECORD_INTERVAL.high),
             ),
             (
                 "hinge_tolerance_deg",
                 self.hinge_tolerance_deg,
-                self.hinge_tolerance_deg >= 0.0 && self.hinge_tolerance_deg.is_finite(),
+                r::HINGE_TOLERANCE_DEG,
             ),
-            (
-                "hinge_settle_s",
-                self.hinge_settle_s,
-                self.hinge_settle_s >= 0.0 && self.hinge_settle_s.is_finite(),
-            ),
-            (
-                "tracking_failure_m",
-                self.tracking_failure_m,
-                self.tracking_failure_m > 0.0,
-            ),
-            ("divergence_m", self.divergence_m, self.divergence_m > 0.0),
+            ("hinge_settle_s", self.hinge_settle_s, r::HINGE_SETTLE_S),
+            ("tracking_failure_m", self.tracking_failure_m, r::DISTANCE_M),
+            ("divergence_m", self.divergence_m, r::DISTANCE_M),
             (
                 "allocation.idle_margin",
                 self.allocation.idle_margin,
-                self.allocation.idle_margin >= 0.0 && self.allocation.idle_margin.is_finite(),
+                r::IDLE_MARGIN,
+            ),
+            (
+                "allocation.folding_margin",
+                self.allocation.folding_margin,
+                r::FOLDING_MARGIN,
             ),
         ];
-        for (field, value, ok) in checks {
-            if !ok {
-                let problem = if value.is_finite() {
-                    Problem::NotPositive
-                } else {
-                    Problem::NotFinite
-                };
-                return Err(ComparisonError::Setting(ParameterError {
-                    field,
-                    value,
-                    problem,
-                }));
-            }
+        for (field, value, range) in checks {
+            range.check(field, value)?;
+        }
+        if sim.thrust_rate_limit != f64::INFINITY {
+            r::THRUST_RATE_LIMIT.check("simulator.thrust_rate_limit", sim.thrust_rate_limit)?;
         }
         self.approach.validate().map_err(ComparisonError::Setting)
     }
@@ -645,7 +674,7 @@ fn validate(spec: &RunSpec, settings: &RunSettings) -> Result<(), ComparisonErro
                 high: f64::INFINITY,
             },
         })?;
-    crate::validation::non_negative("folding_margin", spec.folding_margin)?;
+    plausible::FOLDING_MARGIN.check("folding_margin", spec.folding_margin)?;
     Ok(())
 }
 

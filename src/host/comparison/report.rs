@@ -19,19 +19,61 @@ use crate::allocation::{AllocationProblem, AllocationSettings};
 use crate::configuration::Configuration;
 use crate::model::VehicleModel;
 
-use super::{plots, Flyer, RunResult, RunSummary};
+use super::{margin_text, plots, Flyer, RunResult, RunSpec, RunSummary};
 
-/// File stem of a run.
-pub fn run_stem(r: &RunResult) -> String {
-    let mut stem = format!("{}__{}", r.summary.scenario, r.summary.allocator);
-    if r.summary.folding_bounds == "paper" || r.summary.folding_bounds == "mixed" {
+/// File stem of a run: `<scenario>__<allocator>[__paper][__delta<δ>]`
+/// ([`crate::scenario::Scenario::name`], [`super::margin_text`]).
+pub fn spec_stem(spec: &RunSpec) -> String {
+    let mut stem = format!("{}__{}", spec.scenario.name(), spec.flyer.name());
+    let bounds = spec.bounds_name();
+    if bounds == "paper" || bounds == "mixed" {
         stem.push_str("__");
-        stem.push_str(r.summary.folding_bounds);
+        stem.push_str(bounds);
     }
-    if r.summary.folding_margin_nm > 0.0 {
-        stem.push_str(&format!("__delta{}", r.summary.folding_margin_nm));
+    if spec.folding_margin > 0.0 {
+        stem.push_str(&format!("__delta{}", margin_text(spec.folding_margin)));
     }
     stem
+}
+
+/// File stem of a run ([`spec_stem`] of its spec).
+pub fn run_stem(r: &RunResult) -> String {
+    spec_stem(&r.spec)
+}
+
+/// The longest file stem accepted: with the longest suffix (`_trajectory.svg`) a name stays
+/// well below the 255 bytes file systems allow.
+pub const MAX_STEM_BYTES: usize = 200;
+
+/// Refuses a plan whose runs would not each write their own files: two runs with the same
+/// stem (their CSV and figures would be one), or a stem longer than [`MAX_STEM_BYTES`].
+/// Checked before anything flies; the error names the runs (1-based in `plan`).
+pub fn check_unique_stems(plan: &[RunSpec]) -> Result<(), String> {
+    let mut seen: std::collections::BTreeMap<String, usize> = Default::default();
+    for (k, spec) in plan.iter().enumerate() {
+        let stem = spec_stem(spec);
+        if stem.len() > MAX_STEM_BYTES {
+            return Err(format!(
+                "run {} would write {stem}.csv: a file name of {} bytes (at most {MAX_STEM_BYTES})",
+                k + 1,
+                stem.len()
+            ));
+        }
+        if let Some(first) = seen.insert(stem.clone(), k) {
+            return Err(format!(
+                "runs {} and {} would both write runs/{stem}.csv: {} and {} (a figure eight's cycles are not in its name)",
+                first + 1,
+                k + 1,
+                describe(&plan[first]),
+                describe(spec)
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn describe(spec: &RunSpec) -> String {
+    format!("{:?} with {}", spec.scenario, spec.label())
 }
 
 /// The run's time series as CSV (header line, one row per sample; SI units, angles in deg).

@@ -16,6 +16,7 @@
 //! and `unintended_hinge_motion` (0 or 1 per run) give the shares of runs that lost tracking
 //! and that moved an arm off its stop.
 
+pub mod fingerprint;
 pub mod report;
 pub mod statistics;
 
@@ -27,6 +28,7 @@ use super::conditions::{splitmix64, FlightConditions, Rng};
 use super::{run_in, ComparisonError, ComparisonVehicle, Flyer, RunResult, RunSettings, RunSpec};
 use crate::folding_bounds::FoldingBoundSettings;
 use crate::scenario::Scenario;
+pub use fingerprint::Fingerprint;
 use statistics::{signed_rank, summarise, Summary};
 
 /// The spread of one uncertain parameter around its nominal value.
@@ -118,6 +120,9 @@ impl Uncertainty {
     };
 }
 
+/// The most draws a campaign may have (its records take about 2 kB each in memory).
+pub const MAX_RUNS: usize = 10_000_000;
+
 /// A campaign: what is drawn, what flies, how often. Its TOML file holds these fields (all
 /// optional, defaults below) and `[[scenario]]` tables as a [`crate::scenario::ScenarioFile`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -204,7 +209,40 @@ impl Shard {
 
     /// Whether draw `i` belongs to this shard.
     pub fn includes(&self, i: usize) -> bool {
-        i % self.count == self.index - 1
+        self.count > 0 && i % self.count == self.index.wrapping_sub(1)
+    }
+
+    /// Checks the shard against a campaign of `runs` draws: `1 ≤ K ≤ N ≤ runs` (every shard
+    /// holds at least one draw).
+    pub fn check(&self, runs: usize) -> Result<(), String> {
+        let Shard { index, count } = *self;
+        if index == 0 || index > count {
+            return Err(format!(
+                "shard {index}/{count}: expected K/N with 1 ≤ K ≤ N"
+            ));
+        }
+        if count > runs {
+            return Err(format!(
+                "shard {index}/{count}: more shards than the campaign's {runs} draws (shard {} would hold none)",
+                runs + 1
+            ));
+        }
+        Ok(())
+    }
+
+    /// The number of draws of this shard of a campaign of `runs` draws.
+    pub fn len(&self, runs: usize) -> usize {
+        let first = self.index.saturating_sub(1);
+        if self.count == 0 || first >= runs {
+            0
+        } else {
+            (runs - first).div_ceil(self.count)
+        }
+    }
+
+    /// Whether the shard holds no draw of a campaign of `runs` draws.
+    pub fn is_empty(&self, runs: usize) -> bool {
+        self.len(runs) == 0
     }
 }
 
@@ -267,6 +305,24 @@ pub struct DrawRecord {
     pub parameters: BTreeMap<String, f64>,
     /// Allocator → metric → value.
     pub results: BTreeMap<String, RunMetrics>,
+    /// [`fingerprint::digest`] of the record (without this field) and the campaign's
+    /// [`Fingerprint::digest`] ([`DrawRecord::expected_digest`]): [`merge`] recomputes it.
+    pub digest: String,
+}
+
+impl DrawRecord {
+    /// The digest of this record's draw, scenario, parameters and results in the campaign
+    /// of `fingerprint` (its [`Fingerprint::digest`]).
+    pub fn expected_digest(&self, fingerprint: &str) -> String {
+        let value = serde_json::json!({
+            "fingerprint": fingerprint,
+            "draw": self.draw,
+            "scenario": self.scenario,
+            "parameters": self.parameters,
+            "results": self.results,
+        });
+        fingerprint::digest(&value)
+    }
 }
 
 /// One allocator's allocation times on one draw (measured: not part of the deterministic
@@ -351,6 +407,9 @@ pub struct CampaignOutput {
     pub campaign: Campaign,
     /// Vehicle name.
     pub vehicle: String,
+    /// What else the results depend on (vehicle, gains, settings, crate version) and the
+    /// digest of it all with the campaign.
+    pub fingerprint: Fingerprint,
     /// The shard, if this is one.
     pub shard: Option<Shard>,
     /// Number of draws in this output.
@@ -362,15 +421,19 @@ pub struct CampaignOutput {
     pub draws: Vec<DrawRecord>,
 }
 
-/// What [`merge`] reads back from a `campaign.json`.
+/// What [`merge`] reads back from a `campaign.json` (the statistics are recomputed).
 #[derive(Clone, Debug, Deserialize)]
 pub struct ShardFile {
     /// The campaign.
     pub campaign: Campaign,
     /// Vehicle name.
     pub vehicle: String,
+    /// The fingerprint.
+    pub fingerprint: Fingerprint,
     /// The shard.
     pub shard: Option<Shard>,
+    /// Number of draws it holds.
+    pub runs: usize,
     /// Its records.
     pub draws: Vec<DrawRecord>,
 }
@@ -402,18 +465,21 @@ impl Campaign {
         }
     }
 
-    /// Checks the whole campaign: at least one draw (at most 10⁷), known allocators and
-    /// bounds, valid scenarios, finite non-negative margin and spreads, valid nominal
-    /// conditions. The error names the field.
+    /// Checks the whole campaign: at least one draw, at most [`MAX_RUNS`], known allocators
+    /// and bounds, valid scenarios with distinct names, a margin in
+    /// `[0, `[`super::MAX_FOLDING_MARGIN_NM`]`]`, spreads in their ranges, valid nominal
+    /// conditions. The error names the field. Nothing is allocated for the draws before this
+    /// passes.
     pub fn validate(&self) -> Result<(), String> {
-        if self.runs == 0 || self.runs > 10_000_000 {
-            return Err(format!("runs = {}: must be in 1..=10000000", self.runs));
+        if self.runs == 0 || self.runs > MAX_RUNS {
+            return Err(format!("runs = {}: must be in 1..={MAX_RUNS}", self.runs));
         }
         self.flyers()?;
         self.folding_bounds()?;
-        if !(self.folding_margin_nm >= 0.0 && self.folding_margin_nm.is_finite()) {
+        let most = super::MAX_FOLDING_MARGIN_NM;
+        if !(self.folding_margin_nm >= 0.0 && self.folding_margin_nm <= most) {
             return Err(format!(
-                "folding_margin_nm = {}: must be a finite δ ≥ 0",
+                "folding_margin_nm = {}: must be a δ in [0, {most}] N m",
                 self.folding_margin_nm
             ));
         }
@@ -449,11 +515,15 @@ impl Campaign {
     /// Parses and validates a campaign file (TOML). The file is laid over the default
     /// campaign key by key at every depth: whatever it does not set keeps its default (a
     /// `[conditions.air]` table changes the air and leaves the lab's sensing and timing; an
-    /// array such as `[[scenario]]` replaces the default's). Unknown keys are errors.
+    /// array such as `[[scenario]]` replaces the default's; an `[uncertainty]` entry replaces
+    /// the default's spread whole, so it may change its kind). Unknown keys are errors.
+    ///
+    /// An entry point for fuzzing: any text gives `Ok` or an `Err` naming what was wrong,
+    /// never a panic.
     pub fn parse(text: &str) -> Result<Self, String> {
         let file: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
         let mut merged = toml::Table::try_from(Campaign::default()).map_err(|e| e.to_string())?;
-        overlay(&mut merged, file);
+        overlay(&mut merged, file, "");
         let c: Campaign = toml::Value::Table(merged)
             .try_into()
             .map_err(|e: toml::de::Error| e.to_string())?;
@@ -518,11 +588,26 @@ impl Campaign {
     }
 }
 
-/// Lays `top` over `base`: tables merge recursively, every other value replaces.
-fn overlay(base: &mut toml::Table, top: toml::Table) {
+/// The tables of a campaign file whose entries are replaced whole, not merged key by key:
+/// every entry of `[uncertainty]` is a [`Spread`], one kind with its width
+/// (`{ normal = σ }`, `{ uniform = w }`, `"fixed"`), so `body_mass = { uniform = 0.05 }` over
+/// the default `{ normal = 0.03 }` is a uniform spread, not a table holding both.
+const REPLACED_ENTRIES: [&str; 1] = ["uncertainty"];
+
+/// Lays `top` over `base`: tables merge recursively (`path` is the dotted path of `base`),
+/// every other value replaces, and so does every entry of a table in [`REPLACED_ENTRIES`].
+fn overlay(base: &mut toml::Table, top: toml::Table, path: &str) {
+    let replace = REPLACED_ENTRIES.contains(&path);
     for (k, v) in top {
         match (base.get_mut(&k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(t)) => overlay(b, t),
+            (Some(toml::Value::Table(b)), toml::Value::Table(t)) if !replace => {
+                let inner = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                overlay(b, t, &inner)
+            }
             (_, v) => {
                 base.insert(k, v);
             }
@@ -565,7 +650,8 @@ pub fn metrics_of(run: &RunResult) -> RunMetrics {
 pub type CampaignProgress<'a> = dyn Fn(usize, usize, &str) + Sync + 'a;
 
 /// Flies the campaign's draws (those of `shard`, or all) with every allocator on `jobs`
-/// threads; returns the deterministic output and the measured timings.
+/// threads; returns the deterministic output and the measured timings. The campaign and the
+/// shard are checked ([`Campaign::validate`], [`Shard::check`]) before anything is drawn.
 pub fn run_campaign(
     vehicle: &ComparisonVehicle,
     campaign: &Campaign,
@@ -576,12 +662,49 @@ pub fn run_campaign(
 ) -> Result<(CampaignOutput, Vec<TimingRecord>), ComparisonError> {
     let invalid = ComparisonError::Campaign;
     campaign.validate().map_err(invalid)?;
+    if let Some(s) = shard {
+        s.check(campaign.runs).map_err(invalid)?;
+    }
+    settings.validate()?;
+    let fingerprint = Fingerprint::new(campaign, vehicle, settings).map_err(invalid)?;
+    let indices: Vec<usize> = (0..campaign.runs)
+        .filter(|i| shard.is_none_or(|s| s.includes(*i)))
+        .collect();
+    let (records, timing) = fly_draws(
+        vehicle,
+        campaign,
+        &fingerprint.digest,
+        &indices,
+        settings,
+        jobs,
+        progress,
+    )?;
+    let output = output(
+        campaign.clone(),
+        vehicle.name.clone(),
+        fingerprint,
+        shard,
+        records,
+    );
+    Ok((output, timing))
+}
+
+/// Flies draws `indices` of a validated campaign with every allocator that applies; the
+/// records (in `indices` order, with their digests in the campaign of `fingerprint`) and
+/// the timings.
+fn fly_draws(
+    vehicle: &ComparisonVehicle,
+    campaign: &Campaign,
+    fingerprint: &str,
+    indices: &[usize],
+    settings: &RunSettings,
+    jobs: usize,
+    progress: &CampaignProgress<'_>,
+) -> Result<(Vec<DrawRecord>, Vec<TimingRecord>), ComparisonError> {
+    let invalid = ComparisonError::Campaign;
     let flyers = campaign.flyers().map_err(invalid)?;
     let bounds = campaign.folding_bounds().map_err(invalid)?;
-    let draws: Vec<Draw> = (0..campaign.runs)
-        .filter(|i| shard.is_none_or(|s| s.includes(*i)))
-        .map(|i| campaign.draw(i))
-        .collect();
+    let draws: Vec<Draw> = indices.iter().map(|i| campaign.draw(*i)).collect();
     let mut work = Vec::new();
     for (d, draw) in draws.iter().enumerate() {
         for &flyer in &flyers {
@@ -618,6 +741,7 @@ pub fn run_campaign(
             scenario: d.scenario.name(),
             parameters: d.parameters.clone(),
             results: BTreeMap::new(),
+            digest: String::new(),
         })
         .collect();
     let mut timing = Vec::new();
@@ -633,14 +757,17 @@ pub fn run_campaign(
         });
         records[d].results.insert(label, metrics_of(&r));
     }
-    let output = output(campaign.clone(), vehicle.name.clone(), shard, records);
-    Ok((output, timing))
+    for r in &mut records {
+        r.digest = r.expected_digest(fingerprint);
+    }
+    Ok((records, timing))
 }
 
 /// The output of `records` (any order; duplicates are the caller's to refuse).
 pub fn output(
     campaign: Campaign,
     vehicle: String,
+    fingerprint: Fingerprint,
     shard: Option<Shard>,
     mut records: Vec<DrawRecord>,
 ) -> CampaignOutput {
@@ -651,10 +778,34 @@ pub fn output(
         runs: records.len(),
         campaign,
         vehicle,
+        fingerprint,
         shard,
         statistics,
         draws: records,
     }
+}
+
+/// The labels of the campaign's allocators that fly `scenario`, in campaign order (as the
+/// records name them).
+pub fn labels_for(campaign: &Campaign, scenario: &Scenario) -> Vec<String> {
+    let bounds = campaign
+        .folding_bounds()
+        .unwrap_or(FoldingBoundSettings::EXACT);
+    campaign
+        .flyers()
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|f| f.applies_to(scenario))
+        .map(|flyer| {
+            RunSpec {
+                scenario: *scenario,
+                flyer,
+                folding_margin: campaign.folding_margin_nm,
+                folding_bounds: bounds,
+            }
+            .label()
+        })
+        .collect()
 }
 
 /// The allocators' labels in campaign order (as the records name them).
@@ -807,17 +958,63 @@ fn statistics(labels: &[String], records: &[DrawRecord]) -> Statistics {
     }
 }
 
-/// Why shards could not be merged.
+/// Why shards could not be merged (positions of inputs are 0-based here, 1-based in the
+/// messages).
 #[derive(Debug, Clone, PartialEq)]
 pub enum MergeError {
     /// No input.
     Empty,
-    /// An input is not a shard of the first input's campaign (or another vehicle's).
-    DifferentCampaign {
-        /// The input's position (0-based).
+    /// An input is not a `campaign.json` (not JSON, or a field missing or mistyped).
+    Unreadable {
+        /// The input.
         input: usize,
+        /// What the parser said.
+        message: String,
     },
-    /// Two inputs hold the same draw.
+    /// An input's campaign is invalid ([`Campaign::validate`]: `runs` out of range, …) or its
+    /// shard does not fit it ([`Shard::check`]); the message names the field.
+    Invalid {
+        /// The input.
+        input: usize,
+        /// What is wrong, naming the field.
+        message: String,
+    },
+    /// An input's fingerprint digest is not the digest of its recorded inputs.
+    Fingerprint {
+        /// The input.
+        input: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// An input was flown with another campaign, vehicle, setting or crate version than the
+    /// first input: the first field that differs.
+    DifferentCampaign {
+        /// The input.
+        input: usize,
+        /// The field (`campaign.seed`, `fingerprint.settings.simulator.motor_time_constant`,
+        /// `fingerprint.vehicle.mass.arm_kg`, …).
+        field: String,
+        /// Its value in the first input.
+        first: String,
+        /// Its value in this one.
+        this: String,
+    },
+    /// The inputs split the campaign differently (a whole campaign with a shard, shards of
+    /// two different counts), or one shard is given twice.
+    Sharding {
+        /// The input.
+        input: usize,
+        /// How.
+        message: String,
+    },
+    /// A draw that does not belong to its input's shard (or beyond the campaign's runs).
+    WrongShard {
+        /// The input.
+        input: usize,
+        /// The draw.
+        draw: usize,
+    },
+    /// Two records hold the same draw.
     Duplicate {
         /// The draw.
         draw: usize,
@@ -827,15 +1024,58 @@ pub enum MergeError {
         /// The first missing draw.
         draw: usize,
     },
+    /// A draw's record is not what the campaign gives: another scenario or drawn parameter
+    /// than `(seed, index)` give, another set of allocators than the campaign's, a metric out
+    /// of its range, or a digest that does not match the record.
+    Record {
+        /// The draw.
+        draw: usize,
+        /// What differs, naming the field.
+        message: String,
+    },
+    /// A draw flown again ([`fly_again`]) gives other metrics than its record.
+    Reflown {
+        /// The draw.
+        draw: usize,
+        /// The first difference.
+        message: String,
+    },
+    /// The draws could not be flown again (another build, a vehicle that does not rebuild).
+    CannotFly {
+        /// Why.
+        message: String,
+    },
 }
 
 impl core::fmt::Display for MergeError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             MergeError::Empty => write!(f, "nothing to merge"),
-            MergeError::DifferentCampaign { input } => write!(
+            MergeError::Unreadable { input, message } => {
+                write!(f, "input {} is not a campaign.json: {message}", input + 1)
+            }
+            MergeError::Invalid { input, message } => {
+                write!(f, "input {}: {message}", input + 1)
+            }
+            MergeError::Fingerprint { input, message } => {
+                write!(f, "input {}: {message}", input + 1)
+            }
+            MergeError::DifferentCampaign {
+                input,
+                field,
+                first,
+                this,
+            } => write!(
                 f,
-                "input {} is another campaign (or vehicle) than input 1",
+                "input {} is another campaign than input 1: {field} = {this} (input 1: {first})",
+                input + 1
+            ),
+            MergeError::Sharding { input, message } => {
+                write!(f, "input {}: {message}", input + 1)
+            }
+            MergeError::WrongShard { input, draw } => write!(
+                f,
+                "input {} holds draw {draw}, which is not one of its shard's",
                 input + 1
             ),
             MergeError::Duplicate { draw } => write!(f, "draw {draw} is in two inputs"),
@@ -843,35 +1083,317 @@ impl core::fmt::Display for MergeError {
                 f,
                 "draw {draw} is in no input: a shard is missing (or an input is incomplete)"
             ),
+            MergeError::Record { draw, message } => write!(f, "draw {draw}: {message}"),
+            MergeError::Reflown { draw, message } => write!(
+                f,
+                "draw {draw} flown again differs from its record: {message}"
+            ),
+            MergeError::CannotFly { message } => {
+                write!(f, "cannot fly the draws again: {message}")
+            }
         }
     }
 }
 
 impl std::error::Error for MergeError {}
 
-/// Merges the outputs of a campaign's shards into the output of one unsharded run: same
-/// campaign and vehicle, every draw exactly once.
+/// Parses shard texts (`campaign.json` files) and merges them ([`merge`]).
+///
+/// An entry point for fuzzing: any list of texts gives the merged output or a
+/// [`MergeError`] naming the input and the field, never a panic. Nothing is allocated for
+/// the campaign's draws before its counts are checked ([`Campaign::validate`],
+/// [`Shard::check`]): the memory is bounded by the texts'.
+pub fn merge_texts(texts: &[&str]) -> Result<CampaignOutput, MergeError> {
+    let mut shards = Vec::with_capacity(texts.len());
+    for (input, t) in texts.iter().enumerate() {
+        shards.push(
+            serde_json::from_str::<ShardFile>(t).map_err(|e| MergeError::Unreadable {
+                input,
+                message: e.to_string(),
+            })?,
+        );
+    }
+    merge(shards)
+}
+
+/// The fields two inputs must agree on, in the order they are compared (what was chosen
+/// before what follows from it): the campaign, the vehicle's name, the crate version, the
+/// vehicle's parameters, the run settings, the gains, the derived settings and bodies.
+fn agreed_fields(s: &ShardFile) -> [(&'static str, serde_json::Value); 7] {
+    let f = &s.fingerprint;
+    let value = |v: serde_json::Result<serde_json::Value>| v.unwrap_or_default();
+    [
+        ("campaign", value(serde_json::to_value(&s.campaign))),
+        ("vehicle", serde_json::Value::String(s.vehicle.clone())),
+        (
+            "fingerprint.crate_version",
+            serde_json::Value::String(f.crate_version.clone()),
+        ),
+        ("fingerprint.vehicle", f.vehicle.clone()),
+        (
+            "fingerprint.settings",
+            value(serde_json::to_value(f.settings)),
+        ),
+        ("fingerprint.gains", value(serde_json::to_value(&f.gains))),
+        (
+            "fingerprint.derived",
+            value(serde_json::to_value(&f.derived)),
+        ),
+    ]
+}
+
+/// The first field in which an input differs from the first input's [`agreed_fields`].
+fn first_disagreement(
+    first: &[(&'static str, serde_json::Value); 7],
+    b: &ShardFile,
+) -> Option<fingerprint::Difference> {
+    first
+        .iter()
+        .zip(agreed_fields(b))
+        .find_map(|((prefix, x), (_, y))| fingerprint::first_difference(x, &y, prefix))
+}
+
+/// Checks one record against the campaign: its draw recomputed from `(seed, index)` (the
+/// scenario and every drawn parameter), the allocators (exactly the campaign's that fly the
+/// scenario), every metric (a known one, finite, in its range) and the digest.
+fn check_record(c: &Campaign, fingerprint: &str, r: &DrawRecord) -> Result<(), String> {
+    let draw = c.draw(r.draw);
+    let scenario = draw.scenario.name();
+    if r.scenario != scenario {
+        return Err(format!(
+            "scenario = {:?}: the campaign's draw {} flies {scenario:?}",
+            r.scenario, r.draw
+        ));
+    }
+    let keys: Vec<&String> = draw.parameters.keys().chain(r.parameters.keys()).collect();
+    for k in keys {
+        let (want, got) = (draw.parameters.get(k), r.parameters.get(k));
+        if want != got {
+            let show = |v: Option<&f64>| v.map_or("absent".to_string(), |x| x.to_string());
+            return Err(format!(
+                "parameters.{k} = {}: (seed, index) draw {}",
+                show(got),
+                show(want)
+            ));
+        }
+    }
+    let mut want = labels_for(c, &draw.scenario);
+    want.sort();
+    let got: Vec<&String> = r.results.keys().collect();
+    if got.len() != want.len() || got.iter().zip(&want).any(|(a, b)| *a != b) {
+        return Err(format!(
+            "results hold the allocators {got:?}: the campaign flies {want:?} on {scenario}"
+        ));
+    }
+    for (a, m) in &r.results {
+        for (name, v) in m {
+            let Some(k) = METRICS.iter().position(|(n, _)| n == name) else {
+                return Err(format!("results.{a}.{name}: not a campaign metric"));
+            };
+            let share = DESCRIPTIVE.contains(&name.as_str())
+                || name == "lost_tracking"
+                || name == "unintended_hinge_motion";
+            let indicator = k >= METRICS.len() - 2;
+            let ok = v.is_finite()
+                && *v >= 0.0
+                && (!share || *v <= 1.0)
+                && (!indicator || *v == 0.0 || *v == 1.0);
+            if !ok {
+                return Err(format!(
+                    "results.{a}.{name} = {v}: out of the metric's range"
+                ));
+            }
+        }
+    }
+    let expected = r.expected_digest(fingerprint);
+    if r.digest != expected {
+        return Err(format!(
+            "digest = {:?}: the record gives {expected} (edited after the run?)",
+            r.digest
+        ));
+    }
+    Ok(())
+}
+
+/// Merges the outputs of a campaign's shards into the output of one unsharded run. Refused,
+/// with the input and the field named: an input whose campaign or shard is invalid (counts
+/// are checked before anything is allocated), whose fingerprint digest does not match its
+/// recorded inputs, or that differs from the first input in any field of the campaign, the
+/// vehicle, the settings or the crate version; inputs that split the campaign differently or
+/// repeat a shard; a draw outside its input's shard, duplicated or missing; a record whose
+/// scenario or drawn parameters are not what `(seed, index)` give, whose allocators are not
+/// the campaign's, whose metrics are out of range or whose digest does not match. The
+/// digests detect accidental corruption and edits that do not recompute them; a forger with
+/// this code can recompute them, which [`fly_again`] (`merge --verify K`) catches.
 pub fn merge(shards: Vec<ShardFile>) -> Result<CampaignOutput, MergeError> {
     let first = shards.first().ok_or(MergeError::Empty)?;
-    let (campaign, vehicle) = (first.campaign.clone(), first.vehicle.clone());
+    let agreed = agreed_fields(first);
+    let (campaign, vehicle, fingerprint) = (
+        first.campaign.clone(),
+        first.vehicle.clone(),
+        first.fingerprint.clone(),
+    );
+    let whole = Shard { index: 1, count: 1 };
+    let count = first.shard.unwrap_or(whole).count;
+    let mut present = std::collections::BTreeSet::new();
     let mut records = Vec::new();
-    let mut seen = vec![false; campaign.runs];
-    for (k, s) in shards.into_iter().enumerate() {
-        if s.campaign != campaign || s.vehicle != vehicle {
-            return Err(MergeError::DifferentCampaign { input: k });
+    for (input, s) in shards.into_iter().enumerate() {
+        let invalid = |message: String| MergeError::Invalid { input, message };
+        s.campaign
+            .validate()
+            .map_err(|e| invalid(format!("campaign.{e}")))?;
+        let shard = s.shard.unwrap_or(whole);
+        shard.check(s.campaign.runs).map_err(invalid)?;
+        if s.runs != s.draws.len() {
+            return Err(invalid(format!(
+                "runs = {}: it holds {} draws",
+                s.runs,
+                s.draws.len()
+            )));
         }
-        for r in s.draws {
-            match seen.get_mut(r.draw) {
-                Some(true) | None => return Err(MergeError::Duplicate { draw: r.draw }),
-                Some(slot) => *slot = true,
+        s.fingerprint
+            .check(&s.campaign)
+            .map_err(|message| MergeError::Fingerprint { input, message })?;
+        if input > 0 {
+            if let Some(d) = first_disagreement(&agreed, &s) {
+                return Err(MergeError::DifferentCampaign {
+                    input,
+                    field: d.field,
+                    first: d.first,
+                    this: d.other,
+                });
             }
-            records.push(r);
+        }
+        if shard.count != count {
+            let name = |s: Shard| {
+                if s.count == 1 {
+                    "a whole campaign".to_string()
+                } else {
+                    format!("a shard of {}", s.count)
+                }
+            };
+            return Err(MergeError::Sharding {
+                input,
+                message: format!(
+                    "it is {}, input 1 {}",
+                    name(shard),
+                    name(Shard { index: 1, count })
+                ),
+            });
+        }
+        if !present.insert(shard.index) {
+            return Err(MergeError::Sharding {
+                input,
+                message: format!("shard {}/{} is given twice", shard.index, shard.count),
+            });
+        }
+        let mut draws: Vec<usize> = s.draws.iter().map(|r| r.draw).collect();
+        if let Some(&draw) = draws
+            .iter()
+            .find(|d| **d >= campaign.runs || !shard.includes(**d))
+        {
+            return Err(MergeError::WrongShard { input, draw });
+        }
+        draws.sort_unstable();
+        if let Some(w) = draws.windows(2).find(|w| w[0] == w[1]) {
+            return Err(MergeError::Duplicate { draw: w[0] });
+        }
+        // Complete: the shard's draws are index − 1, index − 1 + N, … below runs.
+        let expected = (shard.index - 1..campaign.runs).step_by(shard.count);
+        if let Some(draw) = expected
+            .zip(draws.iter())
+            .find(|(e, d)| e != *d)
+            .map(|(e, _)| e)
+        {
+            return Err(MergeError::Missing { draw });
+        }
+        if draws.len() < shard.len(campaign.runs) {
+            let draw = shard.index - 1 + draws.len() * shard.count;
+            return Err(MergeError::Missing { draw });
+        }
+        for r in &s.draws {
+            check_record(&campaign, &fingerprint.digest, r).map_err(|message| {
+                MergeError::Record {
+                    draw: r.draw,
+                    message,
+                }
+            })?;
+        }
+        records.extend(s.draws);
+    }
+    if let Some(k) = (1..=count).find(|k| !present.contains(k)) {
+        return Err(MergeError::Missing { draw: k - 1 });
+    }
+    Ok(output(campaign, vehicle, fingerprint, None, records))
+}
+
+/// Flies draws `draws` of a campaign's output again — the vehicle and settings rebuilt from
+/// its fingerprint, in this build (the crate version must be the recorded one) — and
+/// compares each draw's record with the output's, every metric bit for bit. What the
+/// digests cannot (a forger who recomputes them), this verifies: a tampered share `f` of
+/// the draws survives `K` random draws flown again with probability `(1 − f)^K`.
+pub fn fly_again(
+    output: &CampaignOutput,
+    draws: &[usize],
+    jobs: usize,
+    progress: &CampaignProgress<'_>,
+) -> Result<(), MergeError> {
+    let cannot = |message: String| MergeError::CannotFly { message };
+    let f = &output.fingerprint;
+    if f.crate_version != fingerprint::CRATE_VERSION {
+        return Err(cannot(format!(
+            "fingerprint.crate_version = {}: this is {}",
+            f.crate_version,
+            fingerprint::CRATE_VERSION
+        )));
+    }
+    output.campaign.validate().map_err(cannot)?;
+    f.check(&output.campaign).map_err(cannot)?;
+    let vehicle = f.comparison_vehicle().map_err(cannot)?;
+    let settings = f.run_settings();
+    let mut chosen = Vec::with_capacity(draws.len());
+    for &d in draws {
+        let Ok(k) = output.draws.binary_search_by_key(&d, |r| r.draw) else {
+            return Err(cannot(format!("draw {d} is not in the output")));
+        };
+        chosen.push(k);
+    }
+    let indices: Vec<usize> = chosen.iter().map(|k| output.draws[*k].draw).collect();
+    let (flown, _) = fly_draws(
+        &vehicle,
+        &output.campaign,
+        &f.digest,
+        &indices,
+        &settings,
+        jobs,
+        progress,
+    )
+    .map_err(|e| cannot(e.to_string()))?;
+    for (k, again) in chosen.into_iter().zip(flown) {
+        let recorded = &output.draws[k];
+        if *recorded != again {
+            // The digest last: it differs whenever anything else does.
+            let value = |r: &DrawRecord| {
+                let mut v = serde_json::to_value(r).unwrap_or_default();
+                if let serde_json::Value::Object(m) = &mut v {
+                    m.remove("digest");
+                }
+                serde_json::json!({"record": v, "digest": r.digest})
+            };
+            let (a, b) = (value(recorded), value(&again));
+            let message = fingerprint::first_difference(&a["record"], &b["record"], "")
+                .or_else(|| fingerprint::first_difference(&a, &b, ""))
+                .map_or_else(
+                    || "the records differ".to_string(),
+                    |d| format!("{} = {} recorded, {} flown", d.field, d.first, d.other),
+                );
+            return Err(MergeError::Reflown {
+                draw: again.draw,
+                message,
+            });
         }
     }
-    if let Some(draw) = seen.iter().position(|s| !s) {
-        return Err(MergeError::Missing { draw });
-    }
-    Ok(output(campaign, vehicle, None, records))
+    Ok(())
 }
 
 #[cfg(test)]
