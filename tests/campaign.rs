@@ -740,3 +740,46 @@ fn merge_checks_every_record_against_the_campaign() {
         campaign::MergeError::Empty
     );
 }
+
+#[test]
+fn every_shipped_campaign_file_parses() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/campaigns");
+    let mut files = Vec::new();
+    let mut dirs = vec![root];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|x| x == "toml") {
+                files.push(p);
+            }
+        }
+    }
+    assert!(files.len() >= 8, "{files:?}");
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        if let Err(e) = Campaign::parse(&text) {
+            panic!("{}: {e}", f.display());
+        }
+    }
+}
+
+#[test]
+fn a_spread_that_takes_a_draw_out_of_the_conditions_range_is_refused_before_flying() {
+    // Nominal mass error −0.5 and a 3σ spread of 0.45: a draw could reach −0.95, below the
+    // −0.9 a plant keeps positive mass at; refused up front, not at that draw.
+    let e = Campaign::parse(
+        "[conditions.model_error]\nbody_mass = -0.5\n[uncertainty]\nbody_mass = { normal = 0.15 }\n",
+    )
+    .unwrap_err();
+    assert!(e.contains("conditions.model_error.body_mass"), "{e}");
+    let e = Campaign::parse("[conditions.air]\nmean_wind_e = [45.0, 0.0, 0.0]\n[uncertainty]\nmean_wind_speed = { uniform = 10.0 }\n")
+        .unwrap_err();
+    assert!(e.contains("air.mean_wind_e[0]"), "{e}");
+    let e = Campaign::parse("[conditions.air]\nmean_wind_e = [1e6, 0.0, 0.0]\n").unwrap_err();
+    assert!(
+        e.contains("air.mean_wind_e[0]") && e.contains("implausible"),
+        "{e}"
+    );
+}

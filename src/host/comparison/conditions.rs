@@ -240,6 +240,47 @@ impl Default for Air {
     }
 }
 
+/// The plausible range of every flight condition ([`FlightConditions::validate`] refuses a
+/// value outside it, naming the field). Wide: from the lab to a stormy field, with
+/// estimators from a motion-capture EKF to a poor GPS.
+pub mod plausible {
+    use crate::validation::Plausible;
+
+    /// Gyro white-noise density, rad/s/√Hz: up to 0.1 (four hundred times the BMI088's).
+    pub const GYRO_NOISE_DENSITY: Plausible = Plausible::new(0.0, 0.1);
+    /// Gyro bias deviation, rad/s: up to 1 (57 °/s, an uncalibrated consumer gyro is 100
+    /// times better).
+    pub const GYRO_BIAS: Plausible = Plausible::new(0.0, 1.0);
+    /// Filter time constants, s: up to 1.
+    pub const FILTER_S: Plausible = Plausible::new(0.0, 1.0);
+    /// Attitude estimate error deviations, rad: up to 0.5 (29°).
+    pub const ATTITUDE_ERROR: Plausible = Plausible::new(0.0, 0.5);
+    /// Correlation times of the estimate errors, s: 1 ms to 100 s.
+    pub const CORRELATION_S: Plausible = Plausible::new(1e-3, 100.0);
+    /// Position estimate error deviation, m: up to 10 (a poor GPS).
+    pub const POSITION_ERROR: Plausible = Plausible::new(0.0, 10.0);
+    /// Velocity estimate error deviation, m/s: up to 10.
+    pub const VELOCITY_ERROR: Plausible = Plausible::new(0.0, 10.0);
+    /// Loop rates, Hz: 1 to 100 kHz.
+    pub const LOOP_HZ: Plausible = Plausible::new(1.0, 1e5);
+    /// Relative model errors (body mass, inertia, `κ±`): up to +1000 % (their lower limits
+    /// are the stated ones, where the plant's value stays positive).
+    pub const RELATIVE_ERROR: Plausible = Plausible::magnitude(0.0, 10.0);
+    /// Arm-angle error, deg: at most 10 in magnitude.
+    pub const ARM_ANGLE_ERROR_DEG: Plausible = Plausible::magnitude(0.0, 10.0);
+    /// Every component of the mean wind and of the gust peak, m/s: at most 50 in magnitude
+    /// (a storm: no multirotor of the library's range flies in more).
+    pub const WIND: Plausible = Plausible::magnitude(0.0, 50.0);
+    /// Turbulence deviations, m/s: up to 20 (severe turbulence).
+    pub const TURBULENCE: Plausible = Plausible::new(0.0, 20.0);
+    /// Turbulence length scales, m: 0.1 to 10 km.
+    pub const TURBULENCE_LENGTH: Plausible = Plausible::new(0.1, 1e4);
+    /// Gust start and length, s: up to an hour (the longest run).
+    pub const GUST_TIME_S: Plausible = Plausible::new(0.0, 3600.0);
+    /// Rotor-drag coefficients, N s/m: up to 1000 (a tonne's vehicle has ≈ 250).
+    pub const DRAG: Plausible = Plausible::new(0.0, 1e3);
+}
+
 /// Everything a run adds to the paper's exact-state flight (see the module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -336,7 +377,8 @@ impl FlightConditions {
     /// Checks every field, naming it and its value: finite everywhere; non-negative where it
     /// is a deviation, delay or coefficient, latencies at most 1 s; rates, correlation times,
     /// lengths and the slew limit positive; relative errors above −1 (inertia −0.5, mass
-    /// −0.9), thrust gains in (−1, 1).
+    /// −0.9), thrust gains in (−1, 1); and every field within its plausible range
+    /// ([`plausible`]: e.g. wind at most 50 m/s, a gyro no worse than 0.1 rad/s/√Hz).
     pub fn validate(&self) -> Result<(), ParameterError> {
         use crate::validation::{at_most, finite, in_range, non_negative, positive};
         let (s, t, m, a) = (&self.sensing, &self.timing, &self.model_error, &self.air);
@@ -410,6 +452,117 @@ impl FlightConditions {
         ];
         for (field, value) in positive_fields {
             positive(field, value)?;
+        }
+        use plausible as r;
+        let ranges = [
+            (
+                "sensing.gyro_noise_density",
+                s.gyro_noise_density,
+                r::GYRO_NOISE_DENSITY,
+            ),
+            ("sensing.gyro_bias", s.gyro_bias, r::GYRO_BIAS),
+            ("sensing.gyro_filter_s", s.gyro_filter_s, r::FILTER_S),
+            (
+                "sensing.attitude_error_tilt",
+                s.attitude_error_tilt,
+                r::ATTITUDE_ERROR,
+            ),
+            (
+                "sensing.attitude_error_yaw",
+                s.attitude_error_yaw,
+                r::ATTITUDE_ERROR,
+            ),
+            (
+                "sensing.attitude_error_correlation_s",
+                s.attitude_error_correlation_s,
+                r::CORRELATION_S,
+            ),
+            (
+                "sensing.position_error",
+                s.position_error,
+                r::POSITION_ERROR,
+            ),
+            (
+                "sensing.velocity_error",
+                s.velocity_error,
+                r::VELOCITY_ERROR,
+            ),
+            (
+                "sensing.position_error_correlation_s",
+                s.position_error_correlation_s,
+                r::CORRELATION_S,
+            ),
+            (
+                "sensing.angular_acceleration_filter_s",
+                s.angular_acceleration_filter_s,
+                r::FILTER_S,
+            ),
+            (
+                "timing.position_loop_hz",
+                t.position_loop_hz.unwrap_or(50.0),
+                r::LOOP_HZ,
+            ),
+            (
+                "timing.attitude_loop_hz",
+                t.attitude_loop_hz.unwrap_or(50.0),
+                r::LOOP_HZ,
+            ),
+            ("model_error.body_mass", m.body_mass, r::RELATIVE_ERROR),
+            ("model_error.inertia", m.inertia, r::RELATIVE_ERROR),
+            ("model_error.kappa", m.kappa, r::RELATIVE_ERROR),
+            (
+                "model_error.arm_angle_deg",
+                m.arm_angle_deg,
+                r::ARM_ANGLE_ERROR_DEG,
+            ),
+            ("air.mean_wind_e[0]", a.mean_wind_e[0], r::WIND),
+            ("air.mean_wind_e[1]", a.mean_wind_e[1], r::WIND),
+            ("air.mean_wind_e[2]", a.mean_wind_e[2], r::WIND),
+            ("air.gust_e[0]", a.gust_e[0], r::WIND),
+            ("air.gust_e[1]", a.gust_e[1], r::WIND),
+            ("air.gust_e[2]", a.gust_e[2], r::WIND),
+            (
+                "air.turbulence_sigma[0]",
+                a.turbulence_sigma[0],
+                r::TURBULENCE,
+            ),
+            (
+                "air.turbulence_sigma[1]",
+                a.turbulence_sigma[1],
+                r::TURBULENCE,
+            ),
+            (
+                "air.turbulence_sigma[2]",
+                a.turbulence_sigma[2],
+                r::TURBULENCE,
+            ),
+            (
+                "air.turbulence_length[0]",
+                a.turbulence_length[0],
+                r::TURBULENCE_LENGTH,
+            ),
+            (
+                "air.turbulence_length[1]",
+                a.turbulence_length[1],
+                r::TURBULENCE_LENGTH,
+            ),
+            (
+                "air.turbulence_length[2]",
+                a.turbulence_length[2],
+                r::TURBULENCE_LENGTH,
+            ),
+            ("air.gust_at_s", a.gust_at_s, r::GUST_TIME_S),
+            ("air.gust_duration_s", a.gust_duration_s, r::GUST_TIME_S),
+            ("air.drag_horizontal", a.drag_horizontal, r::DRAG),
+            ("air.drag_vertical", a.drag_vertical, r::DRAG),
+            (
+                "thrust_rate_limit",
+                self.thrust_rate_limit.unwrap_or(40.0),
+                crate::comparison::plausible::THRUST_RATE_LIMIT,
+            ),
+        ];
+        for (field, value, range) in ranges {
+            range.check(field, value)?;
         }
         Ok(())
     }

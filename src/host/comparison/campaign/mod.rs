@@ -11,6 +11,12 @@
 //! is the unsharded output, byte for byte ([`CampaignOutput`] holds no wall time; the
 //! allocation times go to a separate [`TimingRecord`] list).
 //!
+//! **Provenance.** Every output carries its [`Fingerprint`] (the vehicle, gains, run settings
+//! and crate version it was flown with, as values) and every draw's record a digest; [`merge`]
+//! refuses shards that differ in any recorded field (naming it), checks the counts before it
+//! allocates anything, recomputes every draw from `(seed, index)` and checks every record's
+//! allocators, metrics and digest; [`fly_again`] flies draws again to verify their metrics.
+//!
 //! **Metrics** ([`METRICS`], every one smaller-is-better) are the run summary's tracking,
 //! hinge and bound-activity figures and the settling time; the indicators `lost_tracking`
 //! and `unintended_hinge_motion` (0 or 1 per run) give the shares of runs that lost tracking
@@ -239,11 +245,6 @@ impl Shard {
             (runs - first).div_ceil(self.count)
         }
     }
-
-    /// Whether the shard holds no draw of a campaign of `runs` draws.
-    pub fn is_empty(&self, runs: usize) -> bool {
-        self.len(runs) == 0
-    }
 }
 
 /// A campaign's metrics: name and meaning. Smaller is better for all but the three bound
@@ -466,9 +467,9 @@ impl Campaign {
     }
 
     /// Checks the whole campaign: at least one draw, at most [`MAX_RUNS`], known allocators
-    /// and bounds, valid scenarios with distinct names, a margin in
-    /// `[0, `[`super::MAX_FOLDING_MARGIN_NM`]`]`, spreads in their ranges, valid nominal
-    /// conditions. The error names the field. Nothing is allocated for the draws before this
+    /// and bounds, valid scenarios with distinct names, a margin from 0 to
+    /// [`super::MAX_FOLDING_MARGIN_NM`], spreads in their ranges, valid nominal conditions
+    /// and valid conditions at the farthest a draw reaches (nominal ± every spread). The error names the field. Nothing is allocated for the draws before this
     /// passes.
     pub fn validate(&self) -> Result<(), String> {
         if self.runs == 0 || self.runs > MAX_RUNS {
@@ -509,7 +510,46 @@ impl Campaign {
                 ));
             }
         }
+        // Every draw must be valid conditions: so are the farthest a draw can reach.
+        for (way, c) in [("+", 1.0), ("−", -1.0)].map(|(w, s)| (w, self.extreme_conditions(s))) {
+            c.validate().map_err(|e| {
+                format!("uncertainty: a draw at the nominal conditions {way} every spread's width leaves the conditions' range: conditions.{e}")
+            })?;
+        }
         Ok(())
+    }
+
+    /// The nominal conditions with every spread at its width in direction `sign` (±1): the
+    /// farthest any draw reaches ([`Campaign::draw`]; the mean wind on both horizontal axes
+    /// at once, the gust on both and at its latest start).
+    fn extreme_conditions(&self, sign: f64) -> FlightConditions {
+        let u = &self.uncertainty;
+        let mut c = self.conditions;
+        let m = &mut c.model_error;
+        m.body_mass += sign * u.body_mass.width();
+        m.inertia += sign * u.inertia.width();
+        m.kappa += sign * u.kappa.width();
+        m.arm_angle_deg += sign * u.arm_angle_deg.width();
+        for g in &mut m.thrust_gain {
+            *g += sign * u.thrust_gain.width();
+        }
+        let wind = u.mean_wind_speed.width();
+        c.air.mean_wind_e[0] += sign * wind;
+        c.air.mean_wind_e[1] += sign * wind;
+        let gust = u.gust_speed.width();
+        if gust > 0.0 {
+            c.air.gust_e = [sign * gust, sign * gust, 0.0];
+            let longest = self
+                .scenario
+                .iter()
+                .map(Scenario::duration)
+                .fold(0.0, f64::max);
+            c.air.gust_at_s = 0.5 + (0.8 * longest - 0.5).max(0.0);
+            c.air.gust_duration_s = 0.5;
+        }
+        c.timing.position_latency_s =
+            (c.timing.position_latency_s + sign * u.position_latency_s.width()).max(0.0);
+        c
     }
 
     /// Parses and validates a campaign file (TOML). The file is laid over the default
@@ -1096,6 +1136,10 @@ impl core::fmt::Display for MergeError {
 }
 
 impl std::error::Error for MergeError {}
+
+/// How a single text holds several shard texts (a `merge` input of the fuzzing corpus,
+/// `fuzz/corpus/merge/`): joined by a line holding only `%%`.
+pub const SHARD_TEXT_SEPARATOR: &str = "\n%%\n";
 
 /// Parses shard texts (`campaign.json` files) and merges them ([`merge`]).
 ///
