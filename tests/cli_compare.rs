@@ -694,6 +694,29 @@ fn every_run_writes_its_own_files_or_the_comparison_is_refused_before_flying() {
         err.contains("figure_eight_w4.00") && !err.contains("[1/"),
         "{err}"
     );
+    // The same across `--scenario` and a scenario file: the ten-cycle eight at 2.75 and the
+    // file's one-cycle eight at 2.75.
+    std::fs::write(dir.join("short.toml"), eights(2.0, 2.75, 1)).unwrap();
+    let o = hinged_quad()
+        .args([
+            "compare",
+            "--allocator",
+            "pinv",
+            "--scenario",
+            "figure-eight:2.75",
+        ])
+        .args(["--no-plots", "--scenario-file"])
+        .arg(dir.join("short.toml"))
+        .arg("--out")
+        .arg(dir.join("short"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("would both write runs/figure_eight_w2.75__pinv.csv") && !err.contains("[1/"),
+        "{err}"
+    );
     // A margin of 1e-300 flies and writes its runs under an exact, short name.
     std::fs::write(
         dir.join("one.toml"),
