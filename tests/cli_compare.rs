@@ -645,104 +645,69 @@ fn options_that_do_not_apply_or_are_implausible_are_refused_before_flying() {
 #[test]
 fn every_run_writes_its_own_files_or_the_comparison_is_refused_before_flying() {
     let dir = scratch("compare-names");
-    let eights = |a: f64, b: f64, cycles_b: u32| {
-        format!(
-            "[[scenario]]\nkind = \"figure_eight\"\nomega = {a}\ncycles = 1\n\n[[scenario]]\nkind = \"figure_eight\"\nomega = {b}\ncycles = {cycles_b}\n"
+    // `compare` with `args` on the scenarios `file` (written to `dir/<name>.toml`), report in
+    // `dir/<name>`.
+    let compare = |name: &str, file: &str, args: &[&str]| {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, file).unwrap();
+        let o = hinged_quad()
+            .arg("compare")
+            .args(args)
+            .args(["--no-plots", "--scenario-file"])
+            .arg(path)
+            .arg("--out")
+            .arg(dir.join(name))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            err,
         )
     };
-    std::fs::write(dir.join("close.toml"), eights(4.001, 4.004, 1)).unwrap();
-    let o = hinged_quad()
-        .args([
-            "compare",
-            "--allocator",
-            "pinv",
-            "--bounds",
-            "exact",
-            "--margin",
-            "0",
-        ])
-        .args(["--no-plots", "--scenario-file"])
-        .arg(dir.join("close.toml"))
-        .arg("--out")
-        .arg(dir.join("close"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let eight = |omega: f64, cycles: u32| {
+        format!("[[scenario]]\nkind = \"figure_eight\"\nomega = {omega}\ncycles = {cycles}\n\n")
+    };
+    let pinv = ["--allocator", "pinv", "--bounds", "exact", "--margin", "0"];
+    let two = eight(4.001, 1) + &eight(4.004, 1);
+    let (code, _, err) = compare("close", &two, &pinv);
+    assert_eq!(code, Some(0), "{err}");
     let csvs = std::fs::read_dir(dir.join("close/runs")).unwrap().count();
     assert_eq!(csvs, 2, "one CSV per run");
     assert!(dir
         .join("close/runs/figure_eight_w4.001__pinv.csv")
         .is_file());
     // Eights that differ only in their cycles would write one file: refused, nothing flown.
-    std::fs::write(dir.join("cycles.toml"), eights(4.0, 4.0, 2)).unwrap();
-    let o = hinged_quad()
-        .args([
-            "compare",
-            "--allocator",
-            "pinv",
-            "--no-plots",
-            "--scenario-file",
-        ])
-        .arg(dir.join("cycles.toml"))
-        .arg("--out")
-        .arg(dir.join("cycles"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (code, _, err) = compare("cycles", &(eight(4.0, 1) + &eight(4.0, 2)), &pinv);
+    assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("figure_eight_w4.00") && !err.contains("[1/"),
         "{err}"
     );
     // The same across `--scenario` and a scenario file: the ten-cycle eight at 2.75 and the
     // file's one-cycle eight at 2.75.
-    std::fs::write(dir.join("short.toml"), eights(2.0, 2.75, 1)).unwrap();
-    let o = hinged_quad()
-        .args([
-            "compare",
-            "--allocator",
-            "pinv",
-            "--scenario",
-            "figure-eight:2.75",
-        ])
-        .args(["--no-plots", "--scenario-file"])
-        .arg(dir.join("short.toml"))
-        .arg("--out")
-        .arg(dir.join("short"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let sweep_point = ["--allocator", "pinv", "--scenario", "figure-eight:2.75"];
+    let (code, _, err) = compare("short", &eight(2.75, 1), &sweep_point);
+    assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains("would both write runs/figure_eight_w2.75__pinv.csv") && !err.contains("[1/"),
         "{err}"
     );
     // A margin of 1e-300 flies and writes its runs under an exact, short name.
-    std::fs::write(
-        dir.join("one.toml"),
-        "[[scenario]]\nkind = \"figure_eight\"\nomega = 4.0\ncycles = 1\n",
-    )
-    .unwrap();
-    let o = hinged_quad()
-        .args([
-            "compare",
-            "--allocator",
-            "qp-active-set",
-            "--bounds",
-            "paper",
-            "--margin",
-            "1e-300",
-        ])
-        .args(["--no-plots", "--scenario-file"])
-        .arg(dir.join("one.toml"))
-        .arg("--out")
-        .arg(dir.join("tiny-margin"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let tiny = [
+        "--allocator",
+        "qp-active-set",
+        "--bounds",
+        "paper",
+        "--margin",
+        "1e-300",
+    ];
+    let (code, out, err) = compare("tiny-margin", &eight(4.0, 1), &tiny);
+    assert_eq!(code, Some(0), "{err}");
     assert!(dir
         .join("tiny-margin/runs/figure_eight_w4.00__qp_active_set__paper__delta1e-300.csv")
         .is_file());
-    assert!(String::from_utf8_lossy(&o.stdout).contains("qp_active_set paper δ=1e-300"));
+    assert!(out.contains("qp_active_set paper δ=1e-300"), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
