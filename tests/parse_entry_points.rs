@@ -234,3 +234,16 @@ fn hostile_shard_counts_are_refused_without_panicking_or_allocating() {
         assert!(e.to_string().contains(needle), "{needle}: {e}");
     }
 }
+
+#[test]
+fn nesting_a_hundred_thousand_deep_is_refused_not_a_stack_overflow() {
+    let n = 100_000;
+    let toml = format!("a = {}1{}", "[".repeat(n), "]".repeat(n));
+    let inline = format!("a = {}1{}", "{b = ".repeat(n), "}".repeat(n));
+    let json = format!("{}1{}", "[".repeat(n), "]".repeat(n));
+    for (name, entry) in ENTRIES {
+        for text in [&toml, &inline, &json] {
+            assert!(!call(name, entry, text), "{name} accepted a deep nest");
+        }
+    }
+}

@@ -208,6 +208,8 @@ pub struct ScenarioFile {
 impl ScenarioFile {
     /// Parses and validates a scenario file's text; the error names the scenario (1-based),
     /// the field and the value.
+    ///
+    /// An entry point for fuzzing: any text gives `Ok` or an `Err`, never a panic.
     pub fn parse(text: &str) -> Result<Self, String> {
         let file: ScenarioFile = toml::from_str(text).map_err(|e| e.to_string())?;
         file.validate()?;
