@@ -103,7 +103,7 @@ pub struct MergeArgs {
     no_plots: bool,
     /// Fly K draws of the merged campaign again (chosen at random) and refuse the merge if
     /// any metric differs from its record: what the digests cannot (a forger who recomputes
-    /// them), this verifies. Default 0.
+    /// them), this verifies.
     #[arg(long, default_value_t = 0)]
     verify: usize,
     /// Parallel runs for --verify, 1 to 1024 (default: the number of cores).
