@@ -152,6 +152,14 @@ pub struct InertiaFindings<T> {
 }
 
 impl<T: Real> InertiaFindings<T> {
+    /// No findings.
+    pub fn empty() -> Self {
+        InertiaFindings {
+            items: [None; MAX_INERTIA_FINDINGS],
+            len: 0,
+        }
+    }
+
     fn push(&mut self, finding: InertiaFinding<T>) {
         if let Some(slot) = self.items.get_mut(self.len) {
             *slot = Some(finding);
@@ -187,10 +195,7 @@ pub fn inertia_findings<T: Real>(
     params: &VehicleParams<T>,
     tolerance: &InertiaTolerance<T>,
 ) -> InertiaFindings<T> {
-    let mut out = InertiaFindings {
-        items: [None; MAX_INERTIA_FINDINGS],
-        len: 0,
-    };
+    let mut out = InertiaFindings::empty();
     let (body_lo, _, _) = crate::vehicle::principal_moments(&params.derived_body_inertia());
     if !(body_lo > T::zero()) {
         out.push(InertiaFinding {

@@ -577,10 +577,10 @@ fn merging_shards_that_differ_in_any_single_setting_is_refused_naming_it() {
         let mut params = experimental;
         let x = &mut (f.get_mut)(&mut params).unwrap()[0];
         *x = if *x == 0.0 { 1e-3 } else { *x * 1.001 };
-        let file = hinged_quad::vehicle_file::Vehicle {
-            name: hinged_quad::vehicle_file::EXPERIMENTAL_NAME.into(),
+        let file = hinged_quad::vehicle_file::Vehicle::new(
+            hinged_quad::vehicle_file::EXPERIMENTAL_NAME,
             params,
-        };
+        );
         let other = ComparisonVehicle::new(&file).unwrap();
         let field = refused_field(&shards, &c, &other, &base);
         assert!(

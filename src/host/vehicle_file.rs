@@ -19,14 +19,34 @@ pub struct Vehicle {
     pub name: String,
     /// The parameters.
     pub params: VehicleParams<f64>,
+    /// `inertia.trust_measured = true` in the file: the measured inertias are to be used even
+    /// where they disagree with the parts ([`crate::inertia_consistency`]); `certify` refuses
+    /// a vehicle with such findings otherwise.
+    pub trust_measured_inertia: bool,
 }
 
 impl Vehicle {
+    /// A vehicle of these parameters whose inertias are not marked as trusted.
+    pub fn new(name: impl Into<String>, params: VehicleParams<f64>) -> Self {
+        Vehicle {
+            name: name.into(),
+            params,
+            trust_measured_inertia: false,
+        }
+    }
+
     /// The paper's experimental vehicle (the embedded default).
     pub fn experimental() -> Self {
-        Vehicle {
-            name: EXPERIMENTAL_NAME.to_string(),
-            params: VehicleParams::experimental(),
+        Vehicle::new(EXPERIMENTAL_NAME, VehicleParams::experimental())
+    }
+
+    /// The findings of [`crate::inertia_consistency`] at the default tolerances, unless the
+    /// file trusts its measured inertias.
+    pub fn untrusted_inertia_findings(&self) -> crate::InertiaFindings<f64> {
+        if self.trust_measured_inertia {
+            crate::InertiaFindings::empty()
+        } else {
+            crate::inertia_findings(&self.params, &Default::default())
         }
     }
 
@@ -78,7 +98,7 @@ fn from_table(table: &toml::Table) -> Result<Vehicle, String> {
         None => return Err("missing field `name`".into()),
     };
     let fields = VehicleParams::<f64>::fields();
-    let mut known = vec!["name", INERTIA_SOURCE];
+    let mut known = vec!["name", INERTIA_SOURCE, TRUST_MEASURED];
     known.extend(fields.iter().map(|f| f.path));
     unknown_keys(table, "", &known)?;
     let mut params = VehicleParams::<f64>::experimental();
@@ -102,12 +122,25 @@ fn from_table(table: &toml::Table) -> Result<Vehicle, String> {
             ))
         }
     };
-    Ok(Vehicle { name, params })
+    let trust_measured_inertia = match lookup(table, TRUST_MEASURED) {
+        None => false,
+        Some(toml::Value::Boolean(b)) => *b,
+        Some(v) => return Err(format!("{TRUST_MEASURED} = {v}: expected true or false")),
+    };
+    Ok(Vehicle {
+        name,
+        params,
+        trust_measured_inertia,
+    })
 }
 
 /// The optional key choosing where the flight model's inertias come from
 /// ([`InertiaSource`]; absent: measured).
 const INERTIA_SOURCE: &str = "inertia.source";
+
+/// The optional key saying that the measured inertias are to be trusted where they disagree
+/// with the parts (absent: false).
+const TRUST_MEASURED: &str = "inertia.trust_measured";
 
 /// The value at a dotted path (`"mass.arm_kg"`).
 fn lookup<'a>(table: &'a toml::Table, path: &str) -> Option<&'a toml::Value> {
@@ -260,10 +293,13 @@ pub fn to_table(vehicle: &Vehicle) -> toml::Table {
             }
         }
     }
-    if vehicle.params.inertia.source != InertiaSource::Measured {
-        if let Some(toml::Value::Table(t)) = root.get_mut("inertia") {
+    if let Some(toml::Value::Table(t)) = root.get_mut("inertia") {
+        if vehicle.params.inertia.source != InertiaSource::Measured {
             let name = vehicle.params.inertia.source.name();
             t.insert("source".into(), toml::Value::String(name.into()));
+        }
+        if vehicle.trust_measured_inertia {
+            t.insert("trust_measured".into(), toml::Value::Boolean(true));
         }
     }
     root

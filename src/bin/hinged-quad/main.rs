@@ -56,15 +56,21 @@ const EXIT_MALFORMED_LINE: u8 = 3;
 /// Exit code of `compare` when a run could not be set up or the report not written.
 const EXIT_COMPARE_FAILED: u8 = 4;
 
-/// The vehicle of a file, or the embedded one; on a bad file the error is printed.
+/// The vehicle of a file, or the embedded one; on a bad file the error is printed, and every
+/// way its measured inertias disagree with its parts is printed as a warning (unless the file
+/// trusts them).
 fn vehicle(path: Option<&PathBuf>) -> Result<Vehicle, ExitCode> {
-    match path {
-        None => Ok(Vehicle::experimental()),
+    let v = match path {
+        None => Vehicle::experimental(),
         Some(p) => load_vehicle(p).map_err(|e| {
             eprintln!("error: {}: {e}", p.display());
             ExitCode::from(EXIT_BAD_VEHICLE)
-        }),
+        })?,
+    };
+    for f in v.untrusted_inertia_findings().iter() {
+        eprintln!("warning: inertia finding ({}): {f}", f.configuration);
     }
+    Ok(v)
 }
 
 /// The vehicle and its model, or the exit code after the error has been printed.

@@ -240,10 +240,7 @@ impl Fingerprint {
         vehicle: &ComparisonVehicle,
         settings: &RunSettings,
     ) -> Result<Self, String> {
-        let table = to_table(&Vehicle {
-            name: vehicle.name.clone(),
-            params: vehicle.model.params,
-        });
+        let table = to_table(&Vehicle::new(vehicle.name.clone(), vehicle.model.params));
         let mut f = Fingerprint {
             digest: String::new(),
             crate_version: CRATE_VERSION.to_string(),
