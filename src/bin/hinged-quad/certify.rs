@@ -1,16 +1,25 @@
 //! `hinged-quad certify`: exact certificates of a vehicle's design claims, and their check.
+//!
+//! `certify [--vehicle FILE] [--bounds B] [--out DIR] [--json]` proves the claims and checks
+//! the certificate it wrote with the independent checker; `certify --check FILE` checks a
+//! certificate file and binds it to a vehicle: `--vehicle V` if given, the embedded vehicle
+//! otherwise (a certificate of another vehicle is refused, naming both digests), or none with
+//! `--any-vehicle` (then only the digest and name of the vehicle it certifies are printed).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, ValueEnum};
-use hinged_quad::certificate::checker::{check_design, CheckReport};
-use hinged_quad::certificate::design::{certify_design, summary};
+use num_traits::Signed;
+use hinged_quad::certificate::checker::{check_certificate_text, read_certificate_file};
+use hinged_quad::certificate::claims::{Axis, Claim};
+use hinged_quad::certificate::design::{certify_design, force_model_name};
+use hinged_quad::certificate::document::{CheckError, Failure};
 use hinged_quad::certificate::exact_model::ExactParams;
-use hinged_quad::certificate::rational::{from_text, to_f64};
+use hinged_quad::certificate::rational::{to_f64, Q};
+use hinged_quad::certificate::report::Report;
 use hinged_quad::folding_bounds::ForceModel;
-use serde_json::Value;
 
 use crate::{vehicle, EXIT_BAD_VEHICLE, EXIT_IO};
 
@@ -31,7 +40,8 @@ pub enum Bounds {
 /// aggregate-bound finding; or check a certificate file.
 #[derive(Args)]
 pub struct CertifyArgs {
-    /// Vehicle file (TOML); default: the embedded experimental vehicle.
+    /// Vehicle file (TOML); default: the embedded experimental vehicle. With `--check`: the
+    /// vehicle the certificate must be of (default: the embedded vehicle).
     #[arg(long)]
     vehicle: Option<PathBuf>,
     /// Print one JSON summary document instead of the text summary.
@@ -41,168 +51,222 @@ pub struct CertifyArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Check this certificate file instead (independent checker; nothing is re-solved).
-    #[arg(long, conflicts_with_all = ["vehicle", "out"])]
+    #[arg(long, conflicts_with_all = ["out", "bounds"])]
     check: Option<PathBuf>,
-    /// Folding-bound model of the claims.
-    #[arg(long, value_enum, default_value = "paper")]
-    bounds: Bounds,
+    /// With `--check`: accept a certificate of any vehicle (it still must check); its digest
+    /// and name are printed.
+    #[arg(long, requires = "check", conflicts_with = "vehicle")]
+    any_vehicle: bool,
+    /// Folding-bound model of the claims (default: paper).
+    #[arg(long, value_enum)]
+    bounds: Option<Bounds>,
 }
 
-fn decimal(v: &Value) -> String {
-    match v.as_str().and_then(from_text) {
-        Some(q) => format!("{:.6}", to_f64(&q)),
-        None => "—".into(),
-    }
+fn decimal(q: Option<&Q>) -> String {
+    q.map_or_else(|| "—".into(), |q| format!("{:.6}", to_f64(q)))
 }
 
-fn text_summary(s: &Value, report: &CheckReport) -> String {
+fn text_summary(r: &Report, binding: &str) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Certificate of {} (folding bounds: {}); checker: {} ({} statements{})",
-        s["vehicle_name"].as_str().unwrap_or("?"),
-        s["force_model"].as_str().unwrap_or("?"),
-        if report.verified {
-            "VERIFIED"
-        } else {
-            "NOT VERIFIED"
-        },
-        report.checked,
-        if report.failures.is_empty() {
-            String::new()
-        } else {
-            format!(", {} failures", report.failures.len())
-        }
+        "Certificate of {} (folding bounds: {}); checker: VERIFIED ({} statements)",
+        r.vehicle_name,
+        force_model_name(r.force_model),
+        r.statements,
     );
-    for f in &report.failures {
-        let _ = writeln!(out, "  failed: {f}");
-    }
-    if let Some(cs) = s["configurations"].as_object() {
-        let _ = writeln!(
-            out,
-            "\n{:<28} {:>8} {:>10} | {:>19} {:>19} {:>19} {:>19}",
-            "configuration", "hover", "δ* (N m)", "τ_x (N m)", "τ_y (N m)", "τ_z (N m)", "f_Σ (N)"
+    let _ = writeln!(out, "vehicle digest {}, {binding}", r.vehicle_digest);
+    let _ = writeln!(
+        out,
+        "\n{:<28} {:>8} {:>10} | {:>19} {:>19} {:>19} {:>19}",
+        "configuration", "hover", "δ* (N m)", "τ_x (N m)", "τ_y (N m)", "τ_z (N m)", "f_Σ (N)"
+    );
+    let _ = writeln!(
+        out,
+        "{:<28} {:>8} {:>10} | {:>19} {:>19} {:>19} {:>19}",
+        "", "", "", "box / +folding", "box / +folding", "box / +folding", "box / +folding"
+    );
+    let mut configs: Vec<_> = r.configurations.iter().collect();
+    configs.sort_by_key(|c| c.configuration.name());
+    for c in configs {
+        let margin = c.value(Claim::HoverMargin);
+        let feasible = if margin.is_some_and(|q| !q.is_negative()) {
+            "feasible"
+        } else {
+            "no"
+        };
+        let mut line = format!(
+            "{:<28} {feasible:>8} {:>10} |",
+            c.configuration.name(),
+            decimal(margin)
         );
-        let _ = writeln!(
-            out,
-            "{:<28} {:>8} {:>10} | {:>19} {:>19} {:>19} {:>19}",
-            "", "", "", "box / +folding", "box / +folding", "box / +folding", "box / +folding"
-        );
-        for (name, c) in cs {
-            let feasible = match c["hover_feasible"].as_bool() {
-                Some(true) => "feasible",
-                Some(false) => "NO",
-                None => "no",
+        for axis in Axis::ALL {
+            let v = |with_folding| {
+                decimal(c.value(Claim::Authority {
+                    axis,
+                    positive: true,
+                    with_folding,
+                }))
             };
-            let mut line = format!(
-                "{name:<28} {feasible:>8} {:>10} |",
-                decimal(&c["hover_margin_n_m"])
-            );
-            for axis in ["tau_x", "tau_y", "tau_z", "f_sigma"] {
-                let a = &c["authority"][axis];
-                let _ = write!(
-                    line,
-                    " {:>9}/{:<9}",
-                    decimal(&a["thrust_only"]),
-                    decimal(&a["with_folding"])
-                );
-            }
-            let _ = writeln!(out, "{line}");
+            let _ = write!(line, " {:>9}/{:<9}", v(false), v(true));
         }
+        let _ = writeln!(out, "{line}");
     }
-    if let Some(r) = s["unfolded_yaw_authority_reduction"].as_str() {
+    if let Some(red) = r.unfolded_yaw_authority_reduction() {
         let _ = writeln!(
             out,
             "\nunfolded yaw authority lost to the folding bounds (sec:vehicleAgility): {} (the exact rational is in the JSON)",
-            decimal(&Value::String(r.into()))
+            decimal(Some(&red))
         );
     }
-    if let Some(a) = s["arm_angle"].as_object() {
-        for (name, v) in a {
-            let _ = writeln!(
-                out,
-                "arm angle, {name}: eq:armAngleIneq angle {}, thrust {}; eq:armAngleComp within 0.05°: {}",
-                v["angle_condition"].as_str().unwrap_or("?"),
-                v["thrust_condition"].as_str().unwrap_or("?"),
-                v["design_angle"].as_str().unwrap_or("?"),
-            );
-        }
+    for (cfg, s) in &r.arm_angle {
+        let _ = writeln!(
+            out,
+            "arm angle, {}: eq:armAngleIneq angle {}, thrust {}; eq:armAngleComp within 0.05°: {}",
+            cfg.name(),
+            s.angle_condition.name(),
+            s.thrust_condition.name(),
+            s.design_angle.name(),
+        );
     }
-    let agg = &s["aggregate_bound"];
-    let _ = writeln!(
-        out,
-        "eq:aggregateThrustBound implies the per-arm rows: {}; converse refuted by v = {}",
-        if agg["implies_per_arm_rows"].as_bool() == Some(true) {
-            "proven"
-        } else {
-            "not shown"
-        },
-        agg["converse_counterexample"]
-            .as_array()
-            .map(|v| format!("({})", v.iter().map(decimal).collect::<Vec<_>>().join(", ")))
-            .unwrap_or_else(|| "—".into())
-    );
+    if let Some(a) = &r.aggregate {
+        let _ = writeln!(
+            out,
+            "eq:aggregateThrustBound implies the per-arm rows: {}; converse refuted by v = {}",
+            if a.implies_per_arm_rows {
+                "proven"
+            } else {
+                "not shown"
+            },
+            a.converse_counterexample
+                .as_ref()
+                .map(|v| format!(
+                    "({})",
+                    v.iter()
+                        .map(|q| decimal(Some(q)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+                .unwrap_or_else(|| "—".into())
+        );
+    }
     out
 }
 
-fn read_json(path: &PathBuf) -> Result<Value, ExitCode> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        eprintln!("error: cannot read {}: {e}", path.display());
-        ExitCode::from(EXIT_IO)
+/// Prints a refusal (stdout: every reason; stderr: the first) and gives the exit code.
+fn refused(what: &str, failures: &[Failure], json: bool) -> ExitCode {
+    if json {
+        let list: Vec<_> = failures
+            .iter()
+            .map(|f| serde_json::json!({"path": f.path, "value": f.value, "reason": f.reason}))
+            .collect();
+        println!(
+            "{:#}",
+            serde_json::json!({"verified": false, "failures": list})
+        );
+    } else {
+        println!(
+            "Certificate {what}: NOT VERIFIED ({} reasons)",
+            failures.len()
+        );
+        for f in failures {
+            println!("  refused: {f}");
+        }
+    }
+    if let Some(first) = failures.first() {
+        eprintln!("error: {what}: certificate refused: {first}");
+    }
+    ExitCode::from(EXIT_NOT_VERIFIED)
+}
+
+fn exact_params(path: Option<&PathBuf>) -> Result<(String, ExactParams), ExitCode> {
+    let v = vehicle(path)?;
+    let params = ExactParams::from_params(&v.params).map_err(|e| {
+        eprintln!("error: cannot certify this vehicle: {e}");
+        ExitCode::from(EXIT_BAD_VEHICLE)
     })?;
-    serde_json::from_str(&text).map_err(|e| {
-        eprintln!("error: {}: not JSON: {e}", path.display());
-        ExitCode::from(EXIT_NOT_VERIFIED)
-    })
+    Ok((v.name, params))
 }
 
 /// Runs `certify`.
 pub fn certify(args: &CertifyArgs) -> Result<(), ExitCode> {
-    let doc = match &args.check {
-        Some(file) => read_json(file)?,
-        None => {
-            let v = vehicle(args.vehicle.as_ref())?;
-            let params = ExactParams::from_params(&v.params).map_err(|e| {
-                eprintln!("error: cannot certify this vehicle: {e}");
-                ExitCode::from(EXIT_BAD_VEHICLE)
+    let (what, bytes, binding_params, binding) = match &args.check {
+        Some(file) => {
+            let what = file.display().to_string();
+            let bytes = read_certificate_file(file).map_err(|e| match e {
+                CheckError::Unreadable(why) => {
+                    eprintln!("error: cannot read {why}");
+                    ExitCode::from(EXIT_IO)
+                }
+                CheckError::Refused(f) => refused(&what, &f, args.json),
             })?;
-            let force = match args.bounds {
+            let (params, binding) = if args.any_vehicle {
+                (None, "not bound to a vehicle (--any-vehicle)".to_string())
+            } else {
+                let name = args
+                    .vehicle
+                    .as_ref()
+                    .map_or_else(|| "the embedded vehicle".into(), |p| p.display().to_string());
+                let (_, p) = exact_params(args.vehicle.as_ref())?;
+                (Some((p, name.clone())), format!("bound to {name}"))
+            };
+            (what, bytes, params, binding)
+        }
+        None => {
+            let (name, params) = exact_params(args.vehicle.as_ref())?;
+            let force = match args.bounds.unwrap_or(Bounds::Paper) {
                 Bounds::Paper => ForceModel::ThrustAlongBodyZ,
                 Bounds::FullThrust => ForceModel::FullThrustVector,
             };
-            certify_design(&v.name, params, force).map_err(|e| {
-                eprintln!("error: {e}");
+            let doc = certify_design(&name, params.clone(), force).map_err(|e| {
+                eprintln!("error: cannot certify this vehicle: {e}");
                 ExitCode::from(EXIT_NOT_VERIFIED)
-            })?
+            })?;
+            let file = args.vehicle.as_ref().map_or_else(
+                || "the embedded vehicle".to_string(),
+                |p| p.display().to_string(),
+            );
+            let binding = format!("bound to {file}");
+            (
+                "just produced".to_string(),
+                format!("{doc:#}\n").into_bytes(),
+                Some((params, file)),
+                binding,
+            )
         }
     };
-    let report = check_design(&doc);
-    let s = summary(&doc, report.verified);
-    let text = text_summary(&s, &report);
+    let report = match check_certificate_text(&bytes) {
+        Ok(r) => r,
+        Err(CheckError::Refused(f)) => return Err(refused(&what, &f, args.json)),
+        Err(CheckError::Unreadable(why)) => {
+            eprintln!("error: cannot read {why}");
+            return Err(ExitCode::from(EXIT_IO));
+        }
+    };
+    if let Some((params, name)) = &binding_params {
+        if let Err(f) = report.bound_to(params, name) {
+            return Err(refused(&what, &[f], args.json));
+        }
+    }
+    let text = text_summary(&report, &binding);
     if let Some(dir) = &args.out {
-        let write = |name: &str, content: String| {
-            std::fs::write(dir.join(name), content).map_err(|e| {
-                eprintln!("error: cannot write {}: {e}", dir.join(name).display());
-                ExitCode::from(EXIT_IO)
-            })
-        };
         std::fs::create_dir_all(dir).map_err(|e| {
             eprintln!("error: cannot create {}: {e}", dir.display());
             ExitCode::from(EXIT_IO)
         })?;
-        write("certificate.json", format!("{doc:#}\n"))?;
-        write("summary.txt", text.clone())?;
+        for (name, content) in [("certificate.json", &bytes), ("summary.txt", &text.clone().into_bytes())] {
+            std::fs::write(dir.join(name), content).map_err(|e| {
+                eprintln!("error: cannot write {}: {e}", dir.join(name).display());
+                ExitCode::from(EXIT_IO)
+            })?;
+        }
     }
     if args.json {
-        let mut s = s;
-        s["checker"] = serde_json::json!({"checked": report.checked, "failures": report.failures});
+        let mut s = report.summary_json();
+        s["bound_to"] = serde_json::Value::String(binding);
         println!("{s:#}");
     } else {
         print!("{text}");
     }
-    if report.verified {
-        Ok(())
-    } else {
-        Err(ExitCode::from(EXIT_NOT_VERIFIED))
-    }
+    Ok(())
 }

@@ -119,6 +119,15 @@ impl Claim {
         Claim::all().into_iter().find(|c| c.key() == s)
     }
 
+    /// The claim's LP's dimensions `(variables, equalities, inequalities)`: those of
+    /// [`Claim::lp`] for every configuration.
+    pub fn dimensions(&self) -> (usize, usize, usize) {
+        match self {
+            Claim::HoverMargin => (5, 4, 12),
+            Claim::Authority { with_folding, .. } => (4, 3, if *with_folding { 12 } else { 8 }),
+        }
+    }
+
     /// The claim's LP for `configuration`.
     pub fn lp(&self, params: &ExactParams, c: &ExactConfiguration) -> Lp {
         let weight = c.weight(params);
@@ -206,5 +215,20 @@ mod tests {
         keys.sort();
         keys.dedup();
         assert_eq!(keys.len(), 17);
+    }
+
+    #[test]
+    fn the_stated_dimensions_are_the_lps() {
+        use super::super::exact_model::ExactModel;
+        use crate::folding_bounds::ForceModel;
+        let p = ExactParams::from_params(&crate::VehicleParams::experimental()).unwrap();
+        let m = ExactModel::new(p, ForceModel::ThrustAlongBodyZ).unwrap();
+        for c in &m.configurations {
+            for claim in Claim::all() {
+                let lp = claim.lp(&m.params, c);
+                let dims = (lp.objective.len(), lp.equalities.len(), lp.inequalities.len());
+                assert_eq!(claim.dimensions(), dims, "{claim:?}");
+            }
+        }
     }
 }

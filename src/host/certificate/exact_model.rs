@@ -18,9 +18,10 @@
 
 use num_traits::{One, Signed, Zero};
 
+use super::document::MAX_VEHICLE_DIGITS;
 use super::rational::{
-    self, dot, from_f64_decimal, int, inverse, mat_mul, mat_vec, round_down, sin_cos_enclosure,
-    sqrt_enclosure, to_text, Matrix, Vector, Q,
+    self, decimal_digits, dot, from_f64_decimal, int, inverse, mat_mul, mat_vec, round_down,
+    sin_cos_enclosure, sqrt_enclosure, to_text, Matrix, Vector, Q,
 };
 use super::CertifyError;
 use crate::configuration::{Configuration, PropellerDirection};
@@ -66,8 +67,19 @@ pub struct ExactParams {
     pub payload: Option<(Q, V3)>,
 }
 
+/// The decimal of `x`, refused when its numerator or denominator has more digits than the
+/// format allows ([`MAX_VEHICLE_DIGITS`]).
 fn dec(field: &'static str, x: f64) -> Result<Q, CertifyError> {
-    from_f64_decimal(x).ok_or(CertifyError::NotFinite { field })
+    let q = from_f64_decimal(x).ok_or(CertifyError::NotFinite { field })?;
+    let digits = decimal_digits(q.numer()).max(decimal_digits(q.denom()));
+    if digits > MAX_VEHICLE_DIGITS {
+        return Err(CertifyError::TooManyDigits {
+            field,
+            value: x,
+            digits,
+        });
+    }
+    Ok(q)
 }
 
 fn dec3(field: &'static str, v: &nalgebra::Vector3<f64>) -> Result<V3, CertifyError> {
@@ -87,7 +99,9 @@ fn dec33(field: &'static str, m: &nalgebra::Matrix3<f64>) -> Result<[V3; 3], Cer
 
 impl ExactParams {
     /// The decimals of `params`. Whole-vehicle inertias must be the measured ones (the
-    /// certificates are about the file's numbers; derived inertias are not supported yet).
+    /// certificates are about the file's numbers; derived inertias are not supported yet),
+    /// and every decimal's numerator and denominator must have at most
+    /// [`MAX_VEHICLE_DIGITS`] digits (the format's limit; `1e-30` has 31).
     pub fn from_params(params: &VehicleParams<f64>) -> Result<Self, CertifyError> {
         use crate::vehicle::field as f;
         if params.inertia.source != InertiaSource::Measured {
@@ -160,71 +174,6 @@ impl ExactParams {
             })),
         })
     }
-
-    /// Reads [`ExactParams::to_json`]'s document back; the error names the field.
-    pub fn from_json(v: &serde_json::Value) -> Result<Self, CertifyError> {
-        fn q(v: &serde_json::Value, field: &str) -> Result<Q, CertifyError> {
-            v.get(field)
-                .and_then(|x| x.as_str())
-                .and_then(rational::from_text)
-                .ok_or_else(|| CertifyError::Malformed(format!("vehicle.{field}")))
-        }
-        fn arr3(v: Option<&serde_json::Value>, field: &str) -> Result<V3, CertifyError> {
-            let bad = || CertifyError::Malformed(format!("vehicle.{field}"));
-            let a = v.and_then(|x| x.as_array()).ok_or_else(bad)?;
-            if a.len() != 3 {
-                return Err(bad());
-            }
-            let e = |i: usize| a[i].as_str().and_then(rational::from_text).ok_or_else(bad);
-            Ok([e(0)?, e(1)?, e(2)?])
-        }
-        fn mat(v: Option<&serde_json::Value>, field: &str) -> Result<[V3; 3], CertifyError> {
-            let bad = || CertifyError::Malformed(format!("vehicle.{field}"));
-            let a = v.and_then(|x| x.as_array()).ok_or_else(bad)?;
-            if a.len() != 3 {
-                return Err(bad());
-            }
-            Ok([
-                arr3(a.first(), field)?,
-                arr3(a.get(1), field)?,
-                arr3(a.get(2), field)?,
-            ])
-        }
-        let mut vehicle_inertia: [Option<[V3; 3]>; 5] = Default::default();
-        let inertia = v.get("vehicle_inertia");
-        for (slot, cfg) in vehicle_inertia.iter_mut().zip(Configuration::ALL) {
-            if let Some(j) = inertia.and_then(|i| i.get(cfg.name())) {
-                *slot = Some(mat(Some(j), "vehicle_inertia")?);
-            }
-        }
-        let payload = match v.get("payload") {
-            None | Some(serde_json::Value::Null) => None,
-            Some(p) => Some((
-                q(p, "mass")?,
-                arr3(p.get("com_from_body_com"), "payload.com_from_body_com")?,
-            )),
-        };
-        Ok(ExactParams {
-            gravity: q(v, "gravity")?,
-            arm_mass: q(v, "arm_mass")?,
-            body_mass: q(v, "body_mass")?,
-            arm_inertia: mat(v.get("arm_inertia"), "arm_inertia")?,
-            propeller_from_arm_com: arr3(
-                v.get("propeller_from_arm_com"),
-                "propeller_from_arm_com",
-            )?,
-            hinge_from_arm_com: arr3(v.get("hinge_from_arm_com"), "hinge_from_arm_com")?,
-            body_com_from_hinge_1: arr3(v.get("body_com_from_hinge_1"), "body_com_from_hinge_1")?,
-            arm_angle: q(v, "arm_angle")?,
-            kappa_forward: q(v, "kappa_forward")?,
-            kappa_reverse: q(v, "kappa_reverse")?,
-            thrust_min: q(v, "thrust_min")?,
-            thrust_max: q(v, "thrust_max")?,
-            thrust_design_reverse: q(v, "thrust_design_reverse")?,
-            vehicle_inertia,
-            payload,
-        })
-    }
 }
 
 /// The rational stand-in for `R_z(ψ_1)`.
@@ -263,7 +212,8 @@ impl RationalRotation {
             half_angle_tangent: t,
             cos,
             sin,
-            angle_error_bound: int(2) * (dc + ds),
+            // Rounded up to a multiple of 2^−256 (still a bound; a short number).
+            angle_error_bound: rational::round_up(&(int(2) * (dc + ds)), 256),
         })
     }
 
@@ -363,8 +313,22 @@ fn transpose3(m: &[V3; 3]) -> [V3; 3] {
 }
 
 impl ExactModel {
-    /// Builds the exact model of `params` with the folding bounds' `force_model`.
+    /// Builds the exact model of `params` with the folding bounds' `force_model`. Refused:
+    /// a non-positive gravity, arm, body or payload mass (the model divides by `m_Σ`), an arm
+    /// angle outside `[−1, 1]` rad, a singular inertia.
     pub fn new(params: ExactParams, force_model: ForceModel) -> Result<Self, CertifyError> {
+        for (field, x) in [
+            ("gravity", &params.gravity),
+            ("arm_mass", &params.arm_mass),
+            ("body_mass", &params.body_mass),
+        ]
+        .into_iter()
+        .chain(params.payload.as_ref().map(|(m, _)| ("payload.mass", m)))
+        {
+            if !x.is_positive() {
+                return Err(CertifyError::NotPositive { field });
+            }
+        }
         let rotation = RationalRotation::for_arm_angle(&params.arm_angle)?;
         let mut configurations = Vec::new();
         for (k, cfg) in Configuration::ALL.into_iter().enumerate() {
@@ -622,14 +586,28 @@ mod tests {
     }
 
     #[test]
-    fn parameters_round_trip_through_json() {
-        let p = ExactParams::from_params(&VehicleParams::experimental()).unwrap();
-        assert_eq!(ExactParams::from_json(&p.to_json()).unwrap(), p);
-        let mut bad = p.to_json();
-        bad["kappa_forward"] = serde_json::Value::String("x".into());
+    fn decimals_longer_than_the_format_allows_are_refused_naming_the_field() {
+        let mut v = VehicleParams::experimental();
+        v.body_mass = 1e-35;
         assert_eq!(
-            ExactParams::from_json(&bad),
-            Err(CertifyError::Malformed("vehicle.kappa_forward".into()))
+            ExactParams::from_params(&v),
+            Err(CertifyError::TooManyDigits {
+                field: crate::vehicle::field::BODY_MASS,
+                value: 1e-35,
+                digits: 36
+            })
+        );
+        v.body_mass = 1e-30;
+        assert!(ExactParams::from_params(&v).is_ok());
+    }
+
+    #[test]
+    fn a_massless_vehicle_is_refused_not_divided_by() {
+        let mut p = ExactParams::from_params(&VehicleParams::experimental()).unwrap();
+        p.body_mass = -&p.arm_mass * int(4);
+        assert_eq!(
+            ExactModel::new(p, ForceModel::ThrustAlongBodyZ),
+            Err(CertifyError::NotPositive { field: "body_mass" })
         );
     }
 }

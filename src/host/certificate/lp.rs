@@ -14,10 +14,10 @@
 //! `y_le ⪰ 0`, `b_eqᵀ y_eq + b_leᵀ y_le < 0`. The checker (`checker`) verifies either without
 //! this module.
 
-use num_traits::{Signed, Zero};
+use num_traits::{One, Signed, Zero};
 use serde_json::{json, Value};
 
-use super::rational::{dot, from_text, mat_vec, null_space, solve, to_text, transpose, Vector, Q};
+use super::rational::{dot, mat_vec, null_space, solve, to_text, transpose, Vector, Q};
 
 /// `max cᵀx` s.t. `A_eq x = b_eq`, `A_le x ≤ b_le`.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,30 +79,6 @@ impl LpCertificate {
             }),
         }
     }
-
-    /// Reads [`LpCertificate::to_json`] back (`None` if malformed).
-    pub fn from_json(v: &Value) -> Option<Self> {
-        let vec = |key: &str| -> Option<Vector> {
-            v.get(key)?
-                .as_array()?
-                .iter()
-                .map(|e| e.as_str().and_then(from_text))
-                .collect()
-        };
-        match v.get("status")?.as_str()? {
-            "optimal" => Some(LpCertificate::Optimal {
-                value: from_text(v.get("value")?.as_str()?)?,
-                x: vec("x")?,
-                y_eq: vec("y_eq")?,
-                y_le: vec("y_le")?,
-            }),
-            "infeasible" => Some(LpCertificate::Infeasible {
-                y_eq: vec("y_eq")?,
-                y_le: vec("y_le")?,
-            }),
-            _ => None,
-        }
-    }
 }
 
 /// All `k`-subsets of `0..n`, in lexicographic order.
@@ -128,14 +104,35 @@ fn feasible(lp: &Lp, x: &[Q]) -> bool {
         && lp.inequalities.iter().all(|(a, b)| dot(a, x) <= *b)
 }
 
-/// Solves `lp` exactly. `None` when it is unbounded or has no vertex (rank-deficient) and no
-/// Farkas certificate of the simple kind (`y_le = 0`) exists.
+/// Solves `lp` exactly: an optimality certificate, or a Farkas certificate when it is
+/// infeasible (from the equalities alone when they are inconsistent, else from the phase-one
+/// LP). `None` when it is unbounded or has no vertex (its constraint matrix is
+/// rank-deficient); neither happens for a claim's LP, whose box bounds every variable.
 pub fn solve_lp(lp: &Lp) -> Option<LpCertificate> {
-    let n = lp.objective.len();
-    let m_eq = lp.equalities.len();
-    if m_eq > n {
+    if lp.equalities.len() > lp.objective.len() {
         return farkas_from_equalities(lp);
     }
+    match best_vertex(lp) {
+        Vertex::Optimal(certificate) => Some(certificate),
+        Vertex::NoneFeasible => farkas_from_equalities(lp).or_else(|| farkas_from_phase_one(lp)),
+        Vertex::NoDual => None,
+    }
+}
+
+/// What the vertex enumeration found.
+enum Vertex {
+    /// An optimal vertex with non-negative multipliers.
+    Optimal(LpCertificate),
+    /// No basis gives a feasible point.
+    NoneFeasible,
+    /// Feasible vertices, but no optimal basis with `y_le ⪰ 0` (unbounded or degenerate).
+    NoDual,
+}
+
+/// The best feasible vertex and a dual certificate at one of its bases (`m_eq ≤ n`).
+fn best_vertex(lp: &Lp) -> Vertex {
+    let n = lp.objective.len();
+    let m_eq = lp.equalities.len();
     let k = n - m_eq;
     let mut best: Option<(Q, Vector)> = None;
     let mut optimal_bases: Vec<(Vec<usize>, Vector)> = Vec::new();
@@ -161,7 +158,7 @@ pub fn solve_lp(lp: &Lp) -> Option<LpCertificate> {
         }
     }
     let Some((value, _)) = best else {
-        return farkas_from_equalities(lp);
+        return Vertex::NoneFeasible;
     };
     for (s, x) in optimal_bases {
         let mut a: Vec<Vector> = lp.equalities.iter().map(|(r, _)| r.clone()).collect();
@@ -178,14 +175,45 @@ pub fn solve_lp(lp: &Lp) -> Option<LpCertificate> {
         for (j, &i) in s.iter().enumerate() {
             y_le[i] = y[m_eq + j].clone();
         }
-        return Some(LpCertificate::Optimal {
+        return Vertex::Optimal(LpCertificate::Optimal {
             value,
             x,
             y_eq: y[..m_eq].to_vec(),
             y_le,
         });
     }
-    None
+    Vertex::NoDual
+}
+
+/// A Farkas certificate from the phase-one LP `max −s` s.t. `A_eq x = b_eq`,
+/// `A_le x − s 1 ≤ b_le` (feasible when the equalities are consistent; bounded when the
+/// inequalities bound `x` on them, as a claim's box does). Its dual at the optimum has
+/// `A_eqᵀ y_eq + A_leᵀ y_le = 0` (the `x` columns), `1ᵀ y_le = 1` (the `s` column),
+/// `y_le ⪰ 0` and `bᵀy = −s*`: a Farkas certificate of `lp` exactly when `s* > 0`, i.e. when
+/// `lp` is infeasible.
+fn farkas_from_phase_one(lp: &Lp) -> Option<LpCertificate> {
+    let extend = |rows: &[(Vector, Q)], s: Q| -> Vec<(Vector, Q)> {
+        rows.iter()
+            .map(|(a, b)| {
+                let mut a = a.clone();
+                a.push(s.clone());
+                (a, b.clone())
+            })
+            .collect()
+    };
+    let mut objective = vec![Q::zero(); lp.objective.len()];
+    objective.push(-Q::one());
+    let phase_one = Lp {
+        objective,
+        equalities: extend(&lp.equalities, Q::zero()),
+        inequalities: extend(&lp.inequalities, -Q::one()),
+    };
+    match best_vertex(&phase_one) {
+        Vertex::Optimal(LpCertificate::Optimal {
+            value, y_eq, y_le, ..
+        }) if value.is_negative() => Some(LpCertificate::Infeasible { y_eq, y_le }),
+        _ => None,
+    }
 }
 
 /// A Farkas certificate using the equalities alone: `y` with `A_eqᵀ y = 0` and `b_eqᵀ y < 0`.
@@ -253,5 +281,35 @@ mod tests {
             panic!("infeasible expected")
         };
         assert!(y_eq[0].is_negative());
+    }
+
+    #[test]
+    fn an_lp_infeasible_only_through_its_inequalities_gets_a_farkas_certificate() {
+        // x + y = 3 with x ≤ 1, y ≤ 1 (the two-arms hover of θ < 0: the yaw row cannot be
+        // balanced inside the box): no vertex is feasible and the equalities are consistent.
+        let lp = Lp {
+            objective: vec![int(1), int(0)],
+            equalities: vec![(vec![int(1), int(1)], int(3))],
+            inequalities: vec![
+                (vec![int(1), int(0)], int(1)),
+                (vec![int(0), int(1)], int(1)),
+                (vec![int(-1), int(0)], int(0)),
+                (vec![int(0), int(-1)], int(0)),
+            ],
+        };
+        let LpCertificate::Infeasible { y_eq, y_le } = solve_lp(&lp).unwrap() else {
+            panic!("infeasible expected")
+        };
+        assert!(y_le.iter().all(|y| !y.is_negative()));
+        assert!(y_le.iter().any(|y| y.is_positive()), "{y_le:?}");
+        // Aᵀy = 0 and bᵀy < 0.
+        for j in 0..2 {
+            let s = lp.equalities[0].0[j].clone() * &y_eq[0]
+                + lp.inequalities.iter().zip(&y_le).fold(Q::zero(), |s, ((a, _), y)| s + &a[j] * y);
+            assert!(s.is_zero(), "column {j}");
+        }
+        let by = &lp.equalities[0].1 * &y_eq[0]
+            + lp.inequalities.iter().zip(&y_le).fold(Q::zero(), |s, ((_, b), y)| s + b * y);
+        assert!(by.is_negative());
     }
 }

@@ -9,8 +9,14 @@
 //!   axis with and without the folding bounds).
 //! - [`lp`]: the producer: exact vertex enumeration with primal, dual and Farkas certificates.
 //! - [`design`]: the whole design certificate document (LPs, arm-angle conditions,
-//!   `eq:aggregateThrustBound`) and its summary.
-//! - [`checker`]: verifies a certificate document without the producer's solver.
+//!   `eq:aggregateThrustBound`).
+//! - [`vehicle_digest`]: the canonical vehicle and its SHA-256 digest, which binds a
+//!   certificate to a vehicle.
+//! - [`document`]: the format's limits, strict JSON and the field-naming reader.
+//! - [`checker`]: verifies a certificate ([`checker::check_certificate_text`]) without the
+//!   producer's solver: it derives the statements from the vehicle and requires exactly
+//!   those.
+//! - [`report`]: what a verified certificate proves, and its summary.
 //! - [`allocation`]: certified distance of an allocation from the QP's true optimum.
 //!
 //! What is proven, and from which assumptions: the locked-arm rigid-body model of
@@ -22,9 +28,12 @@ pub mod allocation;
 pub mod checker;
 pub mod claims;
 pub mod design;
+pub mod document;
 pub mod exact_model;
 pub mod lp;
 pub mod rational;
+pub mod report;
+pub mod vehicle_digest;
 
 /// Why a certificate could not be produced or read.
 #[derive(Clone, Debug, PartialEq)]
@@ -39,10 +48,22 @@ pub enum CertifyError {
     DerivedInertia,
     /// The arm angle is outside `|θ| ≤ 1` rad, where the enclosures are proven.
     ArmAngleRange,
+    /// A decimal of the vehicle has more digits than the certificate format allows.
+    TooManyDigits {
+        /// The vehicle-file field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// The digits of its numerator or denominator (the longer).
+        digits: usize,
+    },
+    /// A mass or gravity of the exact parameters is not positive (`ExactParams` field name).
+    NotPositive {
+        /// The field.
+        field: &'static str,
+    },
     /// A configuration's `J_Σ` is singular.
     SingularInertia(crate::Configuration),
-    /// A certificate document field is missing or malformed.
-    Malformed(String),
     /// An internal step found no certificate (a bug or a degenerate vehicle).
     Internal(&'static str),
 }
@@ -58,8 +79,18 @@ impl core::fmt::Display for CertifyError {
             CertifyError::ArmAngleRange => {
                 write!(f, "body.arm_angle_rad is outside [-1, 1] rad")
             }
+            CertifyError::TooManyDigits {
+                field,
+                value,
+                digits,
+            } => write!(
+                f,
+                "{field} = {value}: its exact decimal has {digits} digits, the certificate \
+                 format allows {}",
+                document::MAX_VEHICLE_DIGITS
+            ),
+            CertifyError::NotPositive { field } => write!(f, "{field} is not positive"),
             CertifyError::SingularInertia(c) => write!(f, "the inertia of {c} is singular"),
-            CertifyError::Malformed(field) => write!(f, "{field}: missing or malformed"),
             CertifyError::Internal(what) => write!(f, "no certificate found: {what}"),
         }
     }

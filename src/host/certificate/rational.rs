@@ -59,6 +59,14 @@ impl Enclosure {
             hi: &self.hi + &other.hi,
         }
     }
+    /// Rounded outward to multiples of `2^−bits` (`lo` down, `hi` up): a shorter enclosure of
+    /// the same quantity, `2^−bits` wider at most at each end.
+    pub fn rounded_outward(&self, bits: usize) -> Enclosure {
+        Enclosure {
+            lo: round_down(&self.lo, bits),
+            hi: round_up(&self.hi, bits),
+        }
+    }
     /// Scaled by a rational.
     pub fn scale(&self, k: &Q) -> Enclosure {
         let (a, b) = (&self.lo * k, &self.hi * k);
@@ -135,6 +143,16 @@ pub fn from_text(s: &str) -> Option<Q> {
         }
         None => Some(Q::from_integer(s.trim().parse().ok()?)),
     }
+}
+
+/// The number of decimal digits of `n`'s magnitude (`0` has one).
+pub fn decimal_digits(n: &BigInt) -> usize {
+    n.magnitude().to_string().len()
+}
+
+/// Whether `n` is `2^k` for some `k ≥ 0`.
+pub fn is_power_of_two(n: &BigInt) -> bool {
+    n.is_positive() && n.trailing_zeros() == Some(n.bits() - 1)
 }
 
 /// The nearest `f64` (for display; never used in a proof).
@@ -412,6 +430,22 @@ mod tests {
         assert_eq!(to_text(&int(7)), "7");
         assert!(from_text("1/0").is_none());
         assert!(from_text("a/2").is_none());
+        assert_eq!(decimal_digits(&BigInt::from(-12345)), 5);
+        assert_eq!(decimal_digits(&BigInt::from(0)), 1);
+        assert!(is_power_of_two(&BigInt::from(1)) && is_power_of_two(&BigInt::from(64)));
+        assert!(!is_power_of_two(&BigInt::from(6)) && !is_power_of_two(&BigInt::from(-4)));
+    }
+
+    #[test]
+    fn outward_rounding_keeps_the_quantity_and_makes_dyadics() {
+        let e = sqrt_enclosure(&int(2), 300).unwrap();
+        let r = e.rounded_outward(64);
+        assert!(r.lo <= e.lo && e.hi <= r.hi);
+        for end in [&r.lo, &r.hi] {
+            assert!(end.denom() <= &(BigInt::one() << 64));
+            assert!(is_power_of_two(end.denom()));
+        }
+        assert!(r.width() <= e.width() + Q::new(BigInt::from(2), BigInt::one() << 64));
     }
 
     #[test]
