@@ -1,6 +1,7 @@
 //! Exact certificates: the design certificate of the embedded vehicle against the paper's
-//! numbers, the independent checker against corrupted certificates, and the allocation
-//! certificates over the differential test's requests.
+//! numbers; the independent checker against the issue's forgeries, a systematic mutation of
+//! every field of a genuine certificate and the planted checker bugs nothing caught before;
+//! the allocation certificates over the differential test's requests.
 //!
 //! The full allocation run (10⁵ requests per configuration) has its output committed in
 //! `tests/logs/allocation_certificates.log`:
@@ -16,14 +17,22 @@ use hinged_quad::allocation::{
     FoldingOffsets, QpSettings, Termination,
 };
 use hinged_quad::certificate::allocation::CertifiedQp;
-use hinged_quad::certificate::checker::check_design;
-use hinged_quad::certificate::design::{certify_design, summary};
-use hinged_quad::certificate::exact_model::ExactParams;
-use hinged_quad::certificate::rational::{from_text, parse_decimal, to_text, Q};
+use hinged_quad::certificate::checker::{check_certificate_text, check_document};
+use hinged_quad::certificate::claims::Claim;
+use hinged_quad::certificate::design::{certify_design, ArmAngleEnclosures};
+use hinged_quad::certificate::document::{CheckError, Failure, ENCLOSURE_BITS};
+use hinged_quad::certificate::exact_model::{ExactModel, ExactParams};
+use hinged_quad::certificate::lp::LpCertificate;
+use hinged_quad::certificate::rational::{
+    from_text, int, parse_decimal, sin_cos_enclosure, solve, to_text, Enclosure, Q,
+};
+use hinged_quad::certificate::report::Report;
+use hinged_quad::certificate::vehicle_digest::vehicle_digest;
 use hinged_quad::folding_bounds::ForceModel;
 use hinged_quad::testing::RequestGenerator;
 use hinged_quad::{Configuration, VehicleModel, VehicleParams};
-use serde_json::Value;
+use num_traits::{Signed, Zero};
+use serde_json::{json, Value};
 
 /// The configurations that can hover (all but four arms folded).
 const HOVERING: [Configuration; 4] = [
@@ -33,12 +42,27 @@ const HOVERING: [Configuration; 4] = [
     Configuration::TwoArmsFolded24Payload,
 ];
 
+const NAME: &str = "Bucki-Tang-Mueller experimental vehicle";
+
+fn experimental() -> ExactParams {
+    ExactParams::from_params(&VehicleParams::experimental()).unwrap()
+}
+
+/// The genuine certificate of the embedded vehicle (paper bounds).
 fn certificate() -> &'static Value {
     static DOC: OnceLock<Value> = OnceLock::new();
-    DOC.get_or_init(|| {
-        let p = ExactParams::from_params(&VehicleParams::experimental()).unwrap();
-        certify_design("experimental", p, ForceModel::ThrustAlongBodyZ).unwrap()
-    })
+    DOC.get_or_init(|| certify_design(NAME, experimental(), ForceModel::ThrustAlongBodyZ).unwrap())
+}
+
+/// What the checker verified of [`certificate`].
+fn report() -> &'static Report {
+    static REPORT: OnceLock<Report> = OnceLock::new();
+    REPORT.get_or_init(|| check_document(certificate()).expect("the genuine certificate checks"))
+}
+
+fn summary() -> &'static Value {
+    static SUMMARY: OnceLock<Value> = OnceLock::new();
+    SUMMARY.get_or_init(|| report().summary_json())
 }
 
 fn q(s: &str) -> Q {
@@ -47,6 +71,10 @@ fn q(s: &str) -> Q {
 
 fn exact(v: &Value) -> Q {
     from_text(v.as_str().unwrap_or_else(|| panic!("not a rational: {v}"))).unwrap()
+}
+
+fn text(x: &Q) -> Value {
+    Value::String(to_text(x))
 }
 
 /// `x` rounds to `printed` at the printed digits: `|x − printed| ≤ ½ ulp of the last digit`.
@@ -63,7 +91,7 @@ fn rounds_to(x: &Q, printed: &str) -> bool {
 #[test]
 fn the_yaw_authority_reduction_is_proven_to_every_printed_digit() {
     // sec:vehicleAgility: 0.35867 of the conventional 0.105289 N m is lost, 0.067525 remains.
-    let s = summary(certificate(), true);
+    let s = summary();
     let tz = &s["configurations"]["unfolded"]["authority"]["tau_z"];
     assert!(rounds_to(&exact(&tz["thrust_only"]), "0.105289"), "{tz}");
     assert!(rounds_to(&exact(&tz["with_folding"]), "0.067525"), "{tz}");
@@ -73,7 +101,7 @@ fn the_yaw_authority_reduction_is_proven_to_every_printed_digit() {
 
 #[test]
 fn hover_is_proven_feasible_in_every_hovering_configuration_and_impossible_with_four_arms() {
-    let s = summary(certificate(), true);
+    let s = summary();
     for cfg in HOVERING {
         let c = &s["configurations"][cfg.name()];
         assert_eq!(c["hover_feasible"], Value::Bool(true), "{cfg}: {c}");
@@ -85,15 +113,14 @@ fn hover_is_proven_feasible_in_every_hovering_configuration_and_impossible_with_
     assert!(rounds_to(&unfolded, "0.0880"), "{}", to_text(&unfolded));
     let four = &certificate()["configurations"]["four_arms_folded"]["hover_margin"];
     assert_eq!(four["status"], "infeasible", "{four}");
-    assert_eq!(
-        s["configurations"]["four_arms_folded"]["hover_feasible"],
-        Value::Null
-    );
+    let four = &s["configurations"]["four_arms_folded"];
+    assert_eq!(four["hover_feasible"], Value::Bool(false));
+    assert_eq!(four["hover_margin_n_m"], Value::Null);
 }
 
 #[test]
 fn the_arm_angle_conditions_and_the_aggregate_bound_finding_are_proven() {
-    let s = summary(certificate(), true);
+    let s = summary();
     let a = &s["arm_angle"]["two_arms_folded_24"];
     for key in ["angle_condition", "thrust_condition", "design_angle"] {
         assert_eq!(a[key], "proven", "{key}: {a}");
@@ -112,107 +139,1238 @@ fn the_arm_angle_conditions_and_the_aggregate_bound_finding_are_proven() {
         .iter()
         .map(exact)
         .collect();
-    assert!(&v[1] * &v[2] * &v[3] < Q::from_integer(0.into()));
+    assert!(&v[1] * &v[2] * &v[3] < Q::zero());
 }
 
 #[test]
 fn the_checker_accepts_the_certificate_and_both_force_models() {
-    let r = check_design(certificate());
-    assert!(r.verified, "{:?}", r.failures);
-    assert_eq!(r.checked, 5 * 17 + 20);
-    let p = ExactParams::from_params(&VehicleParams::experimental()).unwrap();
-    let full = certify_design("experimental", p, ForceModel::FullThrustVector).unwrap();
-    let r = check_design(&full);
-    assert!(r.verified, "{:?}", r.failures);
+    // 17 LP claims in each of the five configurations, three arm-angle verdicts in each of the
+    // two with arms 2 and 4 folded, the aggregate's implication and its counterexample.
+    assert_eq!(report().statements, 5 * 17 + 2 * 3 + 2);
+    assert_eq!(report().vehicle_digest, vehicle_digest(&experimental()));
+    let full = certify_design(NAME, experimental(), ForceModel::FullThrustVector).unwrap();
+    let r = check_document(&full).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.force_model, ForceModel::FullThrustVector);
     // A certificate for one force model does not pass as the other's.
     let mut swapped = full.clone();
     swapped["force_model"] = "paper".into();
-    assert!(!check_design(&swapped).verified);
+    let f = refusals(&swapped);
+    assert!(
+        f.iter().all(|f| f.path.starts_with("configurations.")),
+        "{f:?}"
+    );
 }
 
-/// Applies `corrupt` to a copy and expects the checker to reject it with a failure that
-/// mentions `expect`.
-fn rejects(what: &str, expect: &str, corrupt: impl FnOnce(&mut Value)) {
-    let mut doc = certificate().clone();
-    corrupt(&mut doc);
-    let r = check_design(&doc);
-    assert!(!r.verified, "{what}: accepted");
-    assert!(
-        r.failures.iter().any(|f| f.contains(expect)),
-        "{what}: failures {:?} lack {expect:?}",
-        r.failures
-    );
+/// The failures of a document the checker must refuse.
+fn refusals(doc: &Value) -> Vec<Failure> {
+    match check_document(doc) {
+        Err(CheckError::Refused(f)) => {
+            assert!(!f.is_empty());
+            f
+        }
+        Err(e) => panic!("refused without reasons: {e}"),
+        Ok(_) => panic!("accepted"),
+    }
+}
+
+/// Expects `doc` refused with a failure whose path contains `path` and whose text contains
+/// `reason`; returns that failure's text.
+fn refused_with(what: &str, doc: &Value, path: &str, reason: &str) -> String {
+    let f = match check_document(doc) {
+        Err(CheckError::Refused(f)) => f,
+        Err(e) => panic!("{what}: {e}"),
+        Ok(_) => panic!("{what}: accepted"),
+    };
+    f.iter()
+        .find(|f| f.path.contains(path) && f.to_string().contains(reason))
+        .unwrap_or_else(|| panic!("{what}: no failure at {path:?} with {reason:?} in {f:#?}"))
+        .to_string()
 }
 
 fn bump(v: &mut Value, by: &str) {
     let x = exact(v) + q(by);
-    *v = Value::String(to_text(&x));
+    *v = text(&x);
+}
+
+/// A copy of the genuine certificate with `corrupt` applied.
+fn forged(corrupt: impl FnOnce(&mut Value)) -> Value {
+    let mut doc = certificate().clone();
+    corrupt(&mut doc);
+    doc
+}
+
+/// The genuine certificate's vehicle replaced by `p`, with `p`'s digest.
+fn with_vehicle(doc: &mut Value, p: &ExactParams) {
+    doc["vehicle"] = p.to_json();
+    doc["vehicle_digest"] = vehicle_digest(p).into();
 }
 
 #[test]
-fn the_checker_rejects_every_corrupted_certificate() {
+fn the_issues_forgeries_are_each_refused_with_the_reason() {
     let yaw = "authority/tau_z/positive/with_folding";
-    rejects("a perturbed multiplier", "unfolded: authority/tau_z", |d| {
-        let y = &mut d["configurations"]["unfolded"][yaw]["y_le"];
-        let k = y.as_array().unwrap().iter().position(|e| e != "0").unwrap();
-        bump(&mut y[k], "0.001");
+    // 1. The arm-angle tolerance set to 1e-30 with its enclosures and sides adjusted and the
+    //    verdict "refuted" (the true verdict is proven): the format's tolerance is fixed.
+    let doc = forged(|d| {
+        let p = experimental();
+        let a = Q::new(1.into(), num_bigint::BigInt::from(10).pow(30));
+        let sine = |x: &Q| {
+            sin_cos_enclosure(x, 40)
+                .unwrap()
+                .0
+                .rounded_outward(ENCLOSURE_BITS)
+        };
+        let e = &d["arm_angle"];
+        let enc = |v: &Value| Enclosure {
+            lo: exact(&v["lo"]),
+            hi: exact(&v["hi"]),
+        };
+        let enclosures = ArmAngleEnclosures {
+            sines: [
+                enc(&e["sin_theta"]),
+                sine(&(&p.arm_angle - &a)),
+                sine(&(&p.arm_angle + &a)),
+            ],
+            sqrt2: enc(&e["sqrt2"]),
+            distances: [0, 1, 2, 3].map(|i| enc(&e["adjacent_distances"][i])),
+        };
+        let model = ExactModel::new(p.clone(), ForceModel::ThrustAlongBodyZ).unwrap();
+        let c = model.configuration(Configuration::TwoArmsFolded24).unwrap();
+        let sides = enclosures.sides(&p, c);
+        assert_eq!(
+            sides.design_angle.name(),
+            "refuted",
+            "the forgery's own verdict"
+        );
+        let e = &mut d["arm_angle"];
+        e["half_tenth_degree_lo"] = text(&a);
+        let j = |x: &Enclosure| json!({"lo": to_text(&x.lo), "hi": to_text(&x.hi)});
+        e["sin_theta_minus"] = j(&enclosures.sines[1]);
+        e["sin_theta_plus"] = j(&enclosures.sines[2]);
+        let da = &mut e["configurations"]["two_arms_folded_24"]["design_angle"];
+        da["lower_side"] = j(&sides.lower_side);
+        da["upper_side"] = j(&sides.upper_side);
+        da["verdict"] = "refuted".into();
     });
-    rejects("a wrong optimum", "the stated optimum", |d| {
-        bump(
-            &mut d["configurations"]["unfolded"][yaw]["value"],
-            "0.000001",
-        )
-    });
-    rejects("a moved primal point", "unfolded: authority/tau_z", |d| {
-        bump(&mut d["configurations"]["unfolded"][yaw]["x"][0], "0.001")
-    });
-    rejects(
-        "a negative multiplier",
-        "negative inequality multiplier",
-        |d| d["configurations"]["unfolded"]["hover_margin"]["y_le"][0] = "-1".into(),
+    refused_with(
+        "a tolerance of 1e-30",
+        &doc,
+        "arm_angle.half_tenth_degree_lo",
+        "not the format's tolerance",
     );
-    rejects(
-        "an infeasible claim made optimal",
-        "four_arms_folded: hover_margin",
-        |d| d["configurations"]["four_arms_folded"]["hover_margin"]["status"] = "optimal".into(),
-    );
-    rejects("a Farkas vector without sign", "Farkas", |d| {
-        let y = &mut d["configurations"]["four_arms_folded"]["hover_margin"]["y_eq"][0];
-        let x = -exact(y);
-        *y = Value::String(to_text(&x));
-    });
-    rejects("a changed vehicle decimal", "unfolded", |d| {
-        bump(&mut d["vehicle"]["kappa_forward"], "0.0001")
-    });
-    rejects("a changed hinge rotation", "hinge rotation", |d| {
-        bump(&mut d["rotation"]["half_angle_tangent"], "0.0001")
-    });
-    rejects("a missing claim", "missing or malformed", |d| {
-        d["configurations"]["unfolded"]
+    // 2. The unfolded inertia and claims deleted, arm-angle verdicts "refuted" and an invented
+    //    counterexample v = (1, 2, 3, 4).
+    let doc = forged(|d| {
+        d["vehicle"]["vehicle_inertia"]
             .as_object_mut()
             .unwrap()
-            .remove(yaw);
+            .remove("unfolded");
+        d["configurations"]
+            .as_object_mut()
+            .unwrap()
+            .remove("unfolded");
+        for (_, c) in d["arm_angle"]["configurations"].as_object_mut().unwrap() {
+            for k in ["angle_condition", "thrust_condition", "design_angle"] {
+                c[k]["verdict"] = "refuted".into();
+            }
+        }
+        d["aggregate_bound"]["counterexample"] = json!(["1", "2", "3", "4"]);
     });
-    rejects("a shifted sine enclosure", "sin_theta", |d| {
-        bump(&mut d["arm_angle"]["sin_theta"]["lo"], "0.00001");
-        bump(&mut d["arm_angle"]["sin_theta"]["hi"], "0.00001");
+    refused_with(
+        "the unfolded configuration deleted",
+        &doc,
+        "vehicle.vehicle_inertia.unfolded",
+        "missing",
+    );
+    // 3. An empty certificate with an invented aggregate claim.
+    let doc = forged(|d| {
+        d["configurations"] = json!({});
+        d["arm_angle"] = Value::Null;
+        d["aggregate_bound"]["counterexample"] = json!(["1", "2", "3", "4"]);
+        d["aggregate_bound"]["invented_claim"] = "the aggregate is exact".into();
     });
-    rejects("a square root that is not one", "sqrt2", |d| {
-        d["arm_angle"]["sqrt2"]["hi"] = "7/5".into()
+    refused_with(
+        "an empty certificate",
+        &doc,
+        "configurations.unfolded",
+        "missing",
+    );
+    // 4. Extra entries: an arm-angle entry for four arms folded.
+    let doc = forged(|d| {
+        let extra = d["arm_angle"]["configurations"]["two_arms_folded_24"].clone();
+        d["arm_angle"]["configurations"]["four_arms_folded"] = extra;
     });
-    rejects("a flipped verdict", "angle_condition", |d| {
-        d["arm_angle"]["configurations"]["two_arms_folded_24"]["angle_condition"]["verdict"] =
-            "refuted".into()
+    refused_with(
+        "an arm-angle entry for four arms folded",
+        &doc,
+        "arm_angle.configurations.four_arms_folded",
+        "unknown field",
+    );
+    // 5. A configuration and its inertia dropped (the digest made to match).
+    let doc = forged(|d| {
+        let mut p = experimental();
+        p.vehicle_inertia[Configuration::TwoArmsFolded13.index()] = None;
+        with_vehicle(d, &p);
+        d["configurations"]
+            .as_object_mut()
+            .unwrap()
+            .remove("two_arms_folded_13");
     });
-    rejects("a non-counterexample", "counterexample", |d| {
-        let v = &mut d["aggregate_bound"]["counterexample"][3];
-        let x = -exact(v);
-        *v = Value::String(to_text(&x));
+    refused_with(
+        "a configuration dropped",
+        &doc,
+        "vehicle.vehicle_inertia.two_arms_folded_13",
+        "missing",
+    );
+    // 6. rotation.angle_error_bound_rad = "1000", and as a JSON number.
+    let doc = forged(|d| d["rotation"]["angle_error_bound_rad"] = "1000".into());
+    refused_with(
+        "a rotation bound of 1000 rad",
+        &doc,
+        "rotation.angle_error_bound_rad",
+        "differs from the one rebuilt",
+    );
+    let doc = forged(|d| d["rotation"]["angle_error_bound_rad"] = json!(1000));
+    refused_with(
+        "a rotation bound as a JSON number",
+        &doc,
+        "rotation.angle_error_bound_rad",
+        "not a number string",
+    );
+    // 7. The arm angle with a ~950-digit denominator (it took over 120 s before).
+    let doc = forged(|d| {
+        let den: num_bigint::BigInt = num_bigint::BigInt::from(10).pow(950u32) + 1;
+        let theta = Q::new(den.clone() / 5, den);
+        d["vehicle"]["arm_angle"] = text(&theta);
     });
-    rejects("a perturbed W", "W M ≠ G", |d| {
-        bump(&mut d["aggregate_bound"]["w"][0][1], "0.001")
+    refused_with(
+        "a 950-digit arm angle",
+        &doc,
+        "vehicle.arm_angle",
+        "951 digits, the format allows at most 40",
+    );
+    // 8. Invented claims: an aggregate counterexample that is not one, another where the
+    //    format has one but not this one, an extra claim, a missing counterexample.
+    refused_with(
+        "an invented counterexample",
+        &forged(|d| d["aggregate_bound"]["counterexample"] = json!(["1", "2", "3", "4"])),
+        "aggregate_bound.counterexample",
+        "not a counterexample",
+    );
+    refused_with(
+        "another counterexample",
+        &forged(|d| bump(&mut d["aggregate_bound"]["counterexample"][0], "1")),
+        "aggregate_bound.counterexample",
+        "not the format's counterexample",
+    );
+    refused_with(
+        "no counterexample",
+        &forged(|d| d["aggregate_bound"]["counterexample"] = Value::Null),
+        "aggregate_bound.counterexample",
+        "missing",
+    );
+    refused_with(
+        "an invented LP claim",
+        &forged(|d| {
+            let c = d["configurations"]["unfolded"][yaw].clone();
+            d["configurations"]["unfolded"]["authority/tau_z/positive/invented"] = c;
+        }),
+        "configurations.unfolded.authority/tau_z/positive/invented",
+        "unknown field",
+    );
+    refused_with(
+        "an invented top-level claim",
+        &forged(|d| d["claims"] = json!({"yaw_authority_lost": "1/2"})),
+        "claims",
+        "unknown field",
+    );
+    // 9. A flipped verdict, an old format, a wrong digest.
+    refused_with(
+        "a flipped verdict",
+        &forged(|d| {
+            d["arm_angle"]["configurations"]["two_arms_folded_24"]["design_angle"]["verdict"] =
+                "refuted".into()
+        }),
+        "two_arms_folded_24.design_angle.verdict",
+        "the check gives \"proven\"",
+    );
+    refused_with(
+        "format v1",
+        &forged(|d| d["format"] = "hinged-quad design certificate v1".into()),
+        "format",
+        "regenerate",
+    );
+    refused_with(
+        "a digest of another vehicle",
+        &forged(|d| {
+            let mut p = experimental();
+            p.thrust_max *= int(10);
+            d["vehicle_digest"] = vehicle_digest(&p).into();
+        }),
+        "vehicle_digest",
+        "not the digest of the certificate's vehicle",
+    );
+    // 10. A changed vehicle decimal with its digest: the claims no longer hold.
+    let doc = forged(|d| {
+        let mut p = experimental();
+        p.thrust_max *= int(10);
+        with_vehicle(d, &p);
     });
-    rejects("another format", "not a", |d| d["format"] = "v0".into());
+    refused_with(
+        "f_max = 78 N with the claims of 7.8 N",
+        &doc,
+        "configurations.unfolded.authority/f_sigma/positive/thrust_only",
+        "duality gap",
+    );
+    // 11. The earlier corruptions: a multiplier, an optimum, a point, the rotation, a
+    //     missing claim, enclosures, W, a Farkas vector.
+    rejects_each_earlier_corruption();
+}
+
+fn rejects_each_earlier_corruption() {
+    let yaw = "authority/tau_z/positive/with_folding";
+    let unfolded = "configurations.unfolded";
+    let cases: Vec<(&str, &str, &str, Box<dyn Fn(&mut Value)>)> = vec![
+        (
+            "a perturbed multiplier",
+            unfolded,
+            "Aᵀy ≠ c",
+            Box::new(|d| {
+                let y = &mut d["configurations"]["unfolded"][yaw]["y_le"];
+                let k = y.as_array().unwrap().iter().position(|e| e != "0").unwrap();
+                bump(&mut y[k], "0.001");
+            }),
+        ),
+        (
+            "a wrong optimum",
+            unfolded,
+            "the stated optimum",
+            Box::new(|d| {
+                bump(
+                    &mut d["configurations"]["unfolded"][yaw]["value"],
+                    "0.000001",
+                )
+            }),
+        ),
+        (
+            "a moved primal point",
+            unfolded,
+            "does not hold at x",
+            Box::new(|d| bump(&mut d["configurations"]["unfolded"][yaw]["x"][0], "0.001")),
+        ),
+        (
+            "a negative multiplier",
+            unfolded,
+            "is negative",
+            Box::new(|d| d["configurations"]["unfolded"]["hover_margin"]["y_le"][0] = "-1".into()),
+        ),
+        (
+            "a Farkas vector without sign",
+            "four_arms_folded.hover_margin",
+            "Farkas",
+            Box::new(|d| {
+                let y = &mut d["configurations"]["four_arms_folded"]["hover_margin"]["y_eq"][0];
+                let x = -exact(y);
+                *y = text(&x);
+            }),
+        ),
+        (
+            "an infeasible claim made optimal",
+            "four_arms_folded.hover_margin",
+            "missing",
+            Box::new(|d| {
+                d["configurations"]["four_arms_folded"]["hover_margin"]["status"] = "optimal".into()
+            }),
+        ),
+        (
+            "a changed hinge rotation",
+            "rotation.half_angle_tangent",
+            "rebuilt",
+            Box::new(|d| bump(&mut d["rotation"]["half_angle_tangent"], "0.0001")),
+        ),
+        (
+            "a missing claim",
+            yaw,
+            "missing",
+            Box::new(|d| {
+                d["configurations"]["unfolded"]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove(yaw);
+            }),
+        ),
+        (
+            "a shifted sine enclosure",
+            "arm_angle.sin_theta",
+            "does not enclose the sine",
+            Box::new(|d| {
+                bump(&mut d["arm_angle"]["sin_theta"]["lo"], "0.0009765625");
+                bump(&mut d["arm_angle"]["sin_theta"]["hi"], "0.0009765625");
+            }),
+        ),
+        (
+            "an enclosure end that is not dyadic",
+            "arm_angle.sqrt2.hi",
+            "multiple of 2^-256",
+            Box::new(|d| d["arm_angle"]["sqrt2"]["hi"] = "7/5".into()),
+        ),
+        (
+            "a square root that is not one",
+            "arm_angle.sqrt2",
+            "does not enclose √2",
+            Box::new(|d| d["arm_angle"]["sqrt2"] = json!({"lo": "1", "hi": "1"})),
+        ),
+        (
+            "a loose enclosure",
+            "arm_angle.sqrt2",
+            "wider than the format's",
+            Box::new(|d| d["arm_angle"]["sqrt2"]["hi"] = "3/2".into()),
+        ),
+        (
+            "a side not recomputed",
+            "angle_condition.lhs",
+            "differs from the value recomputed",
+            Box::new(|d| {
+                bump(
+                    &mut d["arm_angle"]["configurations"]["two_arms_folded_24"]["angle_condition"]
+                        ["lhs"]["lo"],
+                    "-0.001",
+                )
+            }),
+        ),
+        (
+            "a perturbed W",
+            "aggregate_bound.w",
+            "W M ≠ G",
+            Box::new(|d| bump(&mut d["aggregate_bound"]["w"][0][1], "0.001")),
+        ),
+        (
+            "equal magnitudes denied",
+            "aggregate_bound.equal_magnitudes",
+            "W's rows give true",
+            Box::new(|d| d["aggregate_bound"]["equal_magnitudes"] = false.into()),
+        ),
+    ];
+    for (what, path, reason, corrupt) in cases {
+        refused_with(what, &forged(|d| corrupt(d)), path, reason);
+    }
+}
+
+#[test]
+fn payload_verdicts_without_a_payload_are_refused_and_without_them_the_vehicle_certifies() {
+    let mut p = experimental();
+    p.payload = None;
+    p.vehicle_inertia[Configuration::TwoArmsFolded24Payload.index()] = None;
+    let mut doc = certificate().clone();
+    with_vehicle(&mut doc, &p);
+    doc["configurations"]
+        .as_object_mut()
+        .unwrap()
+        .remove("two_arms_folded_24_payload");
+    refused_with(
+        "payload verdicts without a payload",
+        &doc,
+        "arm_angle.configurations.two_arms_folded_24_payload",
+        "unknown field",
+    );
+    // Without them this is the genuine certificate of the vehicle without payload.
+    doc["arm_angle"]["configurations"]
+        .as_object_mut()
+        .unwrap()
+        .remove("two_arms_folded_24_payload");
+    let r = check_document(&doc).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.configurations.len(), 4);
+    assert_eq!(r.statements, 4 * 17 + 3 + 2);
+    assert_eq!(
+        doc,
+        certify_design(NAME, p, ForceModel::ThrustAlongBodyZ).unwrap()
+    );
+}
+
+#[test]
+fn a_genuine_certificate_of_another_vehicle_under_this_name_is_not_bound_to_this_vehicle() {
+    let mut p = experimental();
+    p.thrust_max *= int(10);
+    let other = certify_design(NAME, p.clone(), ForceModel::ThrustAlongBodyZ).unwrap();
+    // It is genuine: the checker verifies it, for the vehicle it contains...
+    let r = check_document(&other).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.vehicle_name, NAME);
+    assert_eq!(r.vehicle_digest, vehicle_digest(&p));
+    assert!(r.bound_to(&p, "the f_max = 78 N file").is_ok());
+    // ...and binding it to the experimental vehicle refuses it, naming both digests.
+    let f = r
+        .bound_to(&experimental(), "the embedded vehicle")
+        .unwrap_err();
+    let text = f.to_string();
+    assert!(
+        text.contains(&vehicle_digest(&p)) && text.contains(&vehicle_digest(&experimental())),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_duplicate_key_is_refused_where_last_wins_would_hide_it() {
+    let genuine = serde_json::to_string_pretty(certificate()).unwrap();
+    let needle = "\"thrust_max\": \"39/5\"";
+    assert!(genuine.contains(needle));
+    // serde_json's default keeps the last: this document would read as the genuine one.
+    let dup = genuine.replacen(needle, &format!("\"thrust_max\": \"78\", {needle}"), 1);
+    assert_eq!(serde_json::from_str::<Value>(&dup).unwrap(), *certificate());
+    match check_certificate_text(dup.as_bytes()) {
+        Err(CheckError::Refused(f)) => {
+            assert_eq!(f[0].path, "vehicle.thrust_max", "{f:?}");
+            assert!(f[0].reason.contains("duplicate key"), "{f:?}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(check_certificate_text(genuine.as_bytes()).is_ok());
+}
+
+#[test]
+fn semantically_neutral_rewritings_are_accepted() {
+    // Key order, whitespace and JSON string escapes do not change the document; the vehicle's
+    // name is free text (the digest identifies the vehicle) and is reported as given.
+    let compact = serde_json::to_string(certificate()).unwrap();
+    assert!(check_certificate_text(compact.as_bytes()).is_ok());
+    let reordered = reversed_key_order(certificate());
+    assert!(check_certificate_text(reordered.as_bytes()).is_ok());
+    let escaped = compact.replacen("\"39/5\"", "\"\\u0033\\u0039/5\"", 1);
+    assert_ne!(escaped, compact);
+    assert!(check_certificate_text(escaped.as_bytes()).is_ok());
+    let renamed = forged(|d| d["vehicle_name"] = "my quad".into());
+    assert_eq!(check_document(&renamed).unwrap().vehicle_name, "my quad");
+}
+
+/// `v` as compact JSON text with every object's keys in reverse order.
+fn reversed_key_order(v: &Value) -> String {
+    match v {
+        Value::Object(m) => {
+            let items: Vec<String> = m
+                .iter()
+                .rev()
+                .map(|(k, v)| format!("{}:{}", Value::String(k.clone()), reversed_key_order(v)))
+                .collect();
+            format!("{{{}}}", items.join(","))
+        }
+        Value::Array(a) => {
+            let items: Vec<String> = a.iter().map(reversed_key_order).collect();
+            format!("[{}]", items.join(","))
+        }
+        other => other.to_string(),
+    }
+}
+
+/// The LP certificates of the genuine certificate, with their LPs.
+fn genuine_lps() -> Vec<(
+    Configuration,
+    Claim,
+    hinged_quad::certificate::lp::Lp,
+    Value,
+)> {
+    let model = ExactModel::new(experimental(), ForceModel::ThrustAlongBodyZ).unwrap();
+    let mut out = Vec::new();
+    for c in &model.configurations {
+        for claim in Claim::all() {
+            let doc = certificate()["configurations"][c.configuration.name()][claim.key()].clone();
+            out.push((c.configuration, claim, claim.lp(&model.params, c), doc));
+        }
+    }
+    out
+}
+
+/// `x + ε d` breaking equality row `k` of `lp` alone: `d` solves `A_eq d = e_k`, `cᵀd = 0`
+/// (so `cᵀx`, and the duality, are unchanged), `ε` small enough for every inequality.
+fn breaking_only_equality(
+    lp: &hinged_quad::certificate::lp::Lp,
+    x: &[Q],
+    k: usize,
+) -> Option<Vec<Q>> {
+    let n = lp.objective.len();
+    let mut a: Vec<Vec<Q>> = lp.equalities.iter().map(|(r, _)| r.clone()).collect();
+    a.push(lp.objective.clone());
+    if a.len() != n {
+        return None;
+    }
+    let rhs: Vec<Q> = (0..n)
+        .map(|i| if i == k { int(1) } else { Q::zero() })
+        .collect();
+    let d = solve(&a, &rhs)?;
+    let mut eps = q("0.001");
+    for _ in 0..40 {
+        for sign in [1, -1] {
+            let step = &eps * int(sign);
+            let moved: Vec<Q> = x.iter().zip(&d).map(|(xi, di)| xi + &step * di).collect();
+            let keeps = lp.inequalities.iter().all(|(row, b)| {
+                row.iter()
+                    .zip(&moved)
+                    .fold(Q::zero(), |s, (r, m)| s + r * m)
+                    <= *b
+            });
+            if keeps {
+                return Some(moved);
+            }
+        }
+        eps /= int(2);
+    }
+    None
+}
+
+/// Planted bug "the checker skipping one equality row of an LP certificate" (caught by
+/// nothing before): for every equality row index, an optimality certificate whose `x`
+/// breaks that row and nothing else — every inequality holds, `Aᵀy = c`, `cᵀx = bᵀy`, the
+/// value is `cᵀx` — so only the row's own check can refuse it.
+#[test]
+fn a_point_breaking_one_equality_row_alone_is_refused_for_every_row() {
+    let mut doc = certificate().clone();
+    let mut planted: Vec<(String, usize)> = Vec::new();
+    let lps = genuine_lps();
+    for k in 0..4 {
+        let found = lps.iter().find_map(|(cfg, claim, lp, cert)| {
+            if cert["status"] != "optimal" || k >= lp.equalities.len() {
+                return None;
+            }
+            let path = format!("configurations.{}.{}", cfg.name(), claim.key());
+            if planted.iter().any(|(p, _)| *p == path) {
+                return None;
+            }
+            let x: Vec<Q> = cert["x"].as_array()?.iter().map(exact).collect();
+            breaking_only_equality(lp, &x, k).map(|moved| (cfg.name(), claim.key(), path, moved))
+        });
+        let (cfg, key, path, moved) = found.unwrap_or_else(|| panic!("no LP to break row {k} in"));
+        doc["configurations"][cfg][&key]["x"] = Value::Array(moved.iter().map(text).collect());
+        planted.push((path, k));
+    }
+    let failures = refusals(&doc);
+    assert_eq!(failures.len(), planted.len(), "{failures:#?}");
+    for (path, k) in planted {
+        let f = failures.iter().find(|f| f.path == path).unwrap();
+        assert!(
+            f.reason
+                .starts_with(&format!("equality {k} does not hold at x"))
+                && !f.reason.contains(';'),
+            "{f}"
+        );
+    }
+}
+
+/// Planted bug "the checker not checking the sign of a Farkas certificate's inequality
+/// multipliers": a Farkas "proof" that the unfolded hover is infeasible, from the two box
+/// rows of arm 1 with multipliers −1 (`Aᵀy = −e₁ + e₁ = 0`, `bᵀy = −f_max < 0`): only
+/// `y_le ⪰ 0` refuses it.
+#[test]
+fn a_farkas_certificate_with_negative_inequality_multipliers_is_refused() {
+    let lps = genuine_lps();
+    let (_, _, lp, _) = lps
+        .iter()
+        .find(|(c, claim, _, _)| *c == Configuration::Unfolded && *claim == Claim::HoverMargin)
+        .unwrap();
+    let mut y_le = vec![Q::zero(); lp.inequalities.len()];
+    y_le[0] = int(-1);
+    y_le[1] = int(-1);
+    let forged_cert = LpCertificate::Infeasible {
+        y_eq: vec![Q::zero(); lp.equalities.len()],
+        y_le,
+    };
+    let why = hinged_quad::certificate::checker::verify_lp(lp, &forged_cert).unwrap_err();
+    assert!(
+        why.starts_with("inequality multiplier 0 is negative") && !why.contains(';'),
+        "{why}"
+    );
+    let doc = forged(|d| d["configurations"]["unfolded"]["hover_margin"] = forged_cert.to_json());
+    let f = refusals(&doc);
+    assert_eq!(f.len(), 1, "{f:?}");
+    assert_eq!(f[0].path, "configurations.unfolded.hover_margin");
+    assert!(f[0].reason.contains("is negative"), "{f:?}");
+    // The same with the sign flipped is no certificate at all (bᵀy > 0).
+    let positive = LpCertificate::Infeasible {
+        y_eq: vec![Q::zero(); lp.equalities.len()],
+        y_le: (0..lp.inequalities.len())
+            .map(|i| if i < 2 { int(1) } else { Q::zero() })
+            .collect(),
+    };
+    assert!(hinged_quad::certificate::checker::verify_lp(lp, &positive)
+        .unwrap_err()
+        .contains("bᵀy"));
+}
+
+#[test]
+fn the_committed_certificate_of_the_embedded_vehicle_checks_and_is_current() {
+    // proofs/experimental.certificate.json: regenerate with
+    // `cargo run --release -- certify --out DIR` and copy DIR/certificate.json.
+    let bytes = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/proofs/experimental.certificate.json"
+    ))
+    .unwrap();
+    let r = check_certificate_text(&bytes).unwrap_or_else(|e| panic!("{e}"));
+    assert!(r.bound_to(&experimental(), "the embedded vehicle").is_ok());
+    let committed: Value = serde_json::from_slice(&bytes).unwrap();
+    assert!(
+        *certificate() == committed,
+        "the committed certificate is stale: regenerate it"
+    );
+}
+
+#[test]
+fn a_vehicle_with_a_negative_arm_angle_is_certified_with_its_infeasible_claims_proven() {
+    // arm_angle_rad = −0.2 (accepted by `analyze`) ended "an LP without certificate": with
+    // two arms folded, hover is infeasible only through the thrust box (the yaw row cannot
+    // be balanced), and the solver had Farkas certificates from the equalities alone. The
+    // phase-one LP gives one with y_le ≠ 0.
+    let mut v = VehicleParams::experimental();
+    v.arm_angle = -0.2;
+    let p = ExactParams::from_params(&v).unwrap();
+    let doc = certify_design("θ = −0.2", p, ForceModel::ThrustAlongBodyZ).unwrap();
+    let r = check_document(&doc).unwrap_or_else(|e| panic!("{e}"));
+    let s = r.summary_json();
+    for cfg in [
+        Configuration::TwoArmsFolded24,
+        Configuration::TwoArmsFolded13,
+    ] {
+        let cert = &doc["configurations"][cfg.name()]["hover_margin"];
+        assert_eq!(cert["status"], "infeasible", "{cfg}");
+        assert!(
+            cert["y_le"].as_array().unwrap().iter().any(|y| y != "0"),
+            "{cfg}: a Farkas certificate through the box"
+        );
+        assert_eq!(s["configurations"][cfg.name()]["hover_feasible"], false);
+    }
+    assert_eq!(s["configurations"]["unfolded"]["hover_feasible"], true);
+    // sin θ < 0: the angle condition and the design angle are refuted.
+    let a = &s["arm_angle"]["two_arms_folded_24"];
+    assert_eq!(a["angle_condition"], "refuted", "{a}");
+    assert_eq!(a["design_angle"], "refuted", "{a}");
+}
+
+/// One step of a path into the document.
+#[derive(Clone, Debug, PartialEq)]
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+/// The checker's spelling of a path (`a.b[2].c`).
+fn path_text(steps: &[Step]) -> String {
+    let mut out = String::new();
+    for s in steps {
+        match s {
+            Step::Key(k) if out.is_empty() => out.push_str(k),
+            Step::Key(k) => {
+                out.push('.');
+                out.push_str(k);
+            }
+            Step::Index(i) => out.push_str(&format!("[{i}]")),
+        }
+    }
+    out
+}
+
+fn at_mut<'a>(v: &'a mut Value, steps: &[Step]) -> &'a mut Value {
+    steps.iter().fold(v, |v, s| match s {
+        Step::Key(k) => &mut v[k.as_str()],
+        Step::Index(i) => &mut v[*i],
+    })
+}
+
+/// Every leaf, object and array of `v`, with their paths.
+#[derive(Default)]
+struct Tree {
+    leaves: Vec<Vec<Step>>,
+    objects: Vec<Vec<Step>>,
+    arrays: Vec<Vec<Step>>,
+}
+
+fn walk(v: &Value, at: &mut Vec<Step>, tree: &mut Tree) {
+    match v {
+        Value::Object(m) => {
+            tree.objects.push(at.clone());
+            for (k, x) in m {
+                at.push(Step::Key(k.clone()));
+                walk(x, at, tree);
+                at.pop();
+            }
+        }
+        Value::Array(a) => {
+            tree.arrays.push(at.clone());
+            for (i, x) in a.iter().enumerate() {
+                at.push(Step::Index(i));
+                walk(x, at, tree);
+                at.pop();
+            }
+        }
+        _ => tree.leaves.push(at.clone()),
+    }
+}
+
+fn genuine_tree() -> Tree {
+    let mut tree = Tree::default();
+    walk(certificate(), &mut Vec::new(), &mut tree);
+    tree
+}
+
+/// The path with configuration names, claim keys and indices replaced by `*`: one schema
+/// position (the default test mutates one instance of each).
+fn schema_position(steps: &[Step]) -> String {
+    let names: Vec<&str> = Configuration::ALL.iter().map(|c| c.name()).collect();
+    steps
+        .iter()
+        .map(|s| match s {
+            Step::Index(_) => "[*]".to_string(),
+            Step::Key(k) if names.contains(&k.as_str()) => ".<configuration>".into(),
+            Step::Key(k) if Claim::from_key(k).is_some() => ".<claim>".into(),
+            Step::Key(k) => format!(".{k}"),
+        })
+        .collect()
+}
+
+/// One instance per schema position (or every path when `exhaustive`).
+fn sample(paths: &[Vec<Step>], exhaustive: bool) -> Vec<Vec<Step>> {
+    let mut seen = std::collections::BTreeSet::new();
+    paths
+        .iter()
+        .filter(|p| exhaustive || seen.insert(schema_position(p)))
+        .cloned()
+        .collect()
+}
+
+const VERDICTS: [&str; 4] = ["proven", "refuted", "undecided", "not applicable"];
+
+/// A different value of the same JSON type (an enclosure's `lo` moves down, everything else
+/// up: the enclosure stays one, only wider).
+fn changed_value_at(leaf: &Value, is_lo: bool) -> Value {
+    match leaf {
+        Value::String(s) => {
+            if let Some(x) = from_text(s).filter(|x| to_text(x) == *s) {
+                text(&(x + int(if is_lo { -1 } else { 1 })))
+            } else if let Some(k) = VERDICTS.iter().position(|v| v == s) {
+                VERDICTS[(k + 1) % 4].into()
+            } else if s == "paper" {
+                "full_thrust".into()
+            } else if s == "full_thrust" {
+                "paper".into()
+            } else {
+                format!("{s}x").into()
+            }
+        }
+        Value::Bool(b) => (!b).into(),
+        Value::Number(n) => json!(-n.as_i64().unwrap_or(0) + 7),
+        Value::Null => "0".into(),
+        _ => unreachable!("a leaf"),
+    }
+}
+
+fn changed_value(leaf: &Value) -> Value {
+    changed_value_at(leaf, false)
+}
+
+/// The leaf as another JSON type.
+fn other_type(leaf: &Value) -> Value {
+    match leaf {
+        Value::String(s) => s.parse::<i64>().map_or(json!(1), |n| json!(n)),
+        Value::Number(n) => Value::String(n.to_string()),
+        Value::Bool(b) => Value::String(b.to_string()),
+        _ => json!(0),
+    }
+}
+
+/// The same rational spelled otherwise (not in lowest terms, or with the denominator 1).
+fn other_spelling(leaf: &Value) -> Option<Value> {
+    let s = leaf.as_str()?;
+    let x = from_text(s).filter(|x| to_text(x) == *s)?;
+    let respelled = if x.denom() == &num_bigint::BigInt::from(1) {
+        format!("{}/1", x.numer())
+    } else {
+        format!("{}/{}", x.numer() * 2, x.denom() * 2)
+    };
+    Some(respelled.into())
+}
+
+/// `v` as JSON text with the object at `target` holding its first key twice (the genuine
+/// value last, as serde_json's default would keep).
+fn with_duplicate_key(v: &Value, at: &mut Vec<Step>, target: &[Step]) -> String {
+    match v {
+        Value::Object(m) => {
+            let mut items: Vec<String> = Vec::new();
+            if at.as_slice() == target {
+                if let Some((k, _)) = m.iter().next() {
+                    items.push(format!("{}:\"forged\"", Value::String(k.clone())));
+                }
+            }
+            for (k, x) in m {
+                at.push(Step::Key(k.clone()));
+                items.push(format!(
+                    "{}:{}",
+                    Value::String(k.clone()),
+                    with_duplicate_key(x, at, target)
+                ));
+                at.pop();
+            }
+            format!("{{{}}}", items.join(","))
+        }
+        Value::Array(a) => {
+            let mut items = Vec::new();
+            for (i, x) in a.iter().enumerate() {
+                at.push(Step::Index(i));
+                items.push(with_duplicate_key(x, at, target));
+                at.pop();
+            }
+            format!("[{}]", items.join(","))
+        }
+        other => other.to_string(),
+    }
+}
+
+/// Expects `doc` refused (by the first, structural, check) with a reason.
+fn expect_refused(what: &str, doc: &Value) -> Vec<Failure> {
+    match check_document(doc) {
+        Err(CheckError::Refused(f)) if !f.is_empty() && f.iter().all(|f| !f.reason.is_empty()) => f,
+        other => panic!(
+            "{what}: not refused with a reason: {:?}",
+            other.map(|r| r.statements)
+        ),
+    }
+}
+
+/// Every structural mutation: each leaf as another type and (numbers) another spelling of
+/// the same value; each object with each key dropped, an unknown key added, its first key
+/// duplicated; each array one element shorter and one longer. Each is refused, with the
+/// path of the field (or of the object that lacks or has too much).
+fn structural_mutations(exhaustive: bool) -> usize {
+    let tree = genuine_tree();
+    let genuine = certificate();
+    let mut count = 0;
+    for leaf in sample(&tree.leaves, exhaustive) {
+        let path = path_text(&leaf);
+        let original = at_mut(&mut genuine.clone(), &leaf).clone();
+        let mut variants = vec![("another type", other_type(&original))];
+        variants.extend(other_spelling(&original).map(|v| ("another spelling", v)));
+        for (kind, v) in variants {
+            let mut doc = genuine.clone();
+            *at_mut(&mut doc, &leaf) = v;
+            let f = expect_refused(&format!("{path}: {kind}"), &doc);
+            assert!(
+                f.iter()
+                    .any(|f| path.starts_with(&f.path) || f.path == "vehicle_digest"),
+                "{path}: {kind}: {f:?}"
+            );
+            count += 1;
+        }
+    }
+    for obj in sample(&tree.objects, exhaustive) {
+        let path = path_text(&obj);
+        let keys: Vec<String> = at_mut(&mut genuine.clone(), &obj)
+            .as_object()
+            .unwrap()
+            .keys()
+            .cloned()
+            .collect();
+        for k in &keys {
+            let mut doc = genuine.clone();
+            at_mut(&mut doc, &obj).as_object_mut().unwrap().remove(k);
+            let f = expect_refused(&format!("{path}: {k} dropped"), &doc);
+            assert!(
+                f.iter()
+                    .any(|f| f.reason.contains("missing") || f.path == "vehicle_digest"),
+                "{path}: {k} dropped: {f:?}"
+            );
+            count += 1;
+        }
+        let mut doc = genuine.clone();
+        at_mut(&mut doc, &obj)["an_unknown_field"] = "1".into();
+        let f = expect_refused(&format!("{path}: a key added"), &doc);
+        assert!(
+            f.iter()
+                .any(|f| f.path.ends_with("an_unknown_field") || f.path == "vehicle_digest"),
+            "{path}: {f:?}"
+        );
+        let dup = with_duplicate_key(genuine, &mut Vec::new(), &obj);
+        match check_certificate_text(dup.as_bytes()) {
+            Err(CheckError::Refused(f)) => {
+                assert!(f[0].reason.contains("duplicate key"), "{path}: {f:?}");
+                assert!(f[0].path.starts_with(&path), "{path}: {f:?}");
+            }
+            other => panic!("{path}: a duplicate key: {:?}", other.map(|r| r.statements)),
+        }
+        count += 2;
+    }
+    for arr in sample(&tree.arrays, exhaustive) {
+        let path = path_text(&arr);
+        let mut shorter = genuine.clone();
+        at_mut(&mut shorter, &arr).as_array_mut().unwrap().pop();
+        let mut longer = genuine.clone();
+        let a = at_mut(&mut longer, &arr).as_array_mut().unwrap();
+        a.push(a[0].clone());
+        for (kind, doc) in [("shorter", shorter), ("longer", longer)] {
+            let f = expect_refused(&format!("{path}: {kind}"), &doc);
+            assert!(
+                f.iter()
+                    .any(|f| f.path.starts_with(&path) || f.path == "vehicle_digest"),
+                "{path}: {kind}: {f:?}"
+            );
+            count += 1;
+        }
+    }
+    count
+}
+
+/// The unit a value mutation is refused at: the path of the failure the checker reports
+/// for it (one LP certificate, one compared number or enclosure, `W`, the signs...).
+fn refusal_unit(steps: &[Step]) -> String {
+    let depth = match steps.first() {
+        Some(Step::Key(k)) if k == "configurations" => 3,
+        Some(Step::Key(k)) if k == "aggregate_bound" => 2,
+        Some(Step::Key(k)) if k == "arm_angle" => {
+            if matches!(steps.get(1), Some(Step::Key(k)) if k == "configurations") {
+                // weight_torque, or angle_condition.{lhs, verdict}, ...
+                if steps.len() >= 5 {
+                    5
+                } else {
+                    4
+                }
+            } else if matches!(steps.get(1), Some(Step::Key(k)) if k == "adjacent_distances") {
+                3
+            } else {
+                2
+            }
+        }
+        _ => steps.len(),
+    };
+    path_text(&steps[..depth.min(steps.len())])
+}
+
+/// Units whose failures another's mutation can cause: never in one batch.
+fn conflict_class(unit: &str) -> &'static str {
+    if unit.starts_with("arm_angle.configurations") {
+        "arm-angle sides (from the enclosures)"
+    } else if unit.starts_with("arm_angle") {
+        "arm-angle enclosures"
+    } else if unit == "aggregate_bound.w" {
+        "W (its failure ends the aggregate's check)"
+    } else if unit.starts_with("aggregate_bound") {
+        "the aggregate's other fields"
+    } else {
+        "independent"
+    }
+}
+
+fn conflicts(a: &'static str, b: &'static str) -> bool {
+    let pairs = [
+        (
+            "arm-angle sides (from the enclosures)",
+            "arm-angle enclosures",
+        ),
+        (
+            "W (its failure ends the aggregate's check)",
+            "the aggregate's other fields",
+        ),
+    ];
+    pairs
+        .iter()
+        .any(|&(x, y)| (a == x && b == y) || (a == y && b == x))
+}
+
+/// Every value mutation: each leaf given another value of its type. The vehicle's leaves
+/// (and its digest) are refused by the digest, before any claim is checked; the force model
+/// by the claims; the name is free text (accepted). The other leaves are mutated in
+/// batches, at most one per refusal unit and no two units that can cause each other's
+/// failures, and each must be refused at its own unit; `exhaustive` checks them one by one.
+fn value_mutations(exhaustive: bool) -> usize {
+    let tree = genuine_tree();
+    let genuine = certificate();
+    let mut count = 0;
+    let mut batches: Vec<Vec<(Vec<Step>, String)>> = Vec::new();
+    let mutate = |doc: &mut Value, leaf: &[Step]| {
+        let is_lo = leaf.last() == Some(&Step::Key("lo".into()));
+        let v = at_mut(doc, leaf);
+        *v = changed_value_at(v, is_lo);
+    };
+    for leaf in &tree.leaves {
+        let path = path_text(leaf);
+        let first = match leaf.first() {
+            Some(Step::Key(k)) => k.as_str(),
+            _ => "",
+        };
+        match first {
+            "vehicle" | "vehicle_digest" => {
+                if exhaustive || leaf.len() <= 2 {
+                    let mut doc = genuine.clone();
+                    mutate(&mut doc, leaf);
+                    // The digest no longer matches, or the vehicle itself is refused first.
+                    let f = expect_refused(&path, &doc);
+                    assert!(
+                        f[0].path == "vehicle_digest" || path.starts_with(&f[0].path),
+                        "{path}: {f:?}"
+                    );
+                    count += 1;
+                }
+                continue;
+            }
+            "vehicle_name" => {
+                let mut doc = genuine.clone();
+                mutate(&mut doc, leaf);
+                assert!(check_document(&doc).is_ok(), "the name is free text");
+                count += 1;
+                continue;
+            }
+            "format" | "force_model" => {
+                let mut doc = genuine.clone();
+                mutate(&mut doc, leaf);
+                expect_refused(&path, &doc);
+                count += 1;
+                continue;
+            }
+            _ => {}
+        }
+        // Constants of the format (an LP's status, a claim's text, the tolerance): refused
+        // as the document is read, before any other check.
+        let last = match leaf.last() {
+            Some(Step::Key(k)) => k.as_str(),
+            _ => "",
+        };
+        if matches!(last, "status" | "claim" | "half_tenth_degree_lo") {
+            let mut doc = genuine.clone();
+            mutate(&mut doc, leaf);
+            let f = expect_refused(&path, &doc);
+            assert!(path.starts_with(&f[0].path), "{path}: {f:?}");
+            count += 1;
+            continue;
+        }
+        let unit = refusal_unit(leaf);
+        if exhaustive {
+            batches.push(vec![(leaf.clone(), unit)]);
+            continue;
+        }
+        let class = conflict_class(&unit);
+        let slot = batches.iter_mut().find(|b| {
+            b.iter()
+                .all(|(_, u)| *u != unit && !conflicts(conflict_class(u), class))
+        });
+        match slot {
+            Some(b) => b.push((leaf.clone(), unit)),
+            None => batches.push(vec![(leaf.clone(), unit)]),
+        }
+    }
+    let mut queue: Vec<Vec<(Vec<Step>, String)>> = batches;
+    while let Some(batch) = queue.pop() {
+        let mut doc = genuine.clone();
+        for (leaf, _) in &batch {
+            mutate(&mut doc, leaf);
+        }
+        let f = match check_document(&doc) {
+            Err(CheckError::Refused(f)) => f,
+            other => panic!(
+                "a batch of {} accepted: {:?}",
+                batch.len(),
+                other.map(|r| r.statements)
+            ),
+        };
+        if f.len() == 1 && batch.len() > 1 {
+            // Refused as it was read (one structural failure): check each alone.
+            queue.extend(batch.into_iter().map(|m| vec![m]));
+            continue;
+        }
+        for (leaf, unit) in &batch {
+            let path = path_text(leaf);
+            assert!(
+                f.iter()
+                    .any(|f| f.path.starts_with(unit.as_str()) && path.starts_with(&f.path)),
+                "{path} (unit {unit}) not refused in its batch: {f:#?}"
+            );
+            count += 1;
+        }
+    }
+    count
+}
+
+#[test]
+fn every_kind_of_structural_mutation_is_refused_at_its_field() {
+    // One instance of every schema position (the exhaustive run below does every path).
+    let n = structural_mutations(false);
+    assert!(n > 150, "{n} mutations");
+}
+
+#[test]
+fn every_field_given_another_value_is_refused_at_its_own_claim() {
+    let n = value_mutations(false);
+    assert!(n > 1000, "{n} mutations");
+}
+
+#[test]
+fn a_vehicle_parameter_changed_with_its_digest_is_refused_by_the_claims() {
+    // A sample (the exhaustive run does every vehicle leaf): f_max, θ, gravity, an arm
+    // inertia entry, the payload's position.
+    for path in [
+        vec!["thrust_max"],
+        vec!["arm_angle"],
+        vec!["gravity"],
+        vec!["payload", "com_from_body_com"],
+    ] {
+        let mut leaf = vec![Step::Key("vehicle".into())];
+        leaf.extend(path.iter().map(|k| Step::Key(k.to_string())));
+        if path[0] == "payload" {
+            leaf.push(Step::Index(2));
+        }
+        vehicle_mutation_with_its_digest(&leaf);
+    }
+    let mut leaf = vec![Step::Key("vehicle".into()), Step::Key("arm_inertia".into())];
+    leaf.extend([Step::Index(1), Step::Index(1)]);
+    vehicle_mutation_with_its_digest(&leaf);
+}
+
+#[test]
+#[ignore = "every path one by one: minutes (`cargo test --release --test certificates -- --ignored exhaustively`)"]
+fn every_mutation_of_every_field_is_refused_exhaustively() {
+    let s = structural_mutations(true);
+    let v = value_mutations(true);
+    println!("{s} structural and {v} value mutations refused");
+    // The vehicle's leaves with the digest made to match: the claims themselves refuse them.
+    let tree = genuine_tree();
+    let vehicle: Vec<_> = tree
+        .leaves
+        .iter()
+        .filter(|l| l.first() == Some(&Step::Key("vehicle".into())))
+        .collect();
+    for leaf in &vehicle {
+        vehicle_mutation_with_its_digest(leaf);
+    }
+    println!(
+        "{} vehicle mutations with a matching digest refused",
+        vehicle.len()
+    );
+}
+
+/// The digest of a (mutated) document's vehicle, from the checker's own refusal of a wrong
+/// digest; `None` when the vehicle itself is refused first.
+fn digest_of_vehicle_in(doc: &Value) -> Option<String> {
+    let mut probe = doc.clone();
+    probe["vehicle_digest"] = "sha256:probe".into();
+    match check_document(&probe) {
+        Err(CheckError::Refused(f)) if f[0].path == "vehicle_digest" => {
+            f[0].reason.rsplit(' ').next().map(String::from)
+        }
+        _ => None,
+    }
+}
+
+/// A vehicle leaf given another value and the digest made to match: refused by the claims
+/// (or by the vehicle's own checks), never accepted.
+fn vehicle_mutation_with_its_digest(leaf: &[Step]) {
+    let mut doc = certificate().clone();
+    let v = at_mut(&mut doc, leaf);
+    *v = changed_value(v);
+    let path = path_text(leaf);
+    match digest_of_vehicle_in(&doc) {
+        Some(digest) => {
+            doc["vehicle_digest"] = digest.into();
+            let f = expect_refused(&path, &doc);
+            assert!(
+                f.iter().all(|f| f.path != "vehicle_digest"),
+                "{path}: {f:?}"
+            );
+        }
+        None => {
+            expect_refused(&path, &doc);
+        }
+    }
 }
 
 /// Largest certified distance (N) of the active set's and Clarabel's answers over `cases`
@@ -325,26 +1483,6 @@ fn every_active_set_allocation_is_certified_on_the_full_differential_set() {
     }
 }
 
-#[test]
-fn the_committed_certificate_of_the_embedded_vehicle_checks_and_is_current() {
-    // proofs/experimental.certificate.json: regenerate with
-    // `cargo run --release -- certify --out DIR` and copy DIR/certificate.json.
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/proofs/experimental.certificate.json"
-    ))
-    .unwrap();
-    let committed: Value = serde_json::from_str(&text).unwrap();
-    let r = check_design(&committed);
-    assert!(r.verified, "{:?}", r.failures);
-    let mut current = certificate().clone();
-    current["vehicle_name"] = committed["vehicle_name"].clone();
-    assert!(
-        current == committed,
-        "the committed certificate is stale: regenerate it"
-    );
-}
-
 mod perturbed {
     use super::*;
     use hinged_quad::testing::{configuration, perturbed_vehicle, request_for, RequestKind};
@@ -399,7 +1537,7 @@ fn the_f64_hover_authority_agrees_with_the_exact_lps_in_every_hovering_configura
     use hinged_quad::analysis::agility::hover_authority;
     use hinged_quad::thrust_bounds::ThrustBounds;
     let model = VehicleModel::<f64>::experimental();
-    let s = summary(certificate(), true);
+    let s = summary();
     for cfg in HOVERING {
         let c = model.configuration(cfg).unwrap();
         let bounds = ThrustBounds::for_configuration(cfg, &model.params.propeller, 0.0);

@@ -11,7 +11,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, ValueEnum};
-use num_traits::Signed;
 use hinged_quad::certificate::checker::{check_certificate_text, read_certificate_file};
 use hinged_quad::certificate::claims::{Axis, Claim};
 use hinged_quad::certificate::design::{certify_design, force_model_name};
@@ -20,6 +19,7 @@ use hinged_quad::certificate::exact_model::ExactParams;
 use hinged_quad::certificate::rational::{to_f64, Q};
 use hinged_quad::certificate::report::Report;
 use hinged_quad::folding_bounds::ForceModel;
+use num_traits::Signed;
 
 use crate::{vehicle, EXIT_BAD_VEHICLE, EXIT_IO};
 
@@ -203,10 +203,10 @@ pub fn certify(args: &CertifyArgs) -> Result<(), ExitCode> {
             let (params, binding) = if args.any_vehicle {
                 (None, "not bound to a vehicle (--any-vehicle)".to_string())
             } else {
-                let name = args
-                    .vehicle
-                    .as_ref()
-                    .map_or_else(|| "the embedded vehicle".into(), |p| p.display().to_string());
+                let name = args.vehicle.as_ref().map_or_else(
+                    || "the embedded vehicle".into(),
+                    |p| p.display().to_string(),
+                );
                 let (_, p) = exact_params(args.vehicle.as_ref())?;
                 (Some((p, name.clone())), format!("bound to {name}"))
             };
@@ -254,7 +254,10 @@ pub fn certify(args: &CertifyArgs) -> Result<(), ExitCode> {
             eprintln!("error: cannot create {}: {e}", dir.display());
             ExitCode::from(EXIT_IO)
         })?;
-        for (name, content) in [("certificate.json", &bytes), ("summary.txt", &text.clone().into_bytes())] {
+        for (name, content) in [
+            ("certificate.json", &bytes),
+            ("summary.txt", &text.clone().into_bytes()),
+        ] {
             std::fs::write(dir.join(name), content).map_err(|e| {
                 eprintln!("error: cannot write {}: {e}", dir.join(name).display());
                 ExitCode::from(EXIT_IO)

@@ -44,12 +44,12 @@ use super::document::{
     MAX_FILE_BYTES, MAX_NAME_CHARS, MAX_VEHICLE_DIGITS,
 };
 use super::exact_model::{ExactModel, ExactParams, V3};
-use crate::folding_bounds::ForceModel;
 use super::lp::{Lp, LpCertificate};
 use super::rational::{int, to_f64, Enclosure, Vector, Q};
 use super::report::{ConfigurationClaims, Report};
 use super::vehicle_digest::vehicle_digest;
 use crate::configuration::Configuration;
+use crate::folding_bounds::ForceModel;
 
 /// An enclosure may be at most `2^−ENCLOSURE_WIDTH_BITS · max(1, |hi|)` wide.
 pub const ENCLOSURE_WIDTH_BITS: usize = 224;
@@ -262,8 +262,16 @@ impl Parsed {
         let model = &model;
         let rot = &model.rotation;
         for (key, stated, rebuilt) in [
-            ("half_angle_tangent", &self.rotation.0, &rot.half_angle_tangent),
-            ("angle_error_bound_rad", &self.rotation.1, &rot.angle_error_bound),
+            (
+                "half_angle_tangent",
+                &self.rotation.0,
+                &rot.half_angle_tangent,
+            ),
+            (
+                "angle_error_bound_rad",
+                &self.rotation.1,
+                &rot.angle_error_bound,
+            ),
         ] {
             if stated != rebuilt {
                 failures.push(Failure::new(
@@ -494,9 +502,16 @@ fn read_lp_certificate(
     node: &Node,
     (n, m_eq, m_le): (usize, usize, usize),
 ) -> Result<LpCertificate, Failure> {
-    let status = node
-        .child("status")
-        .ok_or_else(|| node.fail("not an LP certificate (an object with a \"status\")"))?;
+    if !node.value().is_object() {
+        return Err(node.fail("not an LP certificate (an object)"));
+    }
+    let status = node.child("status").ok_or_else(|| {
+        Failure::new(
+            format!("{}.status", node.path()),
+            "",
+            "missing (the format requires it)",
+        )
+    })?;
     let certificate = match status.value().as_str() {
         Some("optimal") => {
             let f = node.fields(&["status", "value", "x", "y_eq", "y_le"])?;
@@ -522,7 +537,11 @@ fn read_lp_certificate(
             x,
             y_eq,
             y_le,
-        } => std::iter::once(value).chain(x).chain(y_eq).chain(y_le).collect(),
+        } => std::iter::once(value)
+            .chain(x)
+            .chain(y_eq)
+            .chain(y_le)
+            .collect(),
         LpCertificate::Infeasible { y_eq, y_le } => y_eq.iter().chain(y_le).collect(),
     };
     common_denominator(node, &group)?;
@@ -552,10 +571,11 @@ fn read_arm_angle(node: &Node, configurations: &[Configuration]) -> Result<ArmAn
     for d in &distance_nodes {
         distances.push(enclosure(d)?);
     }
-    let mut enclosure_paths: Vec<String> = ["sin_theta", "sin_theta_minus", "sin_theta_plus", "sqrt2"]
-        .iter()
-        .map(|k| f.get(k).path().to_string())
-        .collect();
+    let mut enclosure_paths: Vec<String> =
+        ["sin_theta", "sin_theta_minus", "sin_theta_plus", "sqrt2"]
+            .iter()
+            .map(|k| f.get(k).path().to_string())
+            .collect();
     enclosure_paths.extend(distance_nodes.iter().map(|d| d.path().to_string()));
     let enclosures = ArmAngleEnclosures {
         sines: [
@@ -716,7 +736,11 @@ pub fn verify_lp(lp: &Lp, cert: &LpCertificate) -> Result<Option<Q>, String> {
     };
     if y_eq.len() != lp.equalities.len()
         || y_le.len() != lp.inequalities.len()
-        || lp.equalities.iter().chain(&lp.inequalities).any(|(a, _)| a.len() != n)
+        || lp
+            .equalities
+            .iter()
+            .chain(&lp.inequalities)
+            .any(|(a, _)| a.len() != n)
     {
         return Err("multiplier count differs from the LP's rows".into());
     }
@@ -874,7 +898,10 @@ fn narrow_enough(e: &Enclosure) -> bool {
     } else {
         int(1)
     };
-    let unit = Q::new(1.into(), num_bigint::BigInt::from(1) << ENCLOSURE_WIDTH_BITS);
+    let unit = Q::new(
+        1.into(),
+        num_bigint::BigInt::from(1) << ENCLOSURE_WIDTH_BITS,
+    );
     e.width() <= scale * unit
 }
 
@@ -919,7 +946,12 @@ fn verify_arm_angle(
             }
         }
     }
-    let all: Vec<&Enclosure> = e.sines.iter().chain([&e.sqrt2]).chain(&e.distances).collect();
+    let all: Vec<&Enclosure> = e
+        .sines
+        .iter()
+        .chain([&e.sqrt2])
+        .chain(&e.distances)
+        .collect();
     for (s, path) in all.into_iter().zip(&a.enclosure_paths) {
         if !narrow_enough(s) {
             fail(
@@ -1031,7 +1063,10 @@ fn verify_aggregate(
     }
     let mut statements = usize::from(shape.equal_magnitudes);
     let path = format!("{}.counterexample", a.path);
-    match (&a.counterexample, shape.counterexample(w, &c.weight(&model.params))) {
+    match (
+        &a.counterexample,
+        shape.counterexample(w, &c.weight(&model.params)),
+    ) {
         (Some(_), None) => failures.push(Failure::new(
             path,
             "",
@@ -1096,14 +1131,23 @@ mod tests {
             };
             assert!(!sine_contained(&x, &above), "{x}");
             let mid = s.mid();
-            assert!(!sine_contained(&x, &Enclosure { lo: mid.clone(), hi: mid }));
+            assert!(!sine_contained(
+                &x,
+                &Enclosure {
+                    lo: mid.clone(),
+                    hi: mid
+                }
+            ));
         }
         assert!(!sine_contained(&q("2.1"), &Enclosure::point(q("0.86"))));
     }
 
     #[test]
     fn square_roots_are_checked_by_squaring() {
-        let e = |lo: &str, hi: &str| Enclosure { lo: q(lo), hi: q(hi) };
+        let e = |lo: &str, hi: &str| Enclosure {
+            lo: q(lo),
+            hi: q(hi),
+        };
         assert!(root_contained(&int(2), &e("1.414", "1.415")));
         assert!(!root_contained(&int(2), &e("1.415", "1.416")));
         assert!(!root_contained(&int(2), &e("1.413", "1.414")));

@@ -226,7 +226,11 @@ mod tests {
         for c in &m.configurations {
             for claim in Claim::all() {
                 let lp = claim.lp(&m.params, c);
-                let dims = (lp.objective.len(), lp.equalities.len(), lp.inequalities.len());
+                let dims = (
+                    lp.objective.len(),
+                    lp.equalities.len(),
+                    lp.inequalities.len(),
+                );
                 assert_eq!(claim.dimensions(), dims, "{claim:?}");
             }
         }

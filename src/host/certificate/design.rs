@@ -352,11 +352,7 @@ impl AggregateShape {
             .then(|| {
                 (0..8)
                     .map(|b| [b & 1, b & 2, b & 4].map(|bit| if bit == 0 { 1 } else { -1 }))
-                    .find(|p| {
-                        row_signs
-                            .iter()
-                            .all(|s| !(0..3).all(|k| s[k] == -p[k]))
-                    })
+                    .find(|p| row_signs.iter().all(|s| !(0..3).all(|k| s[k] == -p[k])))
             })
             .flatten();
         AggregateShape {

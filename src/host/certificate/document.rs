@@ -54,7 +54,11 @@ pub struct Failure {
 
 impl Failure {
     /// A failure of the field at `path`.
-    pub fn new(path: impl Into<String>, value: impl Into<String>, reason: impl Into<String>) -> Self {
+    pub fn new(
+        path: impl Into<String>,
+        value: impl Into<String>,
+        reason: impl Into<String>,
+    ) -> Self {
         Failure {
             path: path.into(),
             value: value.into(),
@@ -362,13 +366,10 @@ impl<'a> Node<'a> {
                     path: format!("{}[{i}]", self.path),
                 })
                 .collect()),
-            Value::Array(a) => Err(self.fail(format!(
-                "{} elements, the format has {len} here",
-                a.len()
-            ))),
-            _ => Err(self.fail(format!(
-                "not an array (the format has {len} elements here)"
-            ))),
+            Value::Array(a) => {
+                Err(self.fail(format!("{} elements, the format has {len} here", a.len())))
+            }
+            _ => Err(self.fail(format!("not an array (the format has {len} elements here)"))),
         }
     }
 
@@ -538,15 +539,22 @@ mod tests {
         ] {
             assert!(parse_canonical(bad, 5).is_err(), "{bad:?} accepted");
         }
-        assert!(parse_canonical("123456", 5).unwrap_err().contains("6 digits"));
-        assert!(parse_canonical("1/123456", 5).unwrap_err().contains("6 digits"));
+        assert!(parse_canonical("123456", 5)
+            .unwrap_err()
+            .contains("6 digits"));
+        assert!(parse_canonical("1/123456", 5)
+            .unwrap_err()
+            .contains("6 digits"));
     }
 
     #[test]
     fn duplicate_keys_and_deep_nesting_are_refused_with_the_path() {
         let f = parse_strict(br#"{"a": {"b": 1, "b": 2}}"#).unwrap_err();
         assert_eq!(f.path, "a.b");
-        assert!(f.reason.contains("duplicate key") && f.reason.contains("line 1"), "{f}");
+        assert!(
+            f.reason.contains("duplicate key") && f.reason.contains("line 1"),
+            "{f}"
+        );
         let deep = "[".repeat(MAX_DEPTH + 1) + &"]".repeat(MAX_DEPTH + 1);
         let f = parse_strict(deep.as_bytes()).unwrap_err();
         assert!(f.reason.contains("nested deeper"), "{f}");
@@ -555,7 +563,10 @@ mod tests {
         let v = parse_strict(br#"{"a": [1, "x", null, true]}"#).unwrap();
         assert_eq!(v["a"][1], "x");
         let big = vec![b' '; MAX_FILE_BYTES + 1];
-        assert!(parse_strict(&big).unwrap_err().reason.contains("larger than"));
+        assert!(parse_strict(&big)
+            .unwrap_err()
+            .reason
+            .contains("larger than"));
     }
 
     #[test]

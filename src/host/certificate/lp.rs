@@ -305,11 +305,17 @@ mod tests {
         // Aᵀy = 0 and bᵀy < 0.
         for j in 0..2 {
             let s = lp.equalities[0].0[j].clone() * &y_eq[0]
-                + lp.inequalities.iter().zip(&y_le).fold(Q::zero(), |s, ((a, _), y)| s + &a[j] * y);
+                + lp.inequalities
+                    .iter()
+                    .zip(&y_le)
+                    .fold(Q::zero(), |s, ((a, _), y)| s + &a[j] * y);
             assert!(s.is_zero(), "column {j}");
         }
         let by = &lp.equalities[0].1 * &y_eq[0]
-            + lp.inequalities.iter().zip(&y_le).fold(Q::zero(), |s, ((_, b), y)| s + b * y);
+            + lp.inequalities
+                .iter()
+                .zip(&y_le)
+                .fold(Q::zero(), |s, ((_, b), y)| s + b * y);
         assert!(by.is_negative());
     }
 }

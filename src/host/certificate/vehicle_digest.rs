@@ -116,7 +116,10 @@ mod tests {
         assert_eq!(lines[2], "arm_mass 67/1000");
         assert_eq!(lines[8], "arm_angle 10358529/50000000");
         assert_eq!(lines[12], "thrust_max 39/5");
-        assert_eq!(lines[18], "vehicle_inertia.four_arms_folded 353/100000 0 0 0 237/100000 0 0 0 11/3125");
+        assert_eq!(
+            lines[18],
+            "vehicle_inertia.four_arms_folded 353/100000 0 0 0 237/100000 0 0 0 11/3125"
+        );
         assert_eq!(lines[20], "payload 83/1000 0 0 -157/1000");
         assert_eq!(lines.len(), 21);
         assert!(text.ends_with('\n'));
@@ -134,7 +137,9 @@ mod tests {
             p
         };
         let tenth = crate::certificate::rational::int(1) / crate::certificate::rational::int(10);
-        variants.push(tweak(&|p| p.thrust_max *= crate::certificate::rational::int(10)));
+        variants.push(tweak(&|p| {
+            p.thrust_max *= crate::certificate::rational::int(10)
+        }));
         variants.push(tweak(&|p| p.gravity += &tenth));
         variants.push(tweak(&|p| p.arm_inertia[2][1] += &tenth));
         variants.push(tweak(&|p| p.vehicle_inertia[1] = None));
