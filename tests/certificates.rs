@@ -7,7 +7,7 @@
 //! `tests/logs/allocation_certificates.log`:
 //!
 //! ```sh
-//! cargo test --release --test certificates -- --ignored --nocapture
+//! cargo test --release --test certificates -- --ignored full_differential --nocapture
 //! ```
 
 use std::sync::OnceLock;
@@ -952,7 +952,7 @@ fn changed_value_at(leaf: &Value, is_lo: bool) -> Value {
             }
         }
         Value::Bool(b) => (!b).into(),
-        Value::Number(n) => json!(-n.as_i64().unwrap_or(0) + 7),
+        Value::Number(n) => json!(-n.as_i64().unwrap_or(0)),
         Value::Null => "0".into(),
         _ => unreachable!("a leaf"),
     }
@@ -1250,7 +1250,12 @@ fn value_mutations(exhaustive: bool) -> usize {
         }
     }
     let mut queue: Vec<Vec<(Vec<Step>, String)>> = batches;
+    let mut checks = 0;
     while let Some(batch) = queue.pop() {
+        if batch.is_empty() {
+            continue;
+        }
+        checks += 1;
         let mut doc = genuine.clone();
         for (leaf, _) in &batch {
             mutate(&mut doc, leaf);
@@ -1264,8 +1269,18 @@ fn value_mutations(exhaustive: bool) -> usize {
             ),
         };
         if f.len() == 1 && batch.len() > 1 {
-            // Refused as it was read (one structural failure): check each alone.
-            queue.extend(batch.into_iter().map(|m| vec![m]));
+            // Refused as it was read (one structural failure): the mutation it names alone,
+            // the rest again as a batch.
+            let (named, rest): (Vec<_>, Vec<_>) = batch.into_iter().partition(|(leaf, _)| {
+                let p = path_text(leaf);
+                p.starts_with(&f[0].path) || f[0].path.starts_with(&p)
+            });
+            if named.is_empty() {
+                queue.extend(rest.into_iter().map(|m| vec![m]));
+            } else {
+                queue.extend(named.into_iter().map(|m| vec![m]));
+                queue.push(rest);
+            }
             continue;
         }
         for (leaf, unit) in &batch {
@@ -1278,6 +1293,7 @@ fn value_mutations(exhaustive: bool) -> usize {
             count += 1;
         }
     }
+    println!("{count} value mutations in {checks} checks");
     count
 }
 
@@ -1595,5 +1611,287 @@ fn a_moved_answer_is_certified_at_least_as_far_from_the_optimum_as_it_was_moved(
                 c.distance_bound
             );
         }
+    }
+}
+
+/// The numbers of `v` replaced by `f(path, number)` (strings that are rationals only).
+fn map_numbers(v: &mut Value, path: &str, f: &mut dyn FnMut(&str, &Q) -> Option<Q>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m.iter_mut() {
+                map_numbers(x, &format!("{path}.{k}"), f);
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter_mut().enumerate() {
+                map_numbers(x, &format!("{path}[{i}]"), f);
+            }
+        }
+        Value::String(s) => {
+            if let Some(x) = from_text(s).filter(|x| to_text(x) == *s) {
+                if let Some(y) = f(path, &x) {
+                    *s = to_text(&y);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// `x` moved by a relative `7·10^−k`, `k` as large as keeps numerator and denominator within
+/// `digits` (a zero becomes `7·10^−(digits−1)`): the longest numbers a vehicle may have.
+fn longest_near(x: &Q, digits: usize) -> Q {
+    use hinged_quad::certificate::rational::decimal_digits;
+    let ten = num_bigint::BigInt::from(10);
+    if x.is_zero() {
+        return Q::new(7.into(), ten.pow(digits as u32 - 1));
+    }
+    for k in (1..digits as u32).rev() {
+        let n = ten.pow(k);
+        let y = x * Q::new(&n + 7, n);
+        if decimal_digits(y.numer()) <= digits && decimal_digits(y.denom()) <= digits {
+            return y;
+        }
+    }
+    x.clone()
+}
+
+/// A number of `digits` digits over the odd `digits`-digit `den`, coprime to it.
+fn long_fraction(seed: &mut u64, digits: usize, den: &num_bigint::BigInt) -> Q {
+    use num_integer::Integer;
+    let mut s = String::with_capacity(digits);
+    for i in 0..digits {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let d = (*seed >> 60) % 10;
+        s.push(char::from(
+            b'0' + if i == 0 { 1 + d as u8 % 9 } else { d as u8 },
+        ));
+    }
+    let mut p: num_bigint::BigInt = s.parse().unwrap();
+    while !p.gcd(den).is_one() {
+        p += 1;
+    }
+    Q::new(p, den.clone())
+}
+
+use num_traits::One;
+
+/// The checker's worst cases under the format's limits (measured, not asserted: see
+/// `proofs/README.md`). Writes them to `target/adversarial-certificates/` for the command
+/// line's measurement and prints the library's time for each.
+#[test]
+#[ignore = "writes the adversarial certificates and times the checker on them (`-- --ignored adversarial --nocapture`)"]
+fn adversarial_certificates_within_the_limits_are_checked_in_bounded_time() {
+    use hinged_quad::certificate::document::{MAX_DIGITS, MAX_FILE_BYTES, MAX_VEHICLE_DIGITS};
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/adversarial-certificates");
+    std::fs::create_dir_all(&dir).unwrap();
+    // 1. Every vehicle number as long as allowed (the model's cost), with its digest.
+    let mut long_vehicle = certificate().clone();
+    map_numbers(&mut long_vehicle["vehicle"], "vehicle", &mut |_, x| {
+        Some(longest_near(x, MAX_VEHICLE_DIGITS))
+    });
+    if let Some(d) = digest_of_vehicle_in(&long_vehicle) {
+        long_vehicle["vehicle_digest"] = d.into();
+    }
+    // 2. As many LP numbers as fit at MAX_DIGITS / MAX_DIGITS over one odd denominator per LP,
+    //    the remaining LPs' numbers 0.
+    let ten = num_bigint::BigInt::from(10);
+    let den: num_bigint::BigInt = ten.pow(MAX_DIGITS as u32 - 1) * 3 + 1;
+    let budget = MAX_FILE_BYTES - 120_000;
+    let per_number = 2 * MAX_DIGITS + 4;
+    let mut seed = 0xadd5u64;
+    let mut lp_numbers = |doc: &mut Value, spread: bool| {
+        let mut used = 0usize;
+        let mut per_lp: std::collections::HashMap<String, usize> = Default::default();
+        map_numbers(
+            &mut doc["configurations"],
+            "configurations",
+            &mut |path, _| {
+                let lp = path.rsplit_once('.').map_or(path, |(a, _)| a).to_string();
+                let n = per_lp.entry(lp).or_default();
+                *n += 1;
+                let take = used + per_number <= budget && (!spread || *n <= 5);
+                if take {
+                    used += per_number;
+                    Some(long_fraction(&mut seed, MAX_DIGITS, &den))
+                } else {
+                    Some(Q::zero())
+                }
+            },
+        );
+    };
+    let mut concentrated = certificate().clone();
+    lp_numbers(&mut concentrated, false);
+    let mut spread = long_vehicle.clone();
+    lp_numbers(&mut spread, true);
+    let mut both = long_vehicle.clone();
+    lp_numbers(&mut both, false);
+    // 3. The enclosures' numerators and W as long as allowed.
+    let mut enclosures = long_vehicle.clone();
+    let two = num_bigint::BigInt::from(2);
+    let dyadic = two.pow(ENCLOSURE_BITS as u32);
+    let big = long_fraction(&mut 7, MAX_DIGITS, &two).numer().clone();
+    map_numbers(&mut enclosures["arm_angle"], "arm_angle", &mut |path, _| {
+        if path.ends_with(".lo") {
+            Some(Q::new(big.clone(), dyadic.clone()))
+        } else if path.ends_with(".hi") {
+            Some(Q::new(&big + 1, dyadic.clone()))
+        } else {
+            None
+        }
+    });
+    let w_den: num_bigint::BigInt = ten.pow(MAX_DIGITS as u32 - 1) * 7 + 1;
+    map_numbers(
+        &mut enclosures["aggregate_bound"],
+        "aggregate_bound",
+        &mut |_, _| Some(long_fraction(&mut 11, MAX_DIGITS, &w_den)),
+    );
+    println!("case                                   bytes    check (s)  outcome");
+    for (name, doc) in [
+        ("genuine", certificate().clone()),
+        ("longest-vehicle", long_vehicle),
+        ("lp-numbers-concentrated", concentrated),
+        ("lp-numbers-spread-longest-vehicle", spread),
+        ("lp-numbers-longest-vehicle", both),
+        ("enclosures-and-w-longest-vehicle", enclosures),
+    ] {
+        let text = serde_json::to_string(&doc).unwrap();
+        assert!(text.len() <= MAX_FILE_BYTES, "{name}: {} bytes", text.len());
+        std::fs::write(dir.join(format!("{name}.json")), &text).unwrap();
+        let t = std::time::Instant::now();
+        let r = check_certificate_text(text.as_bytes());
+        let outcome = match &r {
+            Ok(_) => "verified".to_string(),
+            Err(CheckError::Refused(f)) => format!("refused ({} reasons; {})", f.len(), f[0]),
+            Err(e) => e.to_string(),
+        };
+        let outcome: String = outcome.chars().take(90).collect();
+        println!(
+            "{name:<38} {:>8} {:>9.2}  {outcome}",
+            text.len(),
+            t.elapsed().as_secs_f64()
+        );
+    }
+}
+
+fn corpus_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/certificate")
+}
+
+/// Writes the fuzzing seed corpus (`fuzz/corpus/certificate/`): genuine certificates and
+/// forgeries of the kinds the issue lists. Run once after a format change.
+#[test]
+#[ignore = "writes fuzz/corpus/certificate/ (`-- --ignored write_the_fuzz_seed_corpus`)"]
+fn write_the_fuzz_seed_corpus() {
+    let dir = corpus_dir();
+    std::fs::create_dir_all(&dir).unwrap();
+    let compact = |v: &Value| serde_json::to_string(v).unwrap();
+    let full = certify_design(NAME, experimental(), ForceModel::FullThrustVector).unwrap();
+    let mut f78 = certificate().clone();
+    let mut p = experimental();
+    p.thrust_max *= int(10);
+    with_vehicle(&mut f78, &p);
+    let genuine = compact(certificate());
+    let files: Vec<(&str, String)> = vec![
+        ("genuine-experimental-paper.json", genuine.clone()),
+        ("genuine-experimental-full-thrust.json", compact(&full)),
+        (
+            "forged-rotation-bound-1000.json",
+            compact(&forged(|d| d["rotation"]["angle_error_bound_rad"] = "1000".into())),
+        ),
+        (
+            "forged-empty-with-invented-claim.json",
+            compact(&forged(|d| {
+                d["configurations"] = json!({});
+                d["arm_angle"] = Value::Null;
+                d["aggregate_bound"]["counterexample"] = json!(["1", "2", "3", "4"]);
+            })),
+        ),
+        (
+            "forged-arm-angle-entry-for-four-arms.json",
+            compact(&forged(|d| {
+                let extra = d["arm_angle"]["configurations"]["two_arms_folded_24"].clone();
+                d["arm_angle"]["configurations"]["four_arms_folded"] = extra;
+            })),
+        ),
+        ("forged-f-max-78-with-its-digest.json", compact(&f78)),
+        (
+            "forged-duplicate-key.json",
+            genuine.replacen("\"thrust_max\":\"39/5\"", "\"thrust_max\":\"78\",\"thrust_max\":\"39/5\"", 1),
+        ),
+        (
+            "forged-arm-angle-too-many-digits.json",
+            r#"{"format":"hinged-quad design certificate v2","vehicle":{"arm_angle":"1/1000000000000000000000000000000000000000000000000001"}}"#.into(),
+        ),
+        ("forged-not-json.txt", "certificate: yes".into()),
+        ("forged-deep-nesting.json", "[".repeat(64) + &"]".repeat(64)),
+        ("forged-format-v1.json", r#"{"format":"hinged-quad design certificate v1"}"#.into()),
+    ];
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+}
+
+#[test]
+fn the_fuzz_seed_corpus_is_what_its_names_say() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(corpus_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let bytes = std::fs::read(&path).unwrap();
+        let r = check_certificate_text(&bytes);
+        if name.starts_with("genuine-") {
+            assert!(r.is_ok(), "{name}: {:?}", r.err());
+        } else {
+            assert!(
+                matches!(&r, Err(CheckError::Refused(f)) if !f.is_empty()),
+                "{name}: {:?}",
+                r.map(|r| r.statements)
+            );
+        }
+        n += 1;
+    }
+    assert!(n >= 8, "{n} seeds");
+}
+
+#[test]
+fn arbitrary_bytes_truncations_and_byte_edits_are_refused_without_panicking() {
+    let genuine = serde_json::to_string(certificate()).unwrap().into_bytes();
+    let mut seed = 0x5eedu64;
+    let mut next = |m: usize| {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 33) as usize % m
+    };
+    for _ in 0..100 {
+        let cut = next(genuine.len());
+        assert!(
+            check_certificate_text(&genuine[..cut]).is_err(),
+            "cut at {cut}"
+        );
+        let len = next(300);
+        let junk: Vec<u8> = (0..len).map(|_| next(256) as u8).collect();
+        assert!(check_certificate_text(&junk).is_err());
+    }
+    // A byte changed inside a number or a key (the compact text has no whitespace to edit;
+    // the vehicle's name is free text, and left alone).
+    let name_at = String::from_utf8_lossy(&genuine).find(NAME).unwrap();
+    for _ in 0..25 {
+        let mut edited = genuine.clone();
+        let at = next(edited.len());
+        if (name_at..name_at + NAME.len()).contains(&at) {
+            continue;
+        }
+        let old = edited[at];
+        edited[at] = if old.is_ascii_digit() {
+            b'0' + (old - b'0' + 1) % 10
+        } else {
+            b'#'
+        };
+        assert!(check_certificate_text(&edited).is_err(), "byte {at}");
     }
 }
