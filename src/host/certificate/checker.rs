@@ -1121,7 +1121,9 @@ mod tests {
     fn the_checkers_sine_sum_contains_only_enclosures_of_the_sine() {
         for x in ["0.20717058", "-0.2", "0", "1", "-1.0009", "2"] {
             let x = q(x);
-            let (s, _) = sin_cos_enclosure(&x, 60).unwrap();
+            // The producer's enclosure (40 terms, rounded outward) contains the checker's.
+            let (s, _) = sin_cos_enclosure(&x, 40).unwrap();
+            let s = s.rounded_outward(256);
             assert!(sine_contained(&x, &s), "{x}");
             // Moved by more than its width, or narrowed past the sine, it is refused.
             let w = s.width() + q("0.0000000000000000000000000000000000000001");
@@ -1131,13 +1133,16 @@ mod tests {
             };
             assert!(!sine_contained(&x, &above), "{x}");
             let mid = s.mid();
-            assert!(!sine_contained(
-                &x,
-                &Enclosure {
-                    lo: mid.clone(),
-                    hi: mid
-                }
-            ));
+            assert!(
+                x.is_zero()
+                    || !sine_contained(
+                        &x,
+                        &Enclosure {
+                            lo: mid.clone(),
+                            hi: mid
+                        }
+                    )
+            );
         }
         assert!(!sine_contained(&q("2.1"), &Enclosure::point(q("0.86"))));
     }

@@ -588,13 +588,13 @@ mod tests {
     #[test]
     fn decimals_longer_than_the_format_allows_are_refused_naming_the_field() {
         let mut v = VehicleParams::experimental();
-        v.body_mass = 1e-35;
+        v.body_mass = 1e-45;
         assert_eq!(
             ExactParams::from_params(&v),
             Err(CertifyError::TooManyDigits {
                 field: crate::vehicle::field::BODY_MASS,
-                value: 1e-35,
-                digits: 36
+                value: 1e-45,
+                digits: 46
             })
         );
         v.body_mass = 1e-30;

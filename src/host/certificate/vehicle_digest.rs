@@ -117,11 +117,11 @@ mod tests {
         assert_eq!(lines[8], "arm_angle 10358529/50000000");
         assert_eq!(lines[12], "thrust_max 39/5");
         assert_eq!(
-            lines[18],
+            lines[17],
             "vehicle_inertia.four_arms_folded 353/100000 0 0 0 237/100000 0 0 0 11/3125"
         );
-        assert_eq!(lines[20], "payload 83/1000 0 0 -157/1000");
-        assert_eq!(lines.len(), 21);
+        assert_eq!(lines[19], "payload 83/1000 0 0 -157/1000");
+        assert_eq!(lines.len(), 20);
         assert!(text.ends_with('\n'));
     }
 
