@@ -426,10 +426,13 @@ fn the_issues_forgeries_are_each_refused_with_the_reason() {
     rejects_each_earlier_corruption();
 }
 
+/// What is corrupted, where the refusal is, its reason, and the corruption.
+type Corruption<'a> = (&'a str, &'a str, &'a str, Box<dyn Fn(&mut Value) + 'a>);
+
 fn rejects_each_earlier_corruption() {
     let yaw = "authority/tau_z/positive/with_folding";
     let unfolded = "configurations.unfolded";
-    let cases: Vec<(&str, &str, &str, Box<dyn Fn(&mut Value)>)> = vec![
+    let cases: Vec<Corruption> = vec![
         (
             "a perturbed multiplier",
             unfolded,
