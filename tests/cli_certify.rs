@@ -311,7 +311,9 @@ fn a_device_a_fifo_a_directory_and_an_oversized_file_are_refused_at_once() {
 
 #[test]
 fn a_vehicle_with_a_negative_arm_angle_gets_a_certificate() {
-    // Accepted by `analyze`; `certify` ended "an LP without certificate" before.
+    // Accepted by `analyze`; `certify` ended "an LP without certificate" before. The
+    // measured inertias belong to the real angle (its parts no longer match them), so the
+    // file says to trust them.
     let dir = scratch("negative-angle");
     let v = vehicle_file(
         &dir,
@@ -319,6 +321,12 @@ fn a_vehicle_with_a_negative_arm_angle_gets_a_certificate() {
         "arm_angle_rad = 0.20717058",
         "arm_angle_rad = -0.2",
     );
+    let text = std::fs::read_to_string(&v).unwrap();
+    std::fs::write(
+        &v,
+        text.replacen("[inertia]\n", "[inertia]\ntrust_measured = true\n", 1),
+    )
+    .unwrap();
     let out = hinged_quad()
         .args(["certify", "--out"])
         .arg(&dir)

@@ -145,3 +145,15 @@ fn trust_measured_must_be_a_boolean() {
     let again = hinged_quad::vehicle_file::parse_vehicle(&hinged_quad::vehicle_file::to_toml(&v));
     assert!(again.unwrap().trust_measured_inertia);
 }
+
+#[test]
+fn certify_refuses_a_vehicle_its_parts_contradict_unless_the_file_trusts_it() {
+    let (ok, err) = run_with_vehicle("certify", &printed_sign_file(), &["certify"]);
+    assert!(!ok);
+    assert!(
+        err.contains("cannot certify this vehicle")
+            && err.contains("inertia.two_arms_folded_24_kg_m2[0][1]")
+            && err.contains("inertia.trust_measured = true"),
+        "{err}"
+    );
+}

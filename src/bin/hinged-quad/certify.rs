@@ -181,6 +181,16 @@ fn refused(what: &str, failures: &[Failure], json: bool) -> ExitCode {
 
 fn exact_params(path: Option<&PathBuf>) -> Result<(String, ExactParams), ExitCode> {
     let v = vehicle(path)?;
+    // A certificate of a vehicle whose measured inertias its own parts contradict would
+    // certify claims about a model the vehicle is not (unless the file says to trust them).
+    if let Some(f) = v.untrusted_inertia_findings().first() {
+        eprintln!(
+            "error: cannot certify this vehicle: inertia finding ({}): {f}; set \
+             inertia.trust_measured = true in the vehicle file to certify the measured values",
+            f.configuration
+        );
+        return Err(ExitCode::from(EXIT_BAD_VEHICLE));
+    }
     let params = ExactParams::from_params(&v.params).map_err(|e| {
         eprintln!("error: cannot certify this vehicle: {e}");
         ExitCode::from(EXIT_BAD_VEHICLE)
