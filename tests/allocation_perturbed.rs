@@ -205,13 +205,26 @@ proptest! {
                 let offsets32 = FoldingOffsets::new(offsets.offsets.cast::<f32>());
                 let f64_tol = (1e-9 * f_max, 1e-9 * f_max);
                 // f32 against the f64 model: the solver's stated accuracy
-                // 16 ε^{2/3}(1 + ‖u‖∞)‖a‖₁ (3.4e-3 N at full thrust) plus G's own rounding.
-                let f32_tol = (3.4e-3, 4e-4);
+                // 16 ε^{2/3}(1 + ‖u‖∞)‖a‖₁ at full thrust (3.4134e-3 N: the box rows, ‖a‖₁ = 1;
+                // asserted as 3.4e-3 until the committed seed 531a… found an optimal answer
+                // 3.4103e-3 N outside, within the accuracy the solver states), plus the f32
+                // box's own rounding (7.8f32 − 7.8 = 1.9e-7 N); the folding rows that times
+                // ‖G_i‖₁ (≈ 0.05 m) plus G's own rounding.
+                let f32_accuracy = 16.0 * f64::from(f32::EPSILON).powf(2.0 / 3.0) * (1.0 + f_max);
+                let f32_tol = (f32_accuracy + 1e-6, 4e-4);
                 // The clamp's f32 polygon vertices on perturbed vehicles are less accurate than
                 // the active set's (found by this test: 4.2 mN, and 8.1 mN on a −46.8 N request,
                 // both at a box vertex of a vehicle with θ = −17°; the reference vehicle's
                 // property test holds 1e-3 N): asserted to 1e-2 N and 1e-3 N m, scaled by
-                // 1 + ‖v‖∞ / f_max since the reductions work on the request itself.
+                // 1 + ‖v‖∞ / f_max since the reductions work on the request itself (their
+                // planes carry the request's products with B, up to 3·10⁴ on these nearly
+                // singular two-arms mixers). The committed seed 27c9… broke it by 14 mN at
+                // scale 1.03 (−3.41403 N against −3.4 N): the polygons were clipped from
+                // |f_Σ| ≤ span, whose corners' f32 rounding (|a| span ≈ 2·10⁴ N) exceeded the
+                // few millinewtons the box leaves f_Σ there; clipped from the range the rows
+                // allow, that answer is 1.75e-5 N outside. Measured over 8 192 vehicles since:
+                // box 3.2e-3 N, folding 3.7e-4 N m (both per unit of that scale; 5.3e-3 N and
+                // 7.1e-4 N m over 2 048 before).
                 let scale = 1.0 + v.amax() / f_max;
                 let clamp32_tol = (1e-2 * scale, 1e-3 * scale);
                 let out = hier.allocate_with(&v, &offsets);

@@ -276,6 +276,19 @@ impl<T: Real> Clamp<'_, T> {
     /// `a_k x + b_k y + c_k ≥ 0` with `a_k` the row's first coordinate, `(b_k, β_k) =
     /// products(k)` its products with `dy` and `base` ([`PolygonRows`]) and `c_k = β_k −`
     /// its right-hand side.
+    ///
+    /// **Scale.** Each plane is clipped with the tolerance `tol (1 + |a_k| X + |b_k| + |c_k|)`
+    /// — the rounding of its side at the polygon's corners — where `X` is the largest `|x|`
+    /// the polygon can reach. `X` is not `span`: each row needs `a_k x + max(b_k, 0) + c_k ≥
+    /// −tol_k` for some `y ∈ [0, 1]`, which bounds `x` on one side; the intersection of these
+    /// bounds, `[x_lo, x_hi]` (taken with the span's tolerance, so it contains the polygon),
+    /// is the starting rectangle and `X = max(|x_lo|, |x_hi|)`. Where `M` is nearly singular
+    /// a unit of `f_Σ` moves a thrust by hundreds of newtons (`|a_k|` large) while the box
+    /// pins `f_Σ` to a few millinewtons: clipped from `|x| ≤ span`, the corners' sides were
+    /// `|a_k| span ≈ 2·10⁴` and their `f32` rounding put a vertex 14 mN outside a thrust
+    /// bound (`tests/allocation_perturbed.rs`' committed seed); from `[x_lo, x_hi]` it is
+    /// the rounding of the polygon's own size. (An empty intersection is left to the
+    /// clipping, from the full rectangle, so that emptiness is decided as before.)
     fn polygon<'b>(
         &self,
         buffers: &'b mut [Polygon<T>; 2],
@@ -285,16 +298,31 @@ impl<T: Real> Clamp<'_, T> {
     ) -> &'b Polygon<T> {
         let p = self.problem;
         let span = self.span;
-        let [poly, scratch] = buffers;
-        poly.set_rectangle(-span, span, T::zero(), T::one());
-        let planes = rows.order().filter_map(|k| {
+        let plane = |k: usize| {
             let (row, rhs) = (p.rows_in_coordinates.get(k)?, rows.rhs.get(k)?);
             // dx is the first coordinate axis.
-            let a = row[0];
             let (b, base) = products(k);
-            let c0 = base - *rhs;
-            let scale = T::one() + a.abs() * span + b.abs() + c0.abs();
-            Some((a, b, c0, tol * scale))
+            Some((row[0], b, base - *rhs))
+        };
+        let (mut lo, mut hi) = (-span, span);
+        for (a, b, c0) in rows.order().filter_map(plane) {
+            let reach =
+                b.larger(T::zero()) + c0 + tol * (T::one() + a.abs() * span + b.abs() + c0.abs());
+            if a > T::zero() {
+                lo = lo.larger(-reach / a);
+            } else if a < T::zero() {
+                hi = hi.smaller(-reach / a);
+            }
+        }
+        if !(lo <= hi) {
+            (lo, hi) = (-span, span);
+        }
+        let extent = lo.abs().larger(hi.abs());
+        let [poly, scratch] = buffers;
+        poly.set_rectangle(lo, hi, T::zero(), T::one());
+        let planes = rows.order().filter_map(plane).map(|(a, b, c0)| {
+            let scale = T::one() + a.abs() * extent + b.abs() + c0.abs();
+            (a, b, c0, tol * scale)
         });
         clip_all(poly, scratch, planes)
     }
