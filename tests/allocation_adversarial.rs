@@ -404,6 +404,7 @@ fn subjects(
     let s32 = AllocationSettings {
         idle_margin: settings.idle_margin as f32,
         folding_margin: settings.folding_margin as f32,
+        relax_unreachable_margins: false,
     };
     let p32 = AllocationProblem::new(&model32, cfg, &s32).unwrap();
     for m in [Method::Hierarchical, Method::QpActiveSet] {
@@ -424,6 +425,7 @@ fn campaign(per_class: usize, with_clarabel: bool) {
             let settings = AllocationSettings {
                 idle_margin: idle,
                 folding_margin: margin,
+                relax_unreachable_margins: false,
             };
             let problem =
                 AllocationProblem::new(hinged_quad::testing::reference_model(), cfg, &settings)

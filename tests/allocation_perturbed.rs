@@ -165,11 +165,13 @@ proptest! {
     ) {
         let Ok(model) = VehicleModel::<f64>::new(params) else { return Ok(()) };
         let Ok(model32) = VehicleModel::<f32>::new(params.cast()) else { return Ok(()) };
-        let settings = AllocationSettings { folding_margin: delta, idle_margin: idle };
+        // Relaxed where a perturbed vehicle cannot meet the margins at zero torque (as before
+        // refusal became the default): the checks read the problem's margin in effect.
+        let settings = AllocationSettings { folding_margin: delta, idle_margin: idle, relax_unreachable_margins: true };
         let f_max = model.params.propeller.thrust_max;
         for cfg in Configuration::ALL {
             let Ok(p64) = AllocationProblem::new(&model, cfg, &settings) else { continue };
-            let settings32 = AllocationSettings { folding_margin: delta as f32, idle_margin: idle as f32 };
+            let settings32 = AllocationSettings { folding_margin: delta as f32, idle_margin: idle as f32, relax_unreachable_margins: true };
             let Ok(p32) = AllocationProblem::new(&model32, cfg, &settings32) else { continue };
             let qp = QpSettings::recommended(cfg);
             let qp32 = QpSettings {

@@ -266,17 +266,75 @@ fn with_zero_margins_the_qp_is_feasible_at_u_equals_zero_in_every_configuration(
 }
 
 #[test]
-fn an_infeasible_folding_margin_falls_back_to_zero_and_every_output_says_so() {
-    let settings = AllocationSettings {
-        idle_margin: 0.0,
-        folding_margin: 5.0,
-    };
-    let p = AllocationProblem::new(model(), Configuration::Unfolded, &settings).unwrap();
-    let out = ActiveSetAllocator::new(p, QpSettings::default())
-        .unwrap()
-        .allocate(&Vector4::new(6.0, 0.0, 0.0, 0.0));
-    assert!(out.margin_relaxed);
-    check_folding_bounds(&p, &out, 1e-9).unwrap();
+fn an_unreachable_margin_is_refused_by_default_and_when_relaxed_every_answer_says_so() {
+    for (idle, delta) in [(0.0, 5.0), (100.0, 0.0), (0.0, f64::MAX)] {
+        let mut settings = AllocationSettings {
+            idle_margin: idle,
+            folding_margin: delta,
+            relax_unreachable_margins: false,
+        };
+        for cfg in Configuration::ALL {
+            assert!(
+                matches!(
+                    AllocationProblem::new(model(), cfg, &settings),
+                    Err(hinged_quad::allocation::AllocationError::UnreachableMargin { .. })
+                ),
+                "{cfg}: idle {idle}, δ {delta}"
+            );
+            for m in hinged_quad::allocation::Method::ALL {
+                assert!(
+                    hinged_quad::allocation::method::boxed(
+                        m,
+                        model(),
+                        cfg,
+                        &settings,
+                        QpSettings::recommended(cfg)
+                    )
+                    .is_err(),
+                    "{m} {cfg}"
+                );
+            }
+        }
+        settings.relax_unreachable_margins = true;
+        for cfg in Configuration::ALL {
+            let p = AllocationProblem::new(model(), cfg, &settings).unwrap();
+            assert!(p.margin_relaxed);
+            for m in hinged_quad::allocation::Method::ALL {
+                let built = hinged_quad::allocation::method::boxed(
+                    m,
+                    model(),
+                    cfg,
+                    &settings,
+                    QpSettings::recommended(cfg),
+                );
+                if m == hinged_quad::allocation::Method::QpActiveSetF32 && delta == f64::MAX {
+                    // f64::MAX is not an f32: refused as not finite, relaxation or not.
+                    assert!(built.is_err());
+                    continue;
+                }
+                let mut a = built.unwrap();
+                for v in [
+                    Vector4::new(6.0, 0.0, 0.0, 0.0),
+                    Vector4::new(30.0, 1.0, -1.0, 0.3),
+                    Vector4::new(f64::NAN, 0.0, 0.0, 0.0),
+                ] {
+                    let out = a.allocate(&v);
+                    assert!(out.margin_relaxed, "{m} {cfg} {v}: {out:?}");
+                    // The relaxed bounds (δ = 0) still hold (f32: its stated accuracy).
+                    let tol = if m == hinged_quad::allocation::Method::QpActiveSetF32 {
+                        4e-4
+                    } else {
+                        1e-6
+                    };
+                    if m.enforces_folding_bounds() && v[0].is_finite() {
+                        check_folding_bounds(&p, &out, tol)
+                            .map_err(|e| format!("{m} {cfg} {v}: {e}"))
+                            .unwrap();
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[test]
@@ -284,6 +342,7 @@ fn a_reachable_folding_margin_is_kept_by_every_bound_enforcing_allocator() {
     let settings = AllocationSettings {
         idle_margin: 0.2,
         folding_margin: 0.02,
+        relax_unreachable_margins: false,
     };
     for cfg in Configuration::ALL {
         let p = AllocationProblem::new(model(), cfg, &settings).unwrap();
@@ -399,7 +458,7 @@ fn a_propeller_pinned_by_equal_bounds_is_handled_without_cycling() {
     let mut b = ThrustBounds::for_configuration(cfg, &model().params.propeller, 0.0);
     b.lower[0] = 2.0;
     b.upper[0] = 2.0;
-    let p = AllocationProblem::with_bounds(model(), cfg, b, b, 0.0).unwrap();
+    let p = AllocationProblem::with_bounds(model(), cfg, b, 0.0).unwrap();
     let mut a = ActiveSetAllocator::new(p, QpSettings::default()).unwrap();
     for v in [
         Vector4::new(6.1, 0.0, 0.0, 0.0),

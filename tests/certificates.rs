@@ -365,7 +365,7 @@ mod perturbed {
             units in prop::collection::vec(prop::array::uniform9(0.0f64..1.0), 16),
         ) {
             let Ok(model) = VehicleModel::<f64>::new(p) else { return Ok(()) };
-            let settings = AllocationSettings { folding_margin: delta, idle_margin: idle };
+            let settings = AllocationSettings { folding_margin: delta, idle_margin: idle, relax_unreachable_margins: true };
             let Ok(problem) = AllocationProblem::new(&model, cfg, &settings) else { return Ok(()) };
             let qp_settings = QpSettings::recommended(cfg);
             let Ok(qp) = CertifiedQp::new(&problem, &qp_settings, &FoldingOffsets::none()) else {

@@ -351,3 +351,55 @@ fn the_readme_allocate_example_prints_what_the_readme_shows() {
         out["status"]
     );
 }
+
+#[test]
+fn an_unreachable_margin_is_refused_naming_it_unless_relaxed_and_then_every_line_says_so() {
+    for (option, value, field) in [
+        ("--margin", "1", "allocation.folding_margin"),
+        ("--idle-margin", "100", "allocation.idle_margin"),
+    ] {
+        for f32 in [false, true] {
+            let mut args = vec![
+                "--method",
+                "qp-active-set",
+                "--configuration",
+                "unfolded",
+                option,
+                value,
+            ];
+            if f32 {
+                args.push("--f32");
+            }
+            let (code, lines, err) = allocate(&args, REQUESTS);
+            assert_eq!(code, Some(2), "{option} {value}: {err}");
+            assert!(lines.is_empty());
+            assert!(
+                err.contains(field) && err.contains(value),
+                "{option} {value}: {err}"
+            );
+            args.push("--relax-unreachable-margins");
+            let (code, lines, err) = allocate(&args, REQUESTS);
+            assert_eq!(code, Some(5), "{option} {value}: {err}");
+            assert_eq!(lines.len(), 2);
+            for line in &lines {
+                assert_eq!(line["margin_relaxed"], true, "{line}");
+            }
+            assert!(err.contains("relaxed"), "{err}");
+        }
+    }
+    // A reachable margin: every line says it was not relaxed, exit 0.
+    let (code, lines, err) = allocate(
+        &[
+            "--method",
+            "hierarchical",
+            "--configuration",
+            "unfolded",
+            "--margin",
+            "0.005",
+            "--relax-unreachable-margins",
+        ],
+        REQUESTS,
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(lines.iter().all(|l| l["margin_relaxed"] == false));
+}

@@ -272,6 +272,7 @@ pub fn boxed_for(
             let settings32 = super::AllocationSettings {
                 idle_margin: settings.idle_margin as f32,
                 folding_margin: settings.folding_margin as f32,
+                relax_unreachable_margins: settings.relax_unreachable_margins,
             };
             let mut p32 = AllocationProblem::new(&model32, problem.configuration, &settings32)?;
             if problem.folding_arms.is_empty() {

@@ -296,8 +296,10 @@ pub struct Allocation<T> {
     /// How far the smallest holding margin `min_i (G_i u − c_i)` over the held arms stays
     /// below `δ`, N m (0 when every folding bound holds).
     pub holding_shortfall: T,
-    /// The requested folding margin δ (or idle margin) could not be met at zero torque when
-    /// the problem was built and was relaxed to 0.
+    /// The requested folding margin δ or idle margin could not be met at zero torque when
+    /// the problem was built and both were relaxed to 0: the answer keeps neither (set only
+    /// when [`AllocationSettings::relax_unreachable_margins`](super::AllocationSettings)
+    /// asked for it; otherwise such margins are refused at construction).
     pub margin_relaxed: bool,
 }
 

@@ -34,9 +34,9 @@
 
 use nalgebra::{Matrix4, RowVector4, Vector4};
 
-use crate::configuration::Configuration;
+use crate::configuration::{Configuration, PropellerDirection};
 use crate::model::VehicleModel;
-use crate::scalar::{c, Real};
+use crate::scalar::{c, to_f64, Real};
 use crate::thrust_bounds::{feasible_interval, LineInterval, ThrustBounds};
 use crate::validation::{finite, non_negative, ParameterError};
 
@@ -50,6 +50,12 @@ pub struct AllocationSettings<T> {
     pub idle_margin: T,
     /// `δ`: every hinge must hold at least this torque, `G u ⪰ c + δ 1`, N m (≥ 0; default 0).
     pub folding_margin: T,
+    /// What to do with margins no zero-torque thrusts can meet (an idle margin beyond a
+    /// propeller's range, a `δ` above what the configuration's folding bounds give at any
+    /// collective): `false` (default) refuses them ([`AllocationError::UnreachableMargin`]);
+    /// `true` flies both margins relaxed to 0, and every answer says so
+    /// ([`Allocation::margin_relaxed`]).
+    pub relax_unreachable_margins: bool,
 }
 
 impl<T: Real> Default for AllocationSettings<T> {
@@ -57,6 +63,7 @@ impl<T: Real> Default for AllocationSettings<T> {
         AllocationSettings {
             idle_margin: T::zero(),
             folding_margin: T::zero(),
+            relax_unreachable_margins: false,
         }
     }
 }
@@ -92,6 +99,20 @@ pub enum AllocationError {
     SolverSetup,
     /// The vehicle model (for example its `f32` version) could not be derived.
     Model(crate::model::ModelError),
+    /// A margin that no zero-torque thrusts of the configuration meet: an idle margin beyond
+    /// a propeller's range, or a folding margin `δ` above every zero-torque collective's
+    /// holding torque (the unfolded hover gives 0.088 N m, full thrust 0.45 N m). Refused
+    /// unless [`AllocationSettings::relax_unreachable_margins`] is set.
+    UnreachableMargin {
+        /// The configuration.
+        configuration: Configuration,
+        /// `"allocation.idle_margin"` or `"allocation.folding_margin"` (with explicit bounds,
+        /// [`AllocationProblem::with_bounds`], `"thrust_bounds"` when the box alone admits no
+        /// zero-torque thrusts).
+        field: &'static str,
+        /// The margin asked for (N or N m).
+        value: f64,
+    },
 }
 
 impl core::fmt::Display for AllocationError {
@@ -121,6 +142,16 @@ impl core::fmt::Display for AllocationError {
                 write!(f, "the solver could not be set up for this problem")
             }
             AllocationError::Model(e) => write!(f, "{e}"),
+            AllocationError::UnreachableMargin {
+                configuration,
+                field,
+                value,
+            } => write!(
+                f,
+                "{field} = {value} cannot be met by any zero-torque thrusts in {configuration}; \
+                 lower it, or set allocation.relax_unreachable_margins to fly the margins \
+                 relaxed to 0"
+            ),
         }
     }
 }
@@ -218,7 +249,8 @@ pub struct AllocationProblem<T> {
     pub bounds: ThrustBounds<T>,
     /// `δ` in effect, N m.
     pub folding_margin: T,
-    /// The requested `δ` or idle margin could not be met at zero torque and was relaxed to 0.
+    /// The requested `δ` or idle margin could not be met at zero torque and both were relaxed
+    /// to 0 (only with [`AllocationSettings::relax_unreachable_margins`]).
     pub margin_relaxed: bool,
     /// Whether `f_Σ` is commanded (false with four arms folded).
     pub thrust_commanded: bool,
@@ -235,43 +267,78 @@ pub struct AllocationProblem<T> {
 }
 
 impl<T: Real> AllocationProblem<T> {
-    /// The problem of `configuration` with the configuration's own thrust bounds.
+    /// The problem of `configuration` with the configuration's own thrust bounds and the
+    /// settings' margins. Margins no zero-torque thrusts can meet are an error
+    /// ([`AllocationError::UnreachableMargin`], naming the margin) unless
+    /// [`AllocationSettings::relax_unreachable_margins`] asks for both to be relaxed to 0
+    /// ([`AllocationProblem::margin_relaxed`]).
     pub fn new(
         model: &VehicleModel<T>,
         configuration: Configuration,
         settings: &AllocationSettings<T>,
     ) -> Result<Self, AllocationError> {
-        non_negative("allocation.idle_margin", settings.idle_margin)?;
+        let idle = settings.idle_margin;
+        non_negative("allocation.idle_margin", idle)?;
         non_negative("allocation.folding_margin", settings.folding_margin)?;
         let prop = &model.params.propeller;
-        let bounds = ThrustBounds::for_configuration(configuration, prop, settings.idle_margin);
-        let relaxed = ThrustBounds::for_configuration(configuration, prop, T::zero());
-        Self::with_bounds(
-            model,
-            configuration,
-            bounds,
-            relaxed,
-            settings.folding_margin,
-        )
+        // An idle margin beyond a propeller's range cannot be met at all (the box would be
+        // clamped to its far end).
+        let idle_in_range = (0..4).all(|i| match configuration.propeller_direction(i) {
+            PropellerDirection::Forward => idle <= prop.thrust_max,
+            PropellerDirection::Reverse => idle <= -prop.thrust_min,
+        });
+        let built = if idle_in_range {
+            let bounds = ThrustBounds::for_configuration(configuration, prop, idle);
+            Self::with_bounds(model, configuration, bounds, settings.folding_margin)
+        } else {
+            Err(AllocationError::UnreachableMargin {
+                configuration,
+                field: "thrust_bounds",
+                value: to_f64(settings.folding_margin),
+            })
+        };
+        match built {
+            Err(AllocationError::UnreachableMargin { field, value, .. }) => {
+                if settings.relax_unreachable_margins {
+                    let bounds = ThrustBounds::for_configuration(configuration, prop, T::zero());
+                    let mut p = Self::with_bounds(model, configuration, bounds, T::zero())?;
+                    p.margin_relaxed = true;
+                    Ok(p)
+                } else if field == "thrust_bounds" {
+                    // The configuration's own box with δ = 0 always admits u = 0: the idle
+                    // margin is what cannot be met.
+                    Err(AllocationError::UnreachableMargin {
+                        configuration,
+                        field: "allocation.idle_margin",
+                        value: to_f64(idle),
+                    })
+                } else {
+                    Err(AllocationError::UnreachableMargin {
+                        configuration,
+                        field,
+                        value,
+                    })
+                }
+            }
+            other => other,
+        }
     }
 
-    /// The problem with explicit thrust bounds; `fallback_bounds` replace them (and `δ` is
-    /// set to 0) if no zero-torque thrusts satisfy them.
+    /// The problem with explicit thrust bounds and folding margin `δ`; an
+    /// [`AllocationError::UnreachableMargin`] if no zero-torque thrusts in the box meet
+    /// `G u ⪰ δ` (`field` `"thrust_bounds"` when not even `δ = 0` is met).
     pub fn with_bounds(
         model: &VehicleModel<T>,
         configuration: Configuration,
         bounds: ThrustBounds<T>,
-        fallback_bounds: ThrustBounds<T>,
         folding_margin: T,
     ) -> Result<Self, AllocationError> {
         non_negative("allocation.folding_margin", folding_margin)?;
-        for b in [&bounds, &fallback_bounds] {
-            for i in 0..4 {
-                finite("thrust_bounds.lower", b.lower[i])?;
-                finite("thrust_bounds.upper", b.upper[i])?;
-                if !(b.upper[i] >= b.lower[i]) {
-                    return Err(AllocationError::EmptyBounds { propeller: i });
-                }
+        for i in 0..4 {
+            finite("thrust_bounds.lower", bounds.lower[i])?;
+            finite("thrust_bounds.upper", bounds.upper[i])?;
+            if !(bounds.upper[i] >= bounds.lower[i]) {
+                return Err(AllocationError::EmptyBounds { propeller: i });
             }
         }
         let cfg = model
@@ -323,14 +390,17 @@ impl<T: Real> AllocationProblem<T> {
         let zero_torque = |b: &ThrustBounds<T>, delta: T| {
             feasible_interval(b, Some(&folding), delta, &Vector4::zeros(), &direction)
         };
-        let interval = match zero_torque(&bounds, folding_margin) {
-            Some(iv) => iv,
-            None => {
-                problem.margin_relaxed = true;
-                problem.folding_margin = T::zero();
-                problem.bounds = fallback_bounds;
-                zero_torque(&fallback_bounds, T::zero()).unwrap_or((T::zero(), T::zero()))
-            }
+        let Some(interval) = zero_torque(&bounds, folding_margin) else {
+            let field = if zero_torque(&bounds, T::zero()).is_some() {
+                "allocation.folding_margin"
+            } else {
+                "thrust_bounds"
+            };
+            return Err(AllocationError::UnreachableMargin {
+                configuration,
+                field,
+                value: to_f64(folding_margin),
+            });
         };
         let t = safe_target.larger(interval.0).smaller(interval.1);
         problem.safe_thrusts = problem.bounds.clamp(&(direction * t));
@@ -686,26 +756,87 @@ mod tests {
     }
 
     #[test]
-    fn an_unreachable_folding_margin_is_relaxed_and_reported() {
-        let settings = AllocationSettings {
-            idle_margin: 0.0,
-            folding_margin: 10.0,
-        };
-        let p = AllocationProblem::new(
-            &VehicleModel::experimental(),
-            Configuration::Unfolded,
-            &settings,
-        )
-        .unwrap();
-        assert!(p.margin_relaxed);
-        assert_eq!(p.folding_margin, 0.0);
+    fn unreachable_margins_are_refused_naming_the_margin_unless_relaxation_is_asked_for() {
+        // 1 N m is above every configuration's zero-torque holding torque (unfolded: 0.088 at
+        // hover, 0.45 at full thrust); 100 N and f64::MAX are beyond every propeller's range.
+        let model = VehicleModel::<f64>::experimental();
+        let cases = [
+            (0.0, 1.0, "allocation.folding_margin", 1.0),
+            (0.0, f64::MAX, "allocation.folding_margin", f64::MAX),
+            (100.0, 0.0, "allocation.idle_margin", 100.0),
+            (f64::MAX, 0.0, "allocation.idle_margin", f64::MAX),
+            // Both unreachable: the idle margin is named (it fails even with δ = 0).
+            (f64::MAX, f64::MAX, "allocation.idle_margin", f64::MAX),
+            // Within f_max but not within −f_min: only configurations with reversed
+            // propellers refuse it (below).
+            (5.0, 0.0, "allocation.idle_margin", 5.0),
+        ];
+        for cfg in Configuration::ALL {
+            for (idle, delta, field, value) in cases {
+                let mut settings = AllocationSettings {
+                    idle_margin: idle,
+                    folding_margin: delta,
+                    relax_unreachable_margins: false,
+                };
+                let refused = AllocationProblem::new(&model, cfg, &settings);
+                if idle == 5.0 && cfg == Configuration::Unfolded {
+                    // Every unfolded propeller is forward: [5, 7.8] N meets zero torque.
+                    assert!(!refused.unwrap().margin_relaxed);
+                    continue;
+                }
+                let e = refused.unwrap_err();
+                assert_eq!(
+                    e,
+                    AllocationError::UnreachableMargin {
+                        configuration: cfg,
+                        field,
+                        value
+                    },
+                    "{cfg} idle {idle} δ {delta}"
+                );
+                let text = e.to_string();
+                assert!(text.contains(field) && text.contains(cfg.name()), "{text}");
+                settings.relax_unreachable_margins = true;
+                let p = AllocationProblem::new(&model, cfg, &settings).unwrap();
+                assert!(p.margin_relaxed, "{cfg}");
+                assert_eq!(p.folding_margin, 0.0);
+                let plain = problem(cfg);
+                assert_eq!(p.bounds, plain.bounds, "{cfg}: the idle margin relaxed too");
+                assert_eq!(p.safe_thrusts, plain.safe_thrusts);
+            }
+            // A reachable margin is flown as asked, relaxation allowed or not.
+            for relax in [false, true] {
+                let p = AllocationProblem::new(
+                    &model,
+                    cfg,
+                    &AllocationSettings {
+                        idle_margin: 0.2,
+                        folding_margin: 0.02,
+                        relax_unreachable_margins: relax,
+                    },
+                )
+                .unwrap();
+                assert!(!p.margin_relaxed && p.folding_margin == 0.02, "{cfg}");
+            }
+        }
+        // Explicit bounds that admit no zero-torque thrusts name the bounds.
+        let mut b = problem(Configuration::Unfolded).bounds;
+        b.lower[0] = 7.0;
+        b.upper[1] = 1.0;
+        assert!(matches!(
+            AllocationProblem::with_bounds(&model, Configuration::Unfolded, b, 0.0),
+            Err(AllocationError::UnreachableMargin {
+                field: "thrust_bounds",
+                ..
+            })
+        ));
     }
 
     #[test]
     fn negative_margins_are_misuse_naming_the_setting() {
         let settings = AllocationSettings {
             idle_margin: -1.0,
-            folding_margin: 0.0,
+            ..AllocationSettings::default()
         };
         let e = AllocationProblem::new(
             &VehicleModel::<f64>::experimental(),

@@ -30,8 +30,9 @@
 //!
 //! **Always feasible.** With `δ = 0` and no idle margin, `u = 0` satisfies every constraint
 //! (`0 ∈ [u_lo, u_hi]` and `G 0 = 0`), so the QP always has a solution. A margin that no
-//! zero-torque thrusts can meet is relaxed to 0 when the [`AllocationProblem`] is built, and
-//! every allocation then reports [`Allocation::margin_relaxed`](super::Allocation).
+//! zero-torque thrusts can meet is an error when the [`AllocationProblem`] is built
+//! ([`AllocationError::UnreachableMargin`]), or, when the settings ask for it, relaxed to 0,
+//! and every allocation then reports [`Allocation::margin_relaxed`](super::Allocation).
 //!
 //! `v` is the request limited to the reach of the thrust box
 //! ([`AllocationProblem::within_reach`]), and the folding rows take the per-call offsets,

@@ -581,6 +581,7 @@ unsafe fn build_allocator<T: Real>(
     let settings = AllocationSettings {
         idle_margin: hinged_quad::scalar::c(idle_margin),
         folding_margin: hinged_quad::scalar::c(folding_margin),
+        relax_unreachable_margins: false,
     };
     let built = AllocationProblem::new(m, cfg, &settings)
         .and_then(|p| AnyAllocator::new(method, p, QpSettings::recommended(cfg)));

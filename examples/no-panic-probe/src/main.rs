@@ -100,6 +100,7 @@ fn allocators(model: &VehicleModel<f32>) {
     let settings = AllocationSettings {
         idle_margin: input(10),
         folding_margin: input(11),
+        relax_unreachable_margins: input(12) > 0.0,
     };
     for cfg in Configuration::ALL {
         let Ok(problem) = AllocationProblem::new(model, cfg, &settings) else {

@@ -15,6 +15,9 @@ use nalgebra::{Vector3, Vector4};
 
 use crate::{vehicle, EXIT_BAD_VEHICLE, EXIT_IO, EXIT_MALFORMED_LINE, EXIT_USAGE};
 
+/// Every line was answered, with the margins relaxed (`--relax-unreachable-margins`).
+const EXIT_MARGINS_RELAXED: u8 = 5;
+
 /// Allocate thrusts for requests read as JSON lines on stdin
 /// (`{"f_sigma": N, "tau": [x, y, z]}`, optionally `"omega": [x, y, z]`: the body rate in rad/s,
 /// frame B, for the exact bound's `c(ω)`), one JSON line out per request.
@@ -42,6 +45,11 @@ pub struct AllocateArgs {
     /// Idle margin ≥ 0, N: no propeller comes closer than this to zero thrust.
     #[arg(long, default_value_t = 0.0)]
     idle_margin: f64,
+    /// Fly margins that no zero-torque thrusts can meet relaxed to 0 instead of refusing
+    /// them (exit 2, naming the margin): every answer then says "margin_relaxed": true, and
+    /// the command exits 5 at the end.
+    #[arg(long)]
+    relax_unreachable_margins: bool,
     /// Compute in single precision (the flight controller's arithmetic).
     #[arg(long)]
     f32: bool,
@@ -242,17 +250,22 @@ fn allocate_command(
     };
     let misuse = |e: hinged_quad::allocation::AllocationError| {
         eprintln!("error: {e}");
-        ExitCode::from(EXIT_BAD_VEHICLE)
+        ExitCode::from(match e {
+            hinged_quad::allocation::AllocationError::UnreachableMargin { .. } => EXIT_USAGE,
+            _ => EXIT_BAD_VEHICLE,
+        })
     };
     let warn_relaxed = |relaxed: bool| {
         if relaxed {
             eprintln!(
-                "warning: the margins cannot be met at zero torque in {}; relaxed to 0",
+                "warning: the margins cannot be met at zero torque in {}; relaxed to 0 \
+                 (every answer says \"margin_relaxed\": true; exit code {EXIT_MARGINS_RELAXED})",
                 o.configuration
             );
         }
+        relaxed
     };
-    let ok = if single {
+    let (ok, relaxed) = if single {
         if matches!(o.method, Method::QpClarabel | Method::QpActiveSetF32) {
             eprintln!(
                 "error: --f32 is not available with {} (use qp-active-set --f32, or qp-active-set-f32)",
@@ -264,16 +277,21 @@ fn allocate_command(
         let settings = AllocationSettings {
             idle_margin: o.idle_margin as f32,
             folding_margin: o.margin as f32,
+            relax_unreachable_margins: o.relax_unreachable_margins,
         };
         let problem = AllocationProblem::new(&model, o.configuration, &settings).map_err(misuse)?;
-        warn_relaxed(problem.margin_relaxed);
+        let relaxed = warn_relaxed(problem.margin_relaxed);
         let mut a = AnyAllocator::new(o.method, problem, qp_settings::<f32>(o)).map_err(misuse)?;
-        serve(&mut a, &folding_bounds(&model, o.configuration)?)?
+        (
+            serve(&mut a, &folding_bounds(&model, o.configuration)?)?,
+            relaxed,
+        )
     } else {
         let model = VehicleModel::with_settings(v.params, o.bounds).map_err(bad)?;
         let settings = AllocationSettings {
             idle_margin: o.idle_margin,
             folding_margin: o.margin,
+            relax_unreachable_margins: o.relax_unreachable_margins,
         };
         let mut a = method::boxed(
             o.method,
@@ -283,12 +301,15 @@ fn allocate_command(
             qp_settings::<f64>(o),
         )
         .map_err(misuse)?;
-        warn_relaxed(a.problem().margin_relaxed);
-        serve(&mut *a, &folding_bounds(&model, o.configuration)?)?
+        let relaxed = warn_relaxed(a.problem().margin_relaxed);
+        (
+            serve(&mut *a, &folding_bounds(&model, o.configuration)?)?,
+            relaxed,
+        )
     };
-    if ok {
-        Ok(())
-    } else {
-        Err(ExitCode::from(EXIT_MALFORMED_LINE))
+    match (ok, relaxed) {
+        (false, _) => Err(ExitCode::from(EXIT_MALFORMED_LINE)),
+        (true, true) => Err(ExitCode::from(EXIT_MARGINS_RELAXED)),
+        (true, false) => Ok(()),
     }
 }
