@@ -91,6 +91,129 @@ impl<T: Real> VehicleState<T> {
     }
 }
 
+/// Physical limits on what a control step is given, each on every component of its vector
+/// (`‖·‖∞`): a finite state estimate or setpoint beyond them is implausible — a diverged
+/// estimator, a unit error, a corrupted message — and the step reports a fault with the safe
+/// thrusts instead of flying it (a body rate of 1e20 rad/s used to command full asymmetric
+/// thrust with no fault). The defaults lie far above what any flight of the comparison and
+/// its campaigns reaches (the measured maxima are in each field's doc: `compare` and
+/// `compare --monte-carlo 60`) and far below where the arithmetic loses its meaning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InputLimits<T> {
+    /// Position, state and setpoint, m (default 10⁴; flown: 4.6).
+    pub position: T,
+    /// Velocity, state and setpoint, m/s (default 100; flown: 9.8).
+    pub velocity: T,
+    /// The setpoint's feed-forward acceleration, m/s² (default 100, ≈ 10 g; flown: 15).
+    pub acceleration: T,
+    /// Body rate `ω`, rad/s (default 100: the paper's gyro, a BMI088, reads at most
+    /// ±2000 °/s = 35 rad/s; flown: 28, recovering from a 60° tilt).
+    pub body_rate: T,
+    /// The estimate's angular acceleration `ω̇`, rad/s² (default 10⁵; flown: 2.5·10⁴, the
+    /// stop impacts of the paper's immediate two-arms unfold).
+    pub angular_acceleration: T,
+    /// `|ψ|` of a setpoint and of a transition's yaw arguments, rad (default 10⁴, where an
+    /// `f32` yaw still resolves 1e-3 rad; at most 10⁶, so that the re-based yaw offset
+    /// `wrap(ψ − ψ_sp)` is always finite).
+    pub yaw: T,
+    /// The setpoint's yaw rate `|ψ̇|`, rad/s (default 50; flown: 7).
+    pub yaw_rate: T,
+    /// The setpoint's yaw acceleration `|ψ̈|`, rad/s² (default 10³; flown: 34).
+    pub yaw_acceleration: T,
+    /// A measured hinge rate `|β̇|`, rad/s (default 500: an arm swung by full thrust hits
+    /// its stop at ≈ 38 rad/s; flown: 17). A hinge measurement beyond it, or an angle outside
+    /// `[−π/4, 3π/4]`, is not used: the approach law leaves that arm's thrust as allocated,
+    /// as for a measurement that is not finite.
+    pub hinge_rate: T,
+}
+
+impl<T: Real> Default for InputLimits<T> {
+    fn default() -> Self {
+        InputLimits {
+            position: c(1e4),
+            velocity: c(100.0),
+            acceleration: c(100.0),
+            body_rate: c(100.0),
+            angular_acceleration: c(1e5),
+            yaw: c(1e4),
+            yaw_rate: c(50.0),
+            yaw_acceleration: c(1e3),
+            hinge_rate: c(500.0),
+        }
+    }
+}
+
+/// The largest yaw limit [`InputLimits::validate`] accepts, rad.
+pub const MAX_YAW_LIMIT: f64 = 1e6;
+
+impl<T: Real> InputLimits<T> {
+    /// Checks every limit: finite and positive, the yaw limit at most [`MAX_YAW_LIMIT`].
+    pub fn validate(&self) -> Result<(), crate::validation::ParameterError> {
+        use crate::validation::{at_most, positive};
+        positive("limits.position", self.position)?;
+        positive("limits.velocity", self.velocity)?;
+        positive("limits.acceleration", self.acceleration)?;
+        positive("limits.body_rate", self.body_rate)?;
+        positive("limits.angular_acceleration", self.angular_acceleration)?;
+        positive("limits.yaw", self.yaw)?;
+        at_most("limits.yaw", self.yaw, MAX_YAW_LIMIT)?;
+        positive("limits.yaw_rate", self.yaw_rate)?;
+        positive("limits.yaw_acceleration", self.yaw_acceleration)?;
+        positive("limits.hinge_rate", self.hinge_rate)
+    }
+
+    /// The first field of a (finite) state estimate beyond its limit; `None` if plausible.
+    pub fn implausible_state(&self, state: &VehicleState<T>) -> Option<&'static str> {
+        if beyond(&state.position_e, self.position) {
+            Some("state.position_e")
+        } else if beyond(&state.velocity_e, self.velocity) {
+            Some("state.velocity_e")
+        } else if beyond(&state.angular_velocity_b, self.body_rate) {
+            Some("state.angular_velocity_b")
+        } else if beyond(&state.angular_acceleration_b, self.angular_acceleration) {
+            Some("state.angular_acceleration_b")
+        } else {
+            None
+        }
+    }
+
+    /// The first field of a (finite) setpoint beyond its limit; `None` if plausible.
+    pub fn implausible_setpoint(&self, setpoint: &PositionSetpoint<T>) -> Option<&'static str> {
+        if beyond(&setpoint.position_e, self.position) {
+            Some("setpoint.position_e")
+        } else if beyond(&setpoint.velocity_e, self.velocity) {
+            Some("setpoint.velocity_e")
+        } else if beyond(&setpoint.acceleration_e, self.acceleration) {
+            Some("setpoint.acceleration_e")
+        } else if !self.admits_yaw(setpoint.yaw) {
+            Some("setpoint.yaw")
+        } else if !(setpoint.yaw_rate.abs() <= self.yaw_rate) {
+            Some("setpoint.yaw_rate")
+        } else if !(setpoint.yaw_acceleration.abs() <= self.yaw_acceleration) {
+            Some("setpoint.yaw_acceleration")
+        } else {
+            None
+        }
+    }
+
+    /// Whether a yaw (rad) is finite and within [`InputLimits::yaw`].
+    pub fn admits_yaw(&self, yaw: T) -> bool {
+        yaw.abs() <= self.yaw
+    }
+
+    /// Whether a hinge measurement (rad, rad/s) is finite, its angle in `[−π/4, 3π/4]` and
+    /// its rate within [`InputLimits::hinge_rate`].
+    pub fn admits_hinge(&self, angle: T, rate: T) -> bool {
+        let quarter: T = c(core::f64::consts::FRAC_PI_4);
+        angle >= -quarter && angle <= quarter * c(3.0) && rate.abs() <= self.hinge_rate
+    }
+}
+
+/// Whether a component of `v` exceeds `limit` in magnitude (or is NaN).
+fn beyond<T: Real>(v: &Vector3<T>, limit: T) -> bool {
+    !(v.x.abs() <= limit && v.y.abs() <= limit && v.z.abs() <= limit)
+}
+
 /// Gains and limits of the position controller (a PD law on each axis of `E`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PositionGains<T> {
@@ -536,5 +659,53 @@ mod tests {
         let w = m.speeds(&Vector4::new(7.8, 0.0, -3.4, 1.95));
         assert!((w[0] - 2000.0).abs() < 1e-9 && w[1] == 0.0 && (w[2] + 2000.0).abs() < 1e-9);
         assert!((w[3] - 1000.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn input_limits_bound_every_component_and_refuse_what_is_not_a_limit() {
+        let limits = InputLimits::<f64>::default();
+        assert!(limits.validate().is_ok());
+        let state = hover_state();
+        assert_eq!(limits.implausible_state(&state), None);
+        let sp = PositionSetpoint::hold(Vector3::zeros(), 0.0);
+        assert_eq!(limits.implausible_setpoint(&sp), None);
+        // Every component counts, in either sign.
+        for k in 0..3 {
+            for sign in [1.0, -1.0] {
+                let mut s = state;
+                s.angular_velocity_b[k] = sign * 100.5;
+                assert_eq!(
+                    limits.implausible_state(&s),
+                    Some("state.angular_velocity_b")
+                );
+                let mut p = sp;
+                p.velocity_e[k] = sign * 100.5;
+                assert_eq!(limits.implausible_setpoint(&p), Some("setpoint.velocity_e"));
+            }
+        }
+        assert!(
+            limits.admits_yaw(1e4) && !limits.admits_yaw(1.0001e4) && !limits.admits_yaw(f64::NAN)
+        );
+        let quarter = core::f64::consts::FRAC_PI_4;
+        assert!(limits.admits_hinge(-quarter, 500.0) && limits.admits_hinge(3.0 * quarter, -500.0));
+        assert!(!limits.admits_hinge(-quarter - 1e-9, 0.0));
+        assert!(!limits.admits_hinge(0.0, 500.1) && !limits.admits_hinge(f64::NAN, 0.0));
+        assert!(!limits.admits_hinge(0.0, f64::NAN));
+        for (field, edit) in [
+            (
+                "limits.position",
+                (|l| l.position = 0.0) as fn(&mut InputLimits<f64>),
+            ),
+            ("limits.angular_acceleration", |l| {
+                l.angular_acceleration = -1.0
+            }),
+            ("limits.yaw", |l| l.yaw = 1.5e6),
+            ("limits.yaw_rate", |l| l.yaw_rate = f64::NAN),
+            ("limits.hinge_rate", |l| l.hinge_rate = f64::INFINITY),
+        ] {
+            let mut l = limits;
+            edit(&mut l);
+            assert_eq!(l.validate().unwrap_err().field, field);
+        }
     }
 }

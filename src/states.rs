@@ -58,13 +58,13 @@ use nalgebra::{UnitQuaternion, Vector4};
 
 use crate::allocation::{
     ActiveSetAllocator, Allocation, AllocationError, AllocationProblem, AllocationSettings,
-    Allocator, ArmSet, FoldingOffsets, QpSettings,
+    Allocator, ArmSet, FoldingOffsets, QpSettings, Status,
 };
 use crate::arm_swing::{ApproachSettings, HingeState};
 use crate::attitude_gains::AttitudeGains;
 use crate::configuration::{Configuration, FoldPattern};
 use crate::control::{
-    attitude_control, position_control, wrap_angle, yaw_feedforward, PositionGains,
+    attitude_control, position_control, wrap_angle, yaw_feedforward, InputLimits, PositionGains,
     PositionSetpoint, PropellerModel, VehicleState,
 };
 use crate::model::VehicleModel;
@@ -252,6 +252,9 @@ pub struct ControllerSettings<T> {
     /// Time constant `τ` of the propellers' first-order thrust response, s (default
     /// 0.02 s, the simulator's).
     pub motor_time_constant: T,
+    /// The plausible range of the control step's inputs and of the transitions' yaw
+    /// arguments ([`InputLimits`]; beyond it: a fault, or a refused transition).
+    pub limits: InputLimits<T>,
 }
 
 impl<T: Real> ControllerSettings<T> {
@@ -264,6 +267,7 @@ impl<T: Real> ControllerSettings<T> {
             resume_tolerance: c(5f64.to_radians()),
             control_period: c(1e-3),
             motor_time_constant: c(0.02),
+            limits: InputLimits::default(),
         }
     }
 
@@ -308,6 +312,7 @@ impl<T: Real> ControllerSettings<T> {
         self.transitions.validate()?;
         positive("control_period", self.control_period)?;
         positive("motor_time_constant", self.motor_time_constant)?;
+        self.limits.validate()?;
         crate::validation::in_range(
             "resume_tolerance",
             self.resume_tolerance,
@@ -660,6 +665,49 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
         }))
     }
 
+    /// The yaw offset that re-bases the yaw target at a two-arms switch
+    /// ([`rebased`]), after checking both yaws (rad): finite and within
+    /// [`InputLimits::yaw`] (so the offset is finite), else the argument named.
+    #[inline(never)]
+    fn rebase(&self, current_yaw: T, setpoint_yaw: T) -> Result<T, ParameterError> {
+        let limits = &self.settings.limits;
+        for (field, yaw) in [("current_yaw", current_yaw), ("setpoint_yaw", setpoint_yaw)] {
+            if !limits.admits_yaw(yaw) {
+                finite(field, yaw)?;
+                return Err(ParameterError::new(
+                    field,
+                    yaw,
+                    crate::validation::Problem::TooLarge {
+                        limit: to_f64(limits.yaw),
+                    },
+                ));
+            }
+        }
+        Ok(rebased(current_yaw, setpoint_yaw))
+    }
+
+    /// The fault of a control step's inputs, if any: not finite, or beyond
+    /// [`ControllerSettings::limits`].
+    #[inline(never)]
+    fn check_inputs(
+        &self,
+        state: &VehicleState<T>,
+        setpoint: &PositionSetpoint<T>,
+    ) -> Option<ControlFault> {
+        let limits = &self.settings.limits;
+        if !state.is_finite() {
+            Some(ControlFault::NonFiniteState)
+        } else if !setpoint.is_finite() {
+            Some(ControlFault::NonFiniteSetpoint)
+        } else if let Some(field) = limits.implausible_state(state) {
+            Some(ControlFault::ImplausibleState { field })
+        } else {
+            limits
+                .implausible_setpoint(setpoint)
+                .map(|field| ControlFault::ImplausibleSetpoint { field })
+        }
+    }
+
     fn mass(&self, configuration: Configuration) -> T {
         self.model
             .configuration(configuration)
@@ -674,7 +722,8 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
     /// finite keeps its thrust), and the staying arms' propellers making up
     /// [`ApproachSettings::collective_share`] of the vertical thrust the limited ones no
     /// longer give, in equal parts, within `f_max`. `collective` is the commanded `f_Σ`: the
-    /// specific force the hinges feel is `f_Σ / m_Σ`.
+    /// specific force the hinges feel is `f_Σ / m_Σ`. An arm whose measurement is not
+    /// plausible ([`InputLimits::admits_hinge`]) keeps its thrust, like one not finite.
     fn limit_unfolding(
         &self,
         thrusts: &mut Vector4<T>,
@@ -693,6 +742,9 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
                 continue;
             }
             let (beta, rate) = (hinges.angle[i], hinges.rate[i]);
+            if !self.settings.limits.admits_hinge(beta, rate) {
+                continue;
+            }
             if let Some(limit) =
                 swing.unfold_thrust_limit(beta, rate, specific_force, tau, settings)
             {
@@ -765,7 +817,7 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
         state: &VehicleState<T>,
         setpoint: &PositionSetpoint<T>,
     ) -> ControlOutput<T> {
-        if let Some(fault) = check_inputs(state, setpoint) {
+        if let Some(fault) = self.check_inputs(state, setpoint) {
             return self.fault(configuration, fault);
         }
         let mut sp = *setpoint;
@@ -791,7 +843,10 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
     /// Attitude control toward `desired` with the setpoint's yaw feed-forward, then
     /// allocation (`first`: `f_Σ`, or the collective `Σ u` with four arms folded), the
     /// approach law's limit while arms unfold with their hinges measured
-    /// ([`FlightContext::limit_unfolding`]) and speeds.
+    /// ([`FlightContext::limit_unfolding`]) and speeds. Attitude control never goes off
+    /// unreported: a request the allocator cannot use (not finite: it answers with its
+    /// safe, zero-torque thrusts) or thrusts that are not finite give
+    /// [`ControlFault::NonFiniteCommand`] (no input within the limits reaches it; tested).
     fn attitude_step(
         &mut self,
         configuration: Configuration,
@@ -810,9 +865,15 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
             attitude_control(&self.gains[configuration.index()], state, desired, &rate) + tau_ff;
         let request = Vector4::new(first, tau.x, tau.y, tau.z);
         let allocation = self.allocate(configuration, &request, arms.held, state);
+        if allocation.status == Status::NonFiniteRequest {
+            return self.fault(configuration, ControlFault::NonFiniteCommand);
+        }
         let mut thrusts = allocation.thrusts;
         if let Some(hinges) = arms.unfolding {
             self.limit_unfolding(&mut thrusts, first, arms.held, hinges);
+        }
+        if !crate::scalar::all_finite(thrusts.iter().copied()) {
+            return self.fault(configuration, ControlFault::NonFiniteCommand);
         }
         ControlOutput {
             request,
@@ -824,7 +885,10 @@ impl<T: Real, A: Allocator<T>> FlightContext<T, A> {
         }
     }
 
-    /// The defined safe command after a fault: the configuration's zero-torque thrusts.
+    /// The defined safe command after a fault: the configuration's zero-torque thrusts
+    /// (out of line: the cold path of every control step).
+    #[cold]
+    #[inline(never)]
     fn fault(&self, configuration: Configuration, fault: ControlFault) -> ControlOutput<T> {
         let thrusts = self.safe_thrusts(configuration);
         ControlOutput {
@@ -942,21 +1006,44 @@ impl core::fmt::Display for ResumeError {
 
 impl core::error::Error for ResumeError {}
 
-/// Why a control step did not run the cascade.
+/// Why a control step did not run the cascade (it returned the configuration's safe,
+/// zero-torque thrusts instead: no attitude control).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ControlFault {
     /// The state estimate held NaN or infinity (or a non-unit attitude).
     NonFiniteState,
-    /// The setpoint held NaN or infinity.
+    /// The setpoint held NaN or infinity (or, for [`Sustained::control_attitude`], the
+    /// desired attitude or the first command component did).
     NonFiniteSetpoint,
+    /// A finite state estimate beyond its physical limit ([`ControllerSettings::limits`]).
+    ImplausibleState {
+        /// The field (`"state.angular_velocity_b"`, …).
+        field: &'static str,
+    },
+    /// A finite setpoint beyond its physical limit ([`ControllerSettings::limits`]), or a
+    /// desired attitude that is not a unit quaternion.
+    ImplausibleSetpoint {
+        /// The field (`"setpoint.yaw"`, …, `"desired_attitude"`).
+        field: &'static str,
+    },
+    /// The cascade produced no usable command from usable inputs: the allocator could not
+    /// use its request (not finite), or the thrusts were not finite. No input within the
+    /// limits reaches it (tested); it guards that attitude control never goes off
+    /// unreported.
+    NonFiniteCommand,
 }
 
 impl core::fmt::Display for ControlFault {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str(match self {
-            ControlFault::NonFiniteState => "non_finite_state",
-            ControlFault::NonFiniteSetpoint => "non_finite_setpoint",
-        })
+        match self {
+            ControlFault::NonFiniteState => f.write_str("non_finite_state"),
+            ControlFault::NonFiniteSetpoint => f.write_str("non_finite_setpoint"),
+            ControlFault::ImplausibleState { field } => write!(f, "implausible_state({field})"),
+            ControlFault::ImplausibleSetpoint { field } => {
+                write!(f, "implausible_setpoint({field})")
+            }
+            ControlFault::NonFiniteCommand => f.write_str("non_finite_command"),
+        }
     }
 }
 
@@ -979,19 +1066,6 @@ impl<T> StepArms<'_, T> {
     };
 }
 
-fn check_inputs<T: Real>(
-    state: &VehicleState<T>,
-    setpoint: &PositionSetpoint<T>,
-) -> Option<ControlFault> {
-    if !state.is_finite() {
-        Some(ControlFault::NonFiniteState)
-    } else if !setpoint.is_finite() {
-        Some(ControlFault::NonFiniteSetpoint)
-    } else {
-        None
-    }
-}
-
 /// What one control step produces.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[must_use = "a control step's thrusts (and its fault) must be used"]
@@ -1007,8 +1081,11 @@ pub struct ControlOutput<T: Real> {
     pub speeds: Vector4<T>,
     /// The desired attitude used (identity during a transition or a fault).
     pub desired_attitude: UnitQuaternion<T>,
-    /// Set when the inputs were not usable: the thrusts are then the configuration's safe,
-    /// zero-torque thrusts, and the caller must handle it.
+    /// Set when the inputs were not usable (not finite, or beyond their limits) or the
+    /// cascade produced no usable command: the thrusts are then the configuration's safe,
+    /// zero-torque thrusts — no attitude control — and the caller must handle it. Every
+    /// step of a hovering state or a two-arms change that does not control attitude says so
+    /// here.
     pub fault: Option<ControlFault>,
 }
 
@@ -1026,6 +1103,28 @@ pub struct Sustained<'c, T: Real, A, C> {
 /// the current yaw, so the yaw error right after the switch is zero (wrapped to (−π, π]).
 fn rebased<T: Real>(current_yaw: T, setpoint_yaw: T) -> T {
     wrap_angle(current_yaw - setpoint_yaw)
+}
+
+/// A typed transition refused for its arguments (a yaw that is not finite or beyond
+/// [`InputLimits::yaw`]): the state it was asked of, unchanged, and which argument was wrong.
+#[derive(Debug)]
+pub struct Refused<S> {
+    /// The state, unchanged.
+    pub state: S,
+    /// The argument (`"current_yaw"` or `"setpoint_yaw"`), its value and what is wrong.
+    pub error: ParameterError,
+}
+
+impl<S> core::fmt::Display for Refused<S> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "transition refused: {}", self.error)
+    }
+}
+
+impl<S: core::fmt::Debug> core::error::Error for Refused<S> {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        Some(&self.error)
+    }
 }
 
 impl<'c, T: Real, A: Allocator<T>, C: SustainedConfiguration> Sustained<'c, T, A, C> {
@@ -1063,6 +1162,8 @@ impl<'c, T: Real, A: Allocator<T>, C: SustainedConfiguration> Sustained<'c, T, A
 
     /// Attitude control toward `desired` (with `first`: `f_Σ`, or the collective `Σ u` with
     /// four arms folded) and the setpoint's yaw feed-forward, then allocation and speeds.
+    /// `desired` must be a unit quaternion (to 1e-3) and `first` finite; like the state and
+    /// the setpoint, anything else is a fault with the safe command.
     pub fn control_attitude(
         &mut self,
         state: &VehicleState<T>,
@@ -1070,7 +1171,17 @@ impl<'c, T: Real, A: Allocator<T>, C: SustainedConfiguration> Sustained<'c, T, A
         first: T,
         setpoint: &PositionSetpoint<T>,
     ) -> ControlOutput<T> {
-        if let Some(fault) = check_inputs(state, setpoint) {
+        let norm = crate::scalar::norm(&desired.coords);
+        let fault = if !crate::scalar::all_finite([norm, first]) {
+            Some(ControlFault::NonFiniteSetpoint)
+        } else if !((norm - T::one()).abs() < c(1e-3)) {
+            Some(ControlFault::ImplausibleSetpoint {
+                field: "desired_attitude",
+            })
+        } else {
+            self.ctx.check_inputs(state, setpoint)
+        };
+        if let Some(fault) = fault {
             return self.ctx.fault(C::CONFIGURATION, fault);
         }
         self.ctx.attitude_step(
@@ -1107,12 +1218,17 @@ impl<'c, T: Real, A: Allocator<T>, C: Hovering> Sustained<'c, T, A, C> {
 impl<'c, T: Real, A: Allocator<T>> Sustained<'c, T, A, Unfolded> {
     /// Starts folding the pair `P` (arms 2 and 4, or 1 and 3) in the air: `P`'s cascade flies
     /// at once (the paper's immediate switch), the yaw target re-based on the current yaw.
+    /// Both yaws (rad) must be finite and within [`InputLimits::yaw`]; otherwise the state
+    /// is handed back unchanged in [`Refused`].
     pub fn fold_two_arms<P: FoldablePair>(
         self,
         current_yaw: T,
         setpoint_yaw: T,
-    ) -> Changing<'c, T, A, Unfolded, P> {
-        Changing::begin(self.ctx, rebased(current_yaw, setpoint_yaw))
+    ) -> Result<Changing<'c, T, A, Unfolded, P>, Refused<Self>> {
+        match self.ctx.rebase(current_yaw, setpoint_yaw) {
+            Ok(offset) => Ok(Changing::begin(self.ctx, offset)),
+            Err(error) => Err(Refused { state: self, error }),
+        }
     }
 
     /// Starts folding all four arms (constant reverse thrust on every propeller).
@@ -1128,13 +1244,18 @@ impl<'c, T: Real, A: Allocator<T>> Sustained<'c, T, A, Unfolded> {
 
 impl<'c, T: Real, A: Allocator<T>, P: TwoArmsPair> Sustained<'c, T, A, P> {
     /// Starts unfolding the folded pair (dropping the payload, if held): the unfolded
-    /// cascade flies at once, the yaw target re-based on the current yaw.
+    /// cascade flies at once, the yaw target re-based on the current yaw. Both yaws (rad)
+    /// must be finite and within [`InputLimits::yaw`]; otherwise the state is handed back
+    /// unchanged in [`Refused`].
     pub fn unfold_two_arms(
         self,
         current_yaw: T,
         setpoint_yaw: T,
-    ) -> Changing<'c, T, A, P, Unfolded> {
-        Changing::begin(self.ctx, rebased(current_yaw, setpoint_yaw))
+    ) -> Result<Changing<'c, T, A, P, Unfolded>, Refused<Self>> {
+        match self.ctx.rebase(current_yaw, setpoint_yaw) {
+            Ok(offset) => Ok(Changing::begin(self.ctx, offset)),
+            Err(error) => Err(Refused { state: self, error }),
+        }
     }
 }
 
@@ -1147,7 +1268,7 @@ impl<'c, T: Real, A: Allocator<T>> Sustained<'c, T, A, FourArms> {
         state: &VehicleState<T>,
         setpoint: &PositionSetpoint<T>,
     ) -> ControlOutput<T> {
-        if let Some(fault) = check_inputs(state, setpoint) {
+        if let Some(fault) = self.ctx.check_inputs(state, setpoint) {
             return self.ctx.fault(Configuration::FourArmsFolded, fault);
         }
         let half = setpoint.yaw * c(0.5);
@@ -1296,8 +1417,9 @@ impl<'c, T: Real, A: Allocator<T>, From: SustainedConfiguration, To: SustainedCo
         }
     }
 
-    /// Advances the clock by `dt` (s); completes when the timeout passes. A non-finite or
-    /// negative `dt` does not advance it.
+    /// Advances the clock by `dt` (s); completes when the timeout passes. A `dt` that is not
+    /// finite, or not positive, does not advance it (an infinite step leaves the change
+    /// running).
     pub fn advance(mut self, dt: T) -> Progress<Self, Sustained<'c, T, A, To>> {
         if dt > T::zero() && to_f64(dt).is_finite() {
             self.elapsed += dt;
@@ -1318,9 +1440,17 @@ impl<'c, T: Real, A: Allocator<T>, From: SustainedConfiguration, To: SustainedCo
     /// paper's choice of "the post-transition desired yaw angle such that once the maneuver
     /// is completed the yaw error is small" (`sec:transitions`; the reversing propellers
     /// cannot offset the staying ones' yaw torque, so every two-arms change yaws the
-    /// vehicle).
-    pub fn complete_rebased(self, current_yaw: T, setpoint_yaw: T) -> Sustained<'c, T, A, To> {
-        Sustained::enter(self.ctx, rebased(current_yaw, setpoint_yaw))
+    /// vehicle). Both yaws (rad) must be finite and within [`InputLimits::yaw`]; otherwise
+    /// the change is handed back unchanged in [`Refused`].
+    pub fn complete_rebased(
+        self,
+        current_yaw: T,
+        setpoint_yaw: T,
+    ) -> Result<Sustained<'c, T, A, To>, Refused<Self>> {
+        match self.ctx.rebase(current_yaw, setpoint_yaw) {
+            Ok(offset) => Ok(Sustained::enter(self.ctx, offset)),
+            Err(error) => Err(Refused { state: self, error }),
+        }
     }
 }
 
@@ -1555,23 +1685,27 @@ flight_states! {
 #[derive(Debug)]
 pub struct FlightState<'c, T: Real, A>(Inner<'c, T, A>);
 
-/// A transition the current state does not have (or the vehicle lacks its target).
+/// A transition refused: one the current state does not have (or whose target the vehicle
+/// lacks), or one whose arguments are not valid ([`IllegalTransition::invalid_argument`]).
+/// Either way the state is unchanged.
 #[derive(Debug)]
 pub struct IllegalTransition<'c, T: Real, A> {
     /// The state, unchanged.
     pub state: FlightState<'c, T, A>,
     /// The transition that was asked for.
     pub requested: &'static str,
+    /// `None`: the state has no such transition. `Some`: it has, but an argument is not
+    /// valid (a yaw that is not finite or beyond [`InputLimits::yaw`]), named here.
+    pub invalid_argument: Option<ParameterError>,
 }
 
 impl<'c, T: Real, A> core::fmt::Display for IllegalTransition<'c, T, A> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "{} is not a transition of {}",
-            self.requested,
-            self.state.kind().name()
-        )
+        let (requested, state) = (self.requested, self.state.kind().name());
+        match &self.invalid_argument {
+            None => write!(f, "{requested} is not a transition of {state}"),
+            Some(e) => write!(f, "{requested} refused in {state}: {e}"),
+        }
     }
 }
 
@@ -1627,39 +1761,71 @@ impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
         Err(IllegalTransition {
             state: self,
             requested,
+            invalid_argument: None,
         })
     }
 
+    /// A typed transition's answer: the new state, or the old one with the argument refused.
+    fn typed<S: Into<Self>, N: Into<Self>>(
+        answer: Result<N, Refused<S>>,
+        requested: &'static str,
+    ) -> Result<Self, IllegalTransition<'c, T, A>> {
+        answer.map(Into::into).map_err(|r| IllegalTransition {
+            state: r.state.into(),
+            requested,
+            invalid_argument: Some(r.error),
+        })
+    }
+
+    /// Time since the change (or the grasp) began, s; 0 in a sustained state or landed.
+    pub fn elapsed(&self) -> T {
+        match &self.0 {
+            Inner::FoldingTwoArms24(t) => t.elapsed,
+            Inner::FoldingTwoArms13(t) => t.elapsed,
+            Inner::UnfoldingTwoArms24(t) => t.elapsed,
+            Inner::UnfoldingTwoArms13(t) => t.elapsed,
+            Inner::UnfoldingTwoArms24Payload(t) => t.elapsed,
+            Inner::FoldingFourArms(t) => t.elapsed,
+            Inner::UnfoldingFourArms(t) => t.elapsed,
+            Inner::Grasping(g) => g.elapsed,
+            _ => T::zero(),
+        }
+    }
+
     /// Unfolded → folding two arms (`configuration`: [`Configuration::TwoArmsFolded24`] or
-    /// [`Configuration::TwoArmsFolded13`]).
+    /// [`Configuration::TwoArmsFolded13`]); refused, unchanged, with a yaw (rad) that is not
+    /// finite or beyond [`InputLimits::yaw`] ([`IllegalTransition::invalid_argument`]).
     pub fn fold_two_arms(
         self,
         configuration: Configuration,
         current_yaw: T,
         setpoint_yaw: T,
     ) -> Result<Self, IllegalTransition<'c, T, A>> {
+        let (y, sp, name) = (current_yaw, setpoint_yaw, "fold_two_arms");
         match (self.0, configuration) {
-            (Inner::Unfolded(s), Configuration::TwoArmsFolded24) => Ok(s
-                .fold_two_arms::<TwoArms24>(current_yaw, setpoint_yaw)
-                .into()),
-            (Inner::Unfolded(s), Configuration::TwoArmsFolded13) => Ok(s
-                .fold_two_arms::<TwoArms13>(current_yaw, setpoint_yaw)
-                .into()),
-            (other, _) => FlightState(other).illegal("fold_two_arms"),
+            (Inner::Unfolded(s), Configuration::TwoArmsFolded24) => {
+                Self::typed(s.fold_two_arms::<TwoArms24>(y, sp), name)
+            }
+            (Inner::Unfolded(s), Configuration::TwoArmsFolded13) => {
+                Self::typed(s.fold_two_arms::<TwoArms13>(y, sp), name)
+            }
+            (other, _) => FlightState(other).illegal(name),
         }
     }
 
-    /// Two arms folded (with or without payload) → unfolding.
+    /// Two arms folded (with or without payload) → unfolding; refused, unchanged, with a yaw
+    /// (rad) that is not finite or beyond [`InputLimits::yaw`].
     pub fn unfold_two_arms(
         self,
         current_yaw: T,
         setpoint_yaw: T,
     ) -> Result<Self, IllegalTransition<'c, T, A>> {
+        let (y, sp, name) = (current_yaw, setpoint_yaw, "unfold_two_arms");
         match self.0 {
-            Inner::TwoArms24(s) => Ok(s.unfold_two_arms(current_yaw, setpoint_yaw).into()),
-            Inner::TwoArms13(s) => Ok(s.unfold_two_arms(current_yaw, setpoint_yaw).into()),
-            Inner::TwoArms24Payload(s) => Ok(s.unfold_two_arms(current_yaw, setpoint_yaw).into()),
-            other => FlightState(other).illegal("unfold_two_arms"),
+            Inner::TwoArms24(s) => Self::typed(s.unfold_two_arms(y, sp), name),
+            Inner::TwoArms13(s) => Self::typed(s.unfold_two_arms(y, sp), name),
+            Inner::TwoArms24Payload(s) => Self::typed(s.unfold_two_arms(y, sp), name),
+            other => FlightState(other).illegal(name),
         }
     }
 
@@ -1721,23 +1887,24 @@ impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
     }
 
     /// Completes a configuration change with the yaw target re-based on the current yaw
-    /// ([`Changing::complete_rebased`]).
+    /// ([`Changing::complete_rebased`]); refused, unchanged, with a yaw (rad) that is not
+    /// finite or beyond [`InputLimits::yaw`].
     pub fn complete_rebased(
         self,
         current_yaw: T,
         setpoint_yaw: T,
     ) -> Result<Self, IllegalTransition<'c, T, A>> {
-        let (y, s) = (current_yaw, setpoint_yaw);
-        Ok(match self.0 {
-            Inner::FoldingTwoArms24(t) => t.complete_rebased(y, s).into(),
-            Inner::FoldingTwoArms13(t) => t.complete_rebased(y, s).into(),
-            Inner::UnfoldingTwoArms24(t) => t.complete_rebased(y, s).into(),
-            Inner::UnfoldingTwoArms13(t) => t.complete_rebased(y, s).into(),
-            Inner::UnfoldingTwoArms24Payload(t) => t.complete_rebased(y, s).into(),
-            Inner::FoldingFourArms(t) => t.complete_rebased(y, s).into(),
-            Inner::UnfoldingFourArms(t) => t.complete_rebased(y, s).into(),
-            other => return FlightState(other).illegal("complete_rebased"),
-        })
+        let (y, s, name) = (current_yaw, setpoint_yaw, "complete_rebased");
+        match self.0 {
+            Inner::FoldingTwoArms24(t) => Self::typed(t.complete_rebased(y, s), name),
+            Inner::FoldingTwoArms13(t) => Self::typed(t.complete_rebased(y, s), name),
+            Inner::UnfoldingTwoArms24(t) => Self::typed(t.complete_rebased(y, s), name),
+            Inner::UnfoldingTwoArms13(t) => Self::typed(t.complete_rebased(y, s), name),
+            Inner::UnfoldingTwoArms24Payload(t) => Self::typed(t.complete_rebased(y, s), name),
+            Inner::FoldingFourArms(t) => Self::typed(t.complete_rebased(y, s), name),
+            Inner::UnfoldingFourArms(t) => Self::typed(t.complete_rebased(y, s), name),
+            other => FlightState(other).illegal(name),
+        }
     }
 
     /// Advances a change's (or the grasp's) clock by `dt`, s; no effect on other states.
@@ -1813,8 +1980,24 @@ impl<'c, T: Real, A: Allocator<T>> FlightState<'c, T, A> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::folding_bounds::FoldingBoundSettings;
+    use crate::vehicle::VehicleParams;
     use core::f64::consts::FRAC_PI_2;
     use nalgebra::Vector3;
+
+    /// The contexts every flight test here flies: the default (the paper's bound, where
+    /// `c ≡ 0`) and the exact locked-arm bound (`c(ω)` with its lead term, which the
+    /// comparison flies).
+    fn contexts() -> [QpFlightContext<f64>; 2] {
+        let gains = Configuration::ALL.map(AttitudeGains::experimental);
+        let exact =
+            VehicleModel::with_settings(VehicleParams::experimental(), FoldingBoundSettings::EXACT)
+                .unwrap();
+        [
+            FlightContext::experimental(),
+            FlightContext::with_qp(exact, gains, &AllocationSettings::default()).unwrap(),
+        ]
+    }
 
     fn hover() -> (VehicleState<f64>, PositionSetpoint<f64>) {
         let s = VehicleState {
@@ -1829,135 +2012,143 @@ mod tests {
 
     #[test]
     fn unfolded_hover_commands_a_quarter_of_the_weight_per_propeller() {
-        let mut ctx = FlightContext::<f64, _>::experimental();
-        let mut s = ctx.start();
-        let (state, sp) = hover();
-        let out = s.control(&state, &sp);
-        for i in 0..4 {
-            assert!(
-                (out.thrusts[i] - 0.624 * 9.81 / 4.0).abs() < 1e-6,
-                "{}",
-                out.thrusts
-            );
-            assert!(out.speeds[i] > 0.0);
+        for mut ctx in contexts() {
+            let mut s = ctx.start();
+            let (state, sp) = hover();
+            let out = s.control(&state, &sp);
+            for i in 0..4 {
+                assert!(
+                    (out.thrusts[i] - 0.624 * 9.81 / 4.0).abs() < 1e-6,
+                    "{}",
+                    out.thrusts
+                );
+                assert!(out.speeds[i] > 0.0);
+            }
+            assert!(out.fault.is_none());
         }
-        assert!(out.fault.is_none());
     }
 
     #[test]
     fn the_paper_sequence_of_states_runs_and_four_arms_changes_command_constant_thrust() {
-        let mut ctx = FlightContext::<f64, _>::experimental();
-        let s = ctx.start();
-        let folding = s.fold_two_arms::<TwoArms24>(0.3, 0.0);
-        assert_eq!(
-            folding.staying_arms(),
-            ArmSet::from_flags([true, false, true, false])
-        );
-        let two = folding.complete();
-        assert!((two.yaw_offset() - 0.3).abs() < 1e-12);
-        let s = two.unfold_two_arms(0.0, 0.0).complete();
-        let folding = s.begin_fold_four();
-        assert_eq!(folding.command().thrusts, Vector4::repeat(-1.0));
-        assert!(folding.command().allocation.is_none());
-        let folding = match folding.advance(0.1) {
-            Progress::Running(t) => t,
-            Progress::Done(_) => panic!("not yet"),
-        };
-        let four = match folding.advance(1.0) {
-            Progress::Done(s) => s,
-            Progress::Running(_) => panic!("timeout passed"),
-        };
-        assert_eq!(four.configuration(), Configuration::FourArmsFolded);
-        let unfolding = four.begin_unfold_four();
-        assert_eq!(unfolding.command().thrusts, Vector4::repeat(1.0));
-        assert_eq!(
-            unfolding.complete().configuration(),
-            Configuration::Unfolded
-        );
+        for mut ctx in contexts() {
+            let s = ctx.start();
+            let folding = s.fold_two_arms::<TwoArms24>(0.3, 0.0).unwrap();
+            assert_eq!(
+                folding.staying_arms(),
+                ArmSet::from_flags([true, false, true, false])
+            );
+            let two = folding.complete();
+            assert!((two.yaw_offset() - 0.3).abs() < 1e-12);
+            let s = two.unfold_two_arms(0.0, 0.0).unwrap().complete();
+            let folding = s.begin_fold_four();
+            assert_eq!(folding.command().thrusts, Vector4::repeat(-1.0));
+            assert!(folding.command().allocation.is_none());
+            let folding = match folding.advance(0.1) {
+                Progress::Running(t) => t,
+                Progress::Done(_) => panic!("not yet"),
+            };
+            let four = match folding.advance(1.0) {
+                Progress::Done(s) => s,
+                Progress::Running(_) => panic!("timeout passed"),
+            };
+            assert_eq!(four.configuration(), Configuration::FourArmsFolded);
+            let unfolding = four.begin_unfold_four();
+            assert_eq!(unfolding.command().thrusts, Vector4::repeat(1.0));
+            assert_eq!(
+                unfolding.complete().configuration(),
+                Configuration::Unfolded
+            );
+        }
     }
 
     #[test]
     fn the_payload_is_grasped_on_the_ground_and_dropped_by_unfolding() {
-        let mut ctx = FlightContext::<f64, _>::experimental();
-        let landed = ctx.start().land();
-        assert_eq!(landed.command().thrusts, Vector4::zeros());
-        let grasping = landed.grasp().unwrap();
-        assert_eq!(
-            grasping.command().thrusts,
-            Vector4::new(0.0, -2.0, 0.0, -2.0)
-        );
-        let grasping = match grasping.advance(1.5) {
-            Progress::Running(g) => g,
-            Progress::Done(_) => panic!("two phases of 1 s"),
-        };
-        assert_eq!(
-            grasping.command().thrusts,
-            Vector4::new(1.0, -2.0, 1.0, -2.0)
-        );
-        let Progress::Done(holding) = grasping.advance(0.5) else {
-            panic!("done after 2 s")
-        };
-        assert_eq!(
-            holding.configuration(),
-            Configuration::TwoArmsFolded24Payload
-        );
-        let dropped = holding.unfold_two_arms(0.0, 0.0).complete();
-        assert_eq!(dropped.configuration(), Configuration::Unfolded);
+        for mut ctx in contexts() {
+            let landed = ctx.start().land();
+            assert_eq!(landed.command().thrusts, Vector4::zeros());
+            let grasping = landed.grasp().unwrap();
+            assert_eq!(
+                grasping.command().thrusts,
+                Vector4::new(0.0, -2.0, 0.0, -2.0)
+            );
+            let grasping = match grasping.advance(1.5) {
+                Progress::Running(g) => g,
+                Progress::Done(_) => panic!("two phases of 1 s"),
+            };
+            assert_eq!(
+                grasping.command().thrusts,
+                Vector4::new(1.0, -2.0, 1.0, -2.0)
+            );
+            let Progress::Done(holding) = grasping.advance(0.5) else {
+                panic!("done after 2 s")
+            };
+            assert_eq!(
+                holding.configuration(),
+                Configuration::TwoArmsFolded24Payload
+            );
+            let dropped = holding.unfold_two_arms(0.0, 0.0).unwrap().complete();
+            assert_eq!(dropped.configuration(), Configuration::Unfolded);
+        }
     }
 
     #[test]
     fn measured_hinges_limit_only_the_unfolding_propellers_and_make_up_half_their_lift() {
-        let mut ctx = FlightContext::<f64, _>::experimental();
-        let two = ctx.start().fold_two_arms::<TwoArms24>(0.0, 0.0).complete();
-        let mut unfolding = two.unfold_two_arms(0.0, 0.0);
-        let (state, sp) = hover();
-        let free = unfolding.control(&state, &sp);
-        // Arms 2 and 4 at 30° and moving at 20 rad/s toward the stop: far above the
-        // approach speed, so their propellers get no thrust, and half of the vertical thrust
-        // the allocator meant them to give goes to arms 1 and 3.
-        let beta = 30f64.to_radians();
-        let hinges = HingeState {
-            angle: [0.0, beta, 0.0, beta],
-            rate: [0.0, -20.0, 0.0, -20.0],
-        };
-        let out = unfolding.control_with_hinges(&state, &sp, &hinges);
-        assert_eq!(out.thrusts[1], 0.0);
-        assert_eq!(out.thrusts[3], 0.0);
-        let missing = free.thrusts[1] + free.thrusts[3];
-        for i in [0, 2] {
-            assert!((out.thrusts[i] - (free.thrusts[i] + missing / 4.0)).abs() < 1e-12);
+        for mut ctx in contexts() {
+            let two = ctx
+                .start()
+                .fold_two_arms::<TwoArms24>(0.0, 0.0)
+                .unwrap()
+                .complete();
+            let mut unfolding = two.unfold_two_arms(0.0, 0.0).unwrap();
+            let (state, sp) = hover();
+            let free = unfolding.control(&state, &sp);
+            // Arms 2 and 4 at 30° and moving at 20 rad/s toward the stop: far above the
+            // approach speed, so their propellers get no thrust, and half of the vertical thrust
+            // the allocator meant them to give goes to arms 1 and 3.
+            let beta = 30f64.to_radians();
+            let hinges = HingeState {
+                angle: [0.0, beta, 0.0, beta],
+                rate: [0.0, -20.0, 0.0, -20.0],
+            };
+            let out = unfolding.control_with_hinges(&state, &sp, &hinges);
+            assert_eq!(out.thrusts[1], 0.0);
+            assert_eq!(out.thrusts[3], 0.0);
+            let missing = free.thrusts[1] + free.thrusts[3];
+            for i in [0, 2] {
+                assert!((out.thrusts[i] - (free.thrusts[i] + missing / 4.0)).abs() < 1e-12);
+            }
+            assert_eq!(
+                out.allocation, free.allocation,
+                "the allocator's answer is kept"
+            );
+            // At rest on the folded stop the limit is far above the allocation, so arms 2 and 4
+            // keep their thrust; but it is horizontal there, and half of it is made up.
+            let folded = HingeState {
+                angle: [0.0, FRAC_PI_2, 0.0, FRAC_PI_2],
+                rate: [0.0; 4],
+            };
+            let start = unfolding.control_with_hinges(&state, &sp, &folded);
+            assert_eq!(start.thrusts[1], free.thrusts[1]);
+            assert_eq!(start.thrusts[3], free.thrusts[3]);
+            for i in [0, 2] {
+                assert!((start.thrusts[i] - (free.thrusts[i] + missing / 4.0)).abs() < 1e-12);
+            }
+            // A measurement that is not finite leaves that arm's thrust as allocated.
+            let broken = HingeState {
+                angle: [0.0, f64::NAN, 0.0, beta],
+                rate: [0.0, -20.0, 0.0, -20.0],
+            };
+            let out = unfolding.control_with_hinges(&state, &sp, &broken);
+            assert_eq!(out.thrusts[1], free.thrusts[1]);
+            assert_eq!(out.thrusts[3], 0.0);
+            // Outside a two-arms unfold the hinges change nothing.
+            let mut st = FlightState::start(&mut ctx);
+            let plain = st.control(&state, &sp);
+            assert_eq!(
+                st.control_with_hinges(&state, &sp, &hinges).thrusts,
+                plain.thrusts
+            );
         }
-        assert_eq!(
-            out.allocation, free.allocation,
-            "the allocator's answer is kept"
-        );
-        // At rest on the folded stop the limit is far above the allocation, so arms 2 and 4
-        // keep their thrust; but it is horizontal there, and half of it is made up.
-        let folded = HingeState {
-            angle: [0.0, FRAC_PI_2, 0.0, FRAC_PI_2],
-            rate: [0.0; 4],
-        };
-        let start = unfolding.control_with_hinges(&state, &sp, &folded);
-        assert_eq!(start.thrusts[1], free.thrusts[1]);
-        assert_eq!(start.thrusts[3], free.thrusts[3]);
-        for i in [0, 2] {
-            assert!((start.thrusts[i] - (free.thrusts[i] + missing / 4.0)).abs() < 1e-12);
-        }
-        // A measurement that is not finite leaves that arm's thrust as allocated.
-        let broken = HingeState {
-            angle: [0.0, f64::NAN, 0.0, beta],
-            rate: [0.0, -20.0, 0.0, -20.0],
-        };
-        let out = unfolding.control_with_hinges(&state, &sp, &broken);
-        assert_eq!(out.thrusts[1], free.thrusts[1]);
-        assert_eq!(out.thrusts[3], 0.0);
-        // Outside a two-arms unfold the hinges change nothing.
-        let mut st = FlightState::start(&mut ctx);
-        let plain = st.control(&state, &sp);
-        assert_eq!(
-            st.control_with_hinges(&state, &sp, &hinges).thrusts,
-            plain.thrusts
-        );
     }
 
     #[test]
@@ -2064,20 +2255,21 @@ mod tests {
 
     #[test]
     fn a_non_finite_state_is_a_fault_with_the_safe_hover_command() {
-        let mut ctx = FlightContext::<f64, _>::experimental();
-        let mut s = ctx.start();
-        let (mut state, sp) = hover();
-        state.position_e.x = f64::NAN;
-        let out = s.control(&state, &sp);
-        assert_eq!(out.fault, Some(ControlFault::NonFiniteState));
-        assert!(out.allocation.is_none());
-        assert!((out.thrusts - Vector4::repeat(0.624 * 9.81 / 4.0)).amax() < 1e-12);
-        let (state, mut sp) = hover();
-        sp.yaw_rate = f64::INFINITY;
-        assert_eq!(
-            s.control(&state, &sp).fault,
-            Some(ControlFault::NonFiniteSetpoint)
-        );
+        for mut ctx in contexts() {
+            let mut s = ctx.start();
+            let (mut state, sp) = hover();
+            state.position_e.x = f64::NAN;
+            let out = s.control(&state, &sp);
+            assert_eq!(out.fault, Some(ControlFault::NonFiniteState));
+            assert!(out.allocation.is_none());
+            assert!((out.thrusts - Vector4::repeat(0.624 * 9.81 / 4.0)).amax() < 1e-12);
+            let (state, mut sp) = hover();
+            sp.yaw_rate = f64::INFINITY;
+            assert_eq!(
+                s.control(&state, &sp).fault,
+                Some(ControlFault::NonFiniteSetpoint)
+            );
+        }
     }
 
     #[test]
@@ -2109,5 +2301,575 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    /// An allocator that records what each call asked of it and can be told to fail.
+    #[derive(Clone, Debug)]
+    struct Probe {
+        inner: ActiveSetAllocator<f64>,
+        calls: usize,
+        last: Option<(Vector4<f64>, FoldingOffsets<f64>)>,
+        /// 0: answer; 1: answer as for a request that is not finite; 2: NaN thrusts.
+        sabotage: core::cell::Cell<u8>,
+    }
+
+    impl Allocator<f64> for Probe {
+        fn problem(&self) -> &AllocationProblem<f64> {
+            self.inner.problem()
+        }
+
+        fn allocate_with(
+            &mut self,
+            request: &Vector4<f64>,
+            offsets: &FoldingOffsets<f64>,
+        ) -> Allocation<f64> {
+            self.calls += 1;
+            self.last = Some((*request, *offsets));
+            match self.sabotage.get() {
+                1 => self.inner.problem().non_finite(),
+                2 => {
+                    let mut a = self.inner.allocate_with(request, offsets);
+                    a.thrusts[0] = f64::NAN;
+                    a
+                }
+                _ => self.inner.allocate_with(request, offsets),
+            }
+        }
+    }
+
+    fn probe_context(bounds: FoldingBoundSettings) -> FlightContext<f64, Probe> {
+        let model = VehicleModel::with_settings(VehicleParams::experimental(), bounds).unwrap();
+        let gains = Configuration::ALL.map(AttitudeGains::experimental);
+        let settings = ControllerSettings::for_vehicle(&model);
+        FlightContext::new(model, gains, settings, |cfg, m| {
+            Ok(Probe {
+                inner: ActiveSetAllocator::new(
+                    AllocationProblem::new(m, cfg, &AllocationSettings::default())?,
+                    QpSettings::recommended(cfg),
+                )?,
+                calls: 0,
+                last: None,
+                sabotage: core::cell::Cell::new(0),
+            })
+        })
+        .unwrap()
+    }
+
+    /// A state away from hover: tilted, offset, turning, with an angular acceleration.
+    fn moving() -> (VehicleState<f64>, PositionSetpoint<f64>) {
+        let s = VehicleState {
+            position_e: Vector3::new(0.3, -0.2, 0.1),
+            velocity_e: Vector3::new(0.5, 0.2, -0.1),
+            attitude: UnitQuaternion::from_euler_angles(0.15, -0.1, 0.4),
+            angular_velocity_b: Vector3::new(1.5, -1.0, 4.0),
+            angular_acceleration_b: Vector3::new(20.0, -10.0, 60.0),
+        };
+        (s, PositionSetpoint::hold(Vector3::zeros(), 0.2))
+    }
+
+    const HOSTILE_YAWS: [f64; 9] = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::MAX,
+        -f64::MAX,
+        1e308,
+        -3e38,
+        1e4 * (1.0 + 1e-9),
+        -2e4,
+    ];
+
+    #[test]
+    fn a_transition_refuses_a_yaw_that_is_not_finite_or_beyond_the_limit_and_keeps_the_state() {
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let limit = ctx.settings().limits.yaw;
+        assert_eq!(limit, 1e4);
+        let mut s = ctx.start();
+        for y in HOSTILE_YAWS {
+            for (current, setpoint, field) in [(y, 0.0, "current_yaw"), (0.3, y, "setpoint_yaw")] {
+                let r = s.fold_two_arms::<TwoArms24>(current, setpoint).unwrap_err();
+                assert_eq!(r.error.field, field, "{y}");
+                assert!(r.error.value.to_bits() == y.to_bits(), "{y}: {:?}", r.error);
+                assert!(r.to_string().contains(field));
+                s = r.state;
+                assert_eq!(s.yaw_offset(), 0.0);
+            }
+        }
+        // At the limit: accepted, and the offset is wrapped (finite, within π).
+        let folding = s.fold_two_arms::<TwoArms24>(limit, -limit).unwrap();
+        let offset = folding.yaw_offset();
+        assert!(offset.abs() <= core::f64::consts::PI, "{offset}");
+        let Progress::Running(mut folding) = folding.advance(0.1) else {
+            panic!("0.1 s of 0.5")
+        };
+        for y in HOSTILE_YAWS {
+            let r = folding.complete_rebased(y, 0.0).unwrap_err();
+            assert_eq!(r.error.field, "current_yaw");
+            assert_eq!((r.state.elapsed(), r.state.yaw_offset()), (0.1, offset));
+            folding = r.state;
+        }
+        let two = folding.complete_rebased(0.5, 0.2).unwrap();
+        assert!((two.yaw_offset() - 0.3).abs() < 1e-12);
+        let r = two.unfold_two_arms(0.0, f64::INFINITY).unwrap_err();
+        assert_eq!(r.error.field, "setpoint_yaw");
+        assert!((r.state.yaw_offset() - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_runtime_wrapper_refuses_a_bad_yaw_naming_it_and_keeps_the_state() {
+        let mut ctx = FlightContext::<f32, _>::experimental();
+        let mut st = FlightState::start(&mut ctx);
+        for y in [f32::NAN, f32::INFINITY, f32::MAX, -3e38, 2e4] {
+            let e = st
+                .fold_two_arms(Configuration::TwoArmsFolded13, y, 0.0)
+                .unwrap_err();
+            assert_eq!(e.requested, "fold_two_arms");
+            assert_eq!(e.invalid_argument.map(|p| p.field), Some("current_yaw"));
+            assert!(
+                e.to_string()
+                    .starts_with("fold_two_arms refused in unfolded: current_yaw = "),
+                "{e}"
+            );
+            st = e.state;
+            assert_eq!((st.kind(), st.yaw_offset()), (StateKind::Unfolded, 0.0));
+        }
+        let st = st
+            .fold_two_arms(Configuration::TwoArmsFolded13, 0.4, 0.0)
+            .unwrap()
+            .advance(0.2);
+        let e = st.complete_rebased(0.0, f32::NEG_INFINITY).unwrap_err();
+        assert_eq!(e.invalid_argument.map(|p| p.field), Some("setpoint_yaw"));
+        let st = e.state;
+        assert_eq!(st.kind(), StateKind::FoldingTwoArms13);
+        assert_eq!((st.elapsed(), st.yaw_offset()), (0.2, 0.4));
+        let st = st.complete().unwrap();
+        let e = st.unfold_two_arms(f32::NAN, 0.0).unwrap_err();
+        assert_eq!(e.state.kind(), StateKind::TwoArms13);
+        // A transition the state does not have names no argument.
+        let e = e.state.begin_fold_four().unwrap_err();
+        assert_eq!(e.invalid_argument, None);
+    }
+
+    #[test]
+    fn implausible_inputs_are_faults_naming_the_field_and_plausible_ones_fly() {
+        type Edit = fn(&mut VehicleState<f64>, &mut PositionSetpoint<f64>, f64);
+        let limits = InputLimits::<f64>::default();
+        let cases: [(&str, f64, Edit); 10] = [
+            ("state.position_e", limits.position, |s, _, x| {
+                s.position_e.y = -x
+            }),
+            ("state.velocity_e", limits.velocity, |s, _, x| {
+                s.velocity_e.z = x
+            }),
+            ("state.angular_velocity_b", limits.body_rate, |s, _, x| {
+                s.angular_velocity_b.x = x
+            }),
+            (
+                "state.angular_acceleration_b",
+                limits.angular_acceleration,
+                |s, _, x| s.angular_acceleration_b.z = -x,
+            ),
+            ("setpoint.position_e", limits.position, |_, p, x| {
+                p.position_e.x = x
+            }),
+            ("setpoint.velocity_e", limits.velocity, |_, p, x| {
+                p.velocity_e.y = -x
+            }),
+            ("setpoint.acceleration_e", limits.acceleration, |_, p, x| {
+                p.acceleration_e.z = x
+            }),
+            ("setpoint.yaw", limits.yaw, |_, p, x| p.yaw = -x),
+            ("setpoint.yaw_rate", limits.yaw_rate, |_, p, x| {
+                p.yaw_rate = x
+            }),
+            (
+                "setpoint.yaw_acceleration",
+                limits.yaw_acceleration,
+                |_, p, x| p.yaw_acceleration = -x,
+            ),
+        ];
+        for mut ctx in contexts() {
+            let safe = ctx.safe_thrusts(Configuration::Unfolded);
+            let mut st = FlightState::start(&mut ctx);
+            for (field, limit, edit) in cases {
+                for (x, faults) in [(limit * 1.01, true), (limit * 0.99, false)] {
+                    let (mut s, mut p) = hover();
+                    edit(&mut s, &mut p, x);
+                    let out = st.control(&s, &p);
+                    if faults {
+                        let expected = if field.starts_with("state") {
+                            ControlFault::ImplausibleState { field }
+                        } else {
+                            ControlFault::ImplausibleSetpoint { field }
+                        };
+                        assert_eq!(out.fault, Some(expected), "{field} = {x}");
+                        assert_eq!(out.thrusts, safe);
+                        assert!(out.allocation.is_none());
+                    } else {
+                        assert_eq!(out.fault, None, "{field} = {x}");
+                        assert!(out.allocation.is_some());
+                    }
+                }
+            }
+            // The issue's case: a body rate of 1e20 rad/s no longer commands full thrust.
+            let (mut s, p) = hover();
+            s.angular_velocity_b.z = 1e20;
+            let out = st.control(&s, &p);
+            assert_eq!(
+                out.fault,
+                Some(ControlFault::ImplausibleState {
+                    field: "state.angular_velocity_b"
+                })
+            );
+            assert_eq!(out.to_owned().thrusts, safe);
+            assert_eq!(
+                out.fault.unwrap().to_string(),
+                "implausible_state(state.angular_velocity_b)"
+            );
+        }
+        // A limit that is not positive, or a yaw limit above 1e6, is refused.
+        let mut settings = ControllerSettings::for_vehicle(&VehicleModel::<f64>::experimental());
+        settings.limits.yaw = 2e6;
+        assert_eq!(settings.validate().unwrap_err().field, "limits.yaw");
+        settings.limits.yaw = 1e4;
+        settings.limits.body_rate = 0.0;
+        assert_eq!(settings.validate().unwrap_err().field, "limits.body_rate");
+    }
+
+    #[test]
+    fn an_attitude_command_that_is_not_finite_or_not_a_rotation_is_a_fault() {
+        let mut ctx = FlightContext::<f64, _>::experimental();
+        let mut two = ctx
+            .start()
+            .fold_two_arms::<TwoArms24>(0.0, 0.0)
+            .unwrap()
+            .complete();
+        let (state, sp) = hover();
+        let level = UnitQuaternion::identity();
+        let weight = 0.624 * 9.81;
+        assert_eq!(
+            two.control_attitude(&state, &level, weight, &sp).fault,
+            None
+        );
+        let stretched =
+            UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.5, 0.0, 0.0, 0.0));
+        let nan = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(f64::NAN, 0.0, 0.0, 0.0));
+        for (desired, first, fault) in [
+            (level, f64::NAN, ControlFault::NonFiniteSetpoint),
+            (level, f64::INFINITY, ControlFault::NonFiniteSetpoint),
+            (nan, weight, ControlFault::NonFiniteSetpoint),
+            (
+                stretched,
+                weight,
+                ControlFault::ImplausibleSetpoint {
+                    field: "desired_attitude",
+                },
+            ),
+        ] {
+            let out = two.control_attitude(&state, &desired, first, &sp);
+            assert_eq!(out.fault, Some(fault), "{desired:?} {first}");
+            assert_eq!(
+                out.thrusts,
+                two.context()
+                    .allocator(Configuration::TwoArmsFolded24)
+                    .unwrap()
+                    .problem()
+                    .safe_thrusts
+            );
+        }
+    }
+
+    #[test]
+    fn a_step_whose_request_the_allocator_cannot_use_is_a_fault_not_silent_safe_thrusts() {
+        let mut ctx = probe_context(FoldingBoundSettings::PAPER);
+        let (state, sp) = moving();
+        let mut st = FlightState::start(&mut ctx);
+        assert_eq!(st.control(&state, &sp).fault, None);
+        for (sabotage, what) in [(1u8, "safe thrusts"), (2, "NaN thrusts")] {
+            let probe = st.context().allocator(Configuration::Unfolded).unwrap();
+            probe.sabotage.set(sabotage);
+            let out = st.control(&state, &sp);
+            assert_eq!(out.fault, Some(ControlFault::NonFiniteCommand), "{what}");
+            assert!(out.thrusts.iter().all(|u| u.is_finite()));
+            probe_reset(&st);
+        }
+    }
+
+    fn probe_reset(st: &FlightState<'_, f64, Probe>) {
+        for cfg in Configuration::ALL {
+            if let Some(p) = st.context().allocator(cfg) {
+                p.sabotage.set(0);
+            }
+        }
+    }
+
+    #[test]
+    fn advancing_by_a_step_that_is_not_finite_or_not_positive_leaves_the_clock_and_the_change() {
+        for dt in [f64::INFINITY, f64::NAN, f64::NEG_INFINITY, -1.0, 0.0, -0.0] {
+            let mut ctx = FlightContext::<f64, _>::experimental();
+            let folding = ctx.start().begin_fold_four();
+            let Progress::Running(folding) = folding.advance(dt) else {
+                panic!("dt = {dt} completed the change")
+            };
+            assert_eq!(folding.elapsed(), 0.0, "dt = {dt}");
+            let folding = match folding.advance(0.3) {
+                Progress::Running(f) => f,
+                Progress::Done(_) => panic!("0.3 s of 0.76"),
+            };
+            let Progress::Running(folding) = folding.advance(dt) else {
+                panic!("dt = {dt}")
+            };
+            assert_eq!(folding.elapsed(), 0.3);
+            let four = match folding.advance(0.5) {
+                Progress::Done(four) => four,
+                Progress::Running(_) => panic!("0.8 s passed the 0.76 s timeout"),
+            };
+            // The grasp's clock, and the runtime wrapper's.
+            let grasping = four.begin_unfold_four().complete().land().grasp().unwrap();
+            let Progress::Running(grasping) = grasping.advance(dt) else {
+                panic!("dt = {dt} completed the grasp")
+            };
+            assert_eq!(grasping.elapsed(), 0.0);
+            let mut ctx = FlightContext::<f64, _>::experimental();
+            let st = FlightState::start(&mut ctx)
+                .fold_two_arms(Configuration::TwoArmsFolded24, 0.0, 0.0)
+                .unwrap()
+                .advance(dt);
+            assert_eq!(
+                (st.kind(), st.elapsed()),
+                (StateKind::FoldingTwoArms24, 0.0)
+            );
+            assert_eq!(st.advance(0.6).kind(), StateKind::TwoArms24);
+        }
+    }
+
+    #[test]
+    fn a_fault_commands_the_safe_thrusts_of_the_configuration_that_flies() {
+        let h = FRAC_PI_2;
+        for mut ctx in contexts() {
+            let unfolded_safe = ctx.safe_thrusts(Configuration::Unfolded);
+            let (mut bad, sp) = hover();
+            bad.velocity_e.x = f64::NAN;
+            for cfg in Configuration::ALL {
+                let safe = ctx.safe_thrusts(cfg);
+                if cfg != Configuration::Unfolded {
+                    assert!((safe - unfolded_safe).amax() > 0.1, "{cfg}: {safe}");
+                }
+                let angles = cfg.fold_pattern().0.map(|f| if f { h } else { 0.0 });
+                let mut st = ctx.resume(angles, cfg.holds_payload()).unwrap();
+                let out = st.control(&bad, &sp);
+                assert_eq!(out.fault, Some(ControlFault::NonFiniteState), "{cfg}");
+                assert_eq!(out.thrusts, safe, "{cfg}");
+                // During a two-arms change the configuration that flies is the target.
+                let changing = match cfg {
+                    Configuration::TwoArmsFolded24
+                    | Configuration::TwoArmsFolded13
+                    | Configuration::TwoArmsFolded24Payload => st.unfold_two_arms(0.0, 0.0),
+                    Configuration::Unfolded => {
+                        st.fold_two_arms(Configuration::TwoArmsFolded13, 0.0, 0.0)
+                    }
+                    Configuration::FourArmsFolded => continue,
+                };
+                let mut changing = changing.unwrap();
+                let to = changing.kind().change().unwrap().1;
+                let out = changing.control(&bad, &sp);
+                assert_eq!(out.thrusts, ctx_safe(&changing, to), "{cfg} → {to}");
+                let hinges = HingeState {
+                    angle: [0.3; 4],
+                    rate: [-5.0; 4],
+                };
+                let out = changing.control_with_hinges(&bad, &sp, &hinges);
+                assert_eq!(out.thrusts, ctx_safe(&changing, to), "{cfg} → {to}");
+            }
+        }
+    }
+
+    fn ctx_safe<A: Allocator<f64>>(
+        st: &FlightState<'_, f64, A>,
+        cfg: Configuration,
+    ) -> Vector4<f64> {
+        st.context().safe_thrusts(cfg)
+    }
+
+    #[test]
+    fn a_step_allocates_under_the_folding_rows_of_the_arms_meant_to_stay_and_the_offsets_of_its_state(
+    ) {
+        let (state, sp) = moving();
+        let hinges = HingeState {
+            angle: [0.0, 1.0, 0.0, 1.0],
+            rate: [0.0; 4],
+        };
+        let odd = ArmSet::from_flags([true, false, true, false]);
+        let even = ArmSet::from_flags([false, true, false, true]);
+        for bounds in [FoldingBoundSettings::PAPER, FoldingBoundSettings::EXACT] {
+            let mut ctx = probe_context(bounds);
+            let h = FRAC_PI_2;
+            let check = |st: &mut FlightState<'_, f64, Probe>, cfg: Configuration, held: ArmSet| {
+                let calls = st.context().allocator(cfg).unwrap().calls;
+                for with_hinges in [false, true] {
+                    let out = if with_hinges {
+                        st.control_with_hinges(&state, &sp, &hinges)
+                    } else {
+                        st.control(&state, &sp)
+                    };
+                    assert_eq!(out.fault, None);
+                    let probe = st.context().allocator(cfg).unwrap();
+                    let (_, offsets) = probe.last.unwrap();
+                    assert_eq!(offsets.held, held, "{} ({cfg})", st.name());
+                    assert_eq!(offsets.offsets, st.context().folding_offsets(cfg, &state));
+                }
+                assert_eq!(
+                    st.context().allocator(cfg).unwrap().calls,
+                    calls + 2,
+                    "{} allocates with {cfg}'s allocator",
+                    st.name()
+                );
+            };
+            let mut st = FlightState::start(&mut ctx);
+            check(&mut st, Configuration::Unfolded, ArmSet::ALL);
+            for (pair, staying) in [
+                (Configuration::TwoArmsFolded24, odd),
+                (Configuration::TwoArmsFolded13, even),
+            ] {
+                st = st.fold_two_arms(pair, 0.0, 0.0).unwrap();
+                check(&mut st, pair, staying);
+                st = st.complete().unwrap();
+                check(&mut st, pair, ArmSet::ALL);
+                st = st.unfold_two_arms(0.0, 0.0).unwrap();
+                check(&mut st, Configuration::Unfolded, staying);
+                st = st.complete().unwrap();
+            }
+            let mut st = ctx.resume([0.0, h, 0.0, h], true).unwrap();
+            check(&mut st, Configuration::TwoArmsFolded24Payload, ArmSet::ALL);
+            let mut st = st.unfold_two_arms(0.0, 0.0).unwrap();
+            check(&mut st, Configuration::Unfolded, odd);
+            let mut st = ctx.resume([h; 4], false).unwrap();
+            check(&mut st, Configuration::FourArmsFolded, ArmSet::ALL);
+        }
+    }
+
+    #[test]
+    fn every_configuration_flies_its_own_attitude_gains() {
+        let (state, mut sp) = moving();
+        sp.yaw_rate = 0.0;
+        let h = FRAC_PI_2;
+        let gains = Configuration::ALL.map(AttitudeGains::<f64>::experimental);
+        let expected = |cfg: Configuration, desired: &UnitQuaternion<f64>| {
+            let r = crate::control::attitude_error(&state.attitude, desired);
+            gains[cfg.index()].torque(&r, &state.angular_velocity_b)
+        };
+        for mut ctx in contexts() {
+            for cfg in Configuration::ALL {
+                let angles = cfg.fold_pattern().0.map(|f| if f { h } else { 0.0 });
+                let mut st = ctx.resume(angles, cfg.holds_payload()).unwrap();
+                let flies = |st: &mut FlightState<'_, f64, ActiveSetAllocator<f64>>, cfg| {
+                    let out = st.control(&state, &sp);
+                    let tau = Vector3::new(out.request[1], out.request[2], out.request[3]);
+                    let own = expected(cfg, &out.desired_attitude);
+                    assert!((tau - own).amax() < 1e-12, "{}: {tau} vs {own}", st.name());
+                    for other in Configuration::ALL {
+                        if gains[other.index()] != gains[cfg.index()] {
+                            let theirs = expected(other, &out.desired_attitude);
+                            assert!((tau - theirs).amax() > 1e-4, "{cfg} vs {other}");
+                        }
+                    }
+                };
+                flies(&mut st, cfg);
+                if cfg == Configuration::Unfolded {
+                    let mut folding = st
+                        .fold_two_arms(Configuration::TwoArmsFolded13, 0.0, 0.0)
+                        .unwrap();
+                    flies(&mut folding, Configuration::TwoArmsFolded13);
+                } else if cfg != Configuration::FourArmsFolded {
+                    let mut unfolding = st.unfold_two_arms(0.0, 0.0).unwrap();
+                    flies(&mut unfolding, Configuration::Unfolded);
+                }
+            }
+        }
+        // The gains differ between the configurations (else the test could not fail).
+        assert!(gains[0] != gains[1] && gains[1] != gains[2] && gains[0] != gains[3]);
+    }
+
+    #[test]
+    fn the_exact_bound_leads_its_offsets_by_the_rate_they_grow_at_over_the_lead_time() {
+        let [paper, mut exact] = contexts();
+        let (state, sp) = moving();
+        let settings = exact.settings();
+        // T = h / (1 − e^{−h/τ}) for h = 1 ms, τ = 20 ms: 20.5 ms.
+        let lead = 1e-3 / (1.0 - (-1e-3f64 / 0.02).exp());
+        assert!((settings.bound_lead_time() - lead).abs() < 1e-15);
+        assert!((lead - 0.0205).abs() < 1e-4);
+        let (mut led, mut shrinking) = (0, 0);
+        for cfg in Configuration::ALL {
+            let bounds = exact.model().configuration(cfg).unwrap().folding_bounds;
+            let c = |w: &Vector3<f64>| bounds.offsets(w);
+            for sign in [1.0, -1.0] {
+                let mut s = state;
+                s.angular_acceleration_b *= sign;
+                // ċ by a central difference along ω̇ (exact for the quadratic c).
+                let e = 1e-3;
+                let (w, wdot) = (s.angular_velocity_b, s.angular_acceleration_b);
+                let rate = (c(&(w + wdot * e)) - c(&(w - wdot * e))) / (2.0 * e);
+                let expected = c(&w) + rate.map(|r| r.max(0.0)) * lead;
+                let offsets = exact.folding_offsets(cfg, &s);
+                assert!(
+                    (offsets - expected).amax() < 1e-12,
+                    "{cfg}: {offsets} vs {expected}"
+                );
+                led += (0..4).filter(|i| rate[*i] > 1e-3).count();
+                shrinking += (0..4).filter(|i| rate[*i] < -1e-3).count();
+                assert_eq!(paper.folding_offsets(cfg, &s), Vector4::zeros());
+            }
+        }
+        assert!(
+            led > 4 && shrinking > 4,
+            "the lead acts and is cut at 0: {led}, {shrinking}"
+        );
+        // The cascade allocates under them: the raw thrusts keep G u ⪰ c + T max(ċ, 0).
+        let expected = exact.folding_offsets(Configuration::Unfolded, &state);
+        let g = exact
+            .model()
+            .configuration(Configuration::Unfolded)
+            .unwrap()
+            .folding_bounds
+            .thrust_space;
+        let out = exact.start().control(&state, &sp);
+        let a = out.allocation.unwrap();
+        let held = g * a.raw_thrusts - expected;
+        assert!(held.min() > -1e-9, "{held}");
+        assert!(held.min() < 1e-6, "a folding row is active: {held}");
+    }
+
+    #[test]
+    fn an_implausible_hinge_measurement_leaves_that_arm_as_allocated() {
+        for mut ctx in contexts() {
+            let two = ctx
+                .start()
+                .fold_two_arms::<TwoArms24>(0.0, 0.0)
+                .unwrap()
+                .complete();
+            let mut unfolding = two.unfold_two_arms(0.0, 0.0).unwrap();
+            let (state, sp) = hover();
+            let free = unfolding.control(&state, &sp);
+            let beta = 30f64.to_radians();
+            // Arm 2 too fast (or beyond the stops) to be a measurement; arm 4 limited.
+            for (angle, rate) in [(beta, -501.0), (beta, 1e30), (2.5, -20.0), (-1.0, -20.0)] {
+                let hinges = HingeState {
+                    angle: [0.0, angle, 0.0, beta],
+                    rate: [0.0, rate, 0.0, -20.0],
+                };
+                let out = unfolding.control_with_hinges(&state, &sp, &hinges);
+                assert_eq!(out.fault, None);
+                assert_eq!(out.thrusts[1], free.thrusts[1], "{angle}, {rate}");
+                assert_eq!(out.thrusts[3], 0.0, "{angle}, {rate}");
+            }
+            // At the limits the measurement is used.
+            let hinges = HingeState {
+                angle: [0.0, beta, 0.0, beta],
+                rate: [0.0, -500.0, 0.0, -20.0],
+            };
+            let out = unfolding.control_with_hinges(&state, &sp, &hinges);
+            assert_eq!(out.thrusts[1], 0.0);
+        }
     }
 }

@@ -3,6 +3,7 @@ use hinged_quad::states::{FlightContext, TwoArms24};
 
 fn main() {
     let mut ctx = FlightContext::<f64, _>::experimental();
-    let two = ctx.start().fold_two_arms::<TwoArms24>(0.0, 0.0).complete();
+    let Ok(folding) = ctx.start().fold_two_arms::<TwoArms24>(0.0, 0.0) else { return };
+    let two = folding.complete();
     let _ = two.land();
 }

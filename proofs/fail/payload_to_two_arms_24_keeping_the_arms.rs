@@ -6,5 +6,6 @@ fn main() {
     let mut ctx = FlightContext::<f64, _>::experimental();
     let Ok(grasping) = ctx.start().land().grasp() else { return };
     let Progress::Done(holding) = grasping.advance(2.0) else { return };
-    let _: Sustained<'_, f64, _, TwoArms24> = holding.unfold_two_arms(0.0, 0.0).complete();
+    let Ok(unfolding) = holding.unfold_two_arms(0.0, 0.0) else { return };
+    let _: Sustained<'_, f64, _, TwoArms24> = unfolding.complete();
 }

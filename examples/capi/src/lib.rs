@@ -1097,6 +1097,9 @@ unsafe fn control_step(
             None => 0,
             Some(hinged_quad::states::ControlFault::NonFiniteState) => 1,
             Some(hinged_quad::states::ControlFault::NonFiniteSetpoint) => 2,
+            Some(hinged_quad::states::ControlFault::ImplausibleState { .. }) => 3,
+            Some(hinged_quad::states::ControlFault::ImplausibleSetpoint { .. }) => 4,
+            Some(hinged_quad::states::ControlFault::NonFiniteCommand) => 5,
         },
         allocation: c.allocation.as_ref().map(answer).unwrap_or_default(),
     };
