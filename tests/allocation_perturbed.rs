@@ -223,10 +223,12 @@ proptest! {
                 // singular two-arms mixers). The committed seed 27c9… broke it by 14 mN at
                 // scale 1.03 (−3.41403 N against −3.4 N): the polygons were clipped from
                 // |f_Σ| ≤ span, whose corners' f32 rounding (|a| span ≈ 2·10⁴ N) exceeded the
-                // few millinewtons the box leaves f_Σ there; clipped from the range the rows
-                // allow, that answer is 1.75e-5 N outside. Measured over 8 192 vehicles since:
-                // box 3.2e-3 N, folding 3.7e-4 N m (both per unit of that scale; 5.3e-3 N and
-                // 7.1e-4 N m over 2 048 before).
+                // few millinewtons the box leaves f_Σ there; clipped from the |f_Σ| the box
+                // allows, that answer is 2.4e-5 N outside. What remains is B's conditioning
+                // (u = B w in f32 with |B| up to 3·10⁴): measured on the same 4 096 vehicles
+                // (PROPTEST_RNG_SEED=4242 PROPTEST_CASES=4096) box 6.4e-3 N and folding
+                // 5.0e-4 N m per unit of that scale, against 1.04e-2 (over the bound) and 7.9e-4
+                // before.
                 let scale = 1.0 + v.amax() / f_max;
                 let clamp32_tol = (1e-2 * scale, 1e-3 * scale);
                 let out = hier.allocate_with(&v, &offsets);

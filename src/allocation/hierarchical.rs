@@ -67,6 +67,8 @@ struct PolygonRows<'a, T> {
     roll_pitch: [T; 12],
     yaw: [T; 12],
     rhs: &'a [T; 12],
+    /// `X`: no point of either polygon has `|x|` beyond it ([`PolygonRows::extent`]).
+    extent: T,
 }
 
 impl<'a, T: Real> PolygonRows<'a, T> {
@@ -76,6 +78,7 @@ impl<'a, T: Real> PolygonRows<'a, T> {
         slacks: &[T; 12],
         tol: T,
         r: &Vector4<T>,
+        span: T,
     ) -> Self {
         let enabled = call.enabled.bits();
         let broken = slacks
@@ -95,13 +98,43 @@ impl<'a, T: Real> PolygonRows<'a, T> {
             }
         }
         let rows = &p.rows_in_coordinates;
+        let roll_pitch: [T; 12] = core::array::from_fn(|k| rows[k][1] * r[1] + rows[k][2] * r[2]);
+        let yaw: [T; 12] = core::array::from_fn(|k| rows[k][3] * r[3]);
         PolygonRows {
             order,
             len,
-            roll_pitch: core::array::from_fn(|k| rows[k][1] * r[1] + rows[k][2] * r[2]),
-            yaw: core::array::from_fn(|k| rows[k][3] * r[3]),
+            extent: Self::extent(p, call, &roll_pitch, &yaw, span),
+            roll_pitch,
+            yaw,
             rhs: &call.rhs,
         }
+    }
+
+    /// `X`, a bound on `|x|` over both polygons, from the thrust box alone: propeller `i`'s
+    /// thrust is `(B)_{i0} x + s (products)` with `s ∈ [0, 1]` and must lie in
+    /// `[lo_i, hi_i]`, so `|(B)_{i0} x| ≤ max(|lo_i|, |hi_i|) + |roll/pitch product| +
+    /// |yaw product|` in either polygon; the smallest such bound, widened by the planes'
+    /// tolerance (relative 1e-3, and `16 ε (1 + span)`), capped at `span`.
+    fn extent(
+        p: &AllocationProblem<T>,
+        call: &CallBounds<T>,
+        roll_pitch: &[T; 12],
+        yaw: &[T; 12],
+        span: T,
+    ) -> T {
+        let rows = &p.rows_in_coordinates;
+        let mut x = span;
+        for i in 0..4 {
+            let a = rows[i][0].abs();
+            let reach = call.rhs[i].abs().larger(call.rhs[i + 4].abs())
+                + roll_pitch[i].abs()
+                + yaw[i].abs();
+            if reach < x * a {
+                x = reach / a;
+            }
+        }
+        let eps = T::default_epsilon() * c(16.0);
+        (x * c(1.001) + eps * (T::one() + span)).smaller(span)
     }
 
     /// The rows to clip by, in order.
@@ -226,7 +259,7 @@ impl<T: Real> Clamp<'_, T> {
         }
         // The planes of both polygons: the enabled rows, those the request breaks first; each
         // row's products with the request's roll/pitch and yaw parts, once.
-        let rows = PolygonRows::new(p, &call, &direct_slacks, tol, &r);
+        let rows = PolygonRows::new(p, &call, &direct_slacks, tol, &r, self.span);
         let tol = T::default_epsilon() * c(16.0);
         // Step 2: polygon in (f, y), w = (f, r_x, r_y, y r_z).
         let yaw = Vector4::new(T::zero(), T::zero(), T::zero(), r[3]);
@@ -271,24 +304,21 @@ impl<T: Real> Clamp<'_, T> {
         self.finish(request, &(u0 + dir * y), &call, None, repaired)
     }
 
-    /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`: clipped
+    /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ X`: clipped
     /// in the two buffers, the one holding the result returned. Row `k`'s plane is
     /// `a_k x + b_k y + c_k ≥ 0` with `a_k` the row's first coordinate, `(b_k, β_k) =
     /// products(k)` its products with `dy` and `base` ([`PolygonRows`]) and `c_k = β_k −`
     /// its right-hand side.
     ///
     /// **Scale.** Each plane is clipped with the tolerance `tol (1 + |a_k| X + |b_k| + |c_k|)`
-    /// — the rounding of its side at the polygon's corners — where `X` is the largest `|x|`
-    /// the polygon can reach. `X` is not `span`: each row needs `a_k x + max(b_k, 0) + c_k ≥
-    /// −tol_k` for some `y ∈ [0, 1]`, which bounds `x` on one side; the intersection of these
-    /// bounds, `[x_lo, x_hi]` (taken with the span's tolerance, so it contains the polygon),
-    /// is the starting rectangle and `X = max(|x_lo|, |x_hi|)`. Where `M` is nearly singular
-    /// a unit of `f_Σ` moves a thrust by hundreds of newtons (`|a_k|` large) while the box
-    /// pins `f_Σ` to a few millinewtons: clipped from `|x| ≤ span`, the corners' sides were
-    /// `|a_k| span ≈ 2·10⁴` and their `f32` rounding put a vertex 14 mN outside a thrust
-    /// bound (`tests/allocation_perturbed.rs`' committed seed); from `[x_lo, x_hi]` it is
-    /// the rounding of the polygon's own size. (An empty intersection is left to the
-    /// clipping, from the full rectangle, so that emptiness is decided as before.)
+    /// — the rounding of its side at the rectangle's corners — where `X` bounds `|x|` over
+    /// the polygon ([`PolygonRows::extent`], from the thrust box), not the `span` of every
+    /// thrust the box can make. Where `M` is nearly singular a unit of `f_Σ` moves a thrust
+    /// by hundreds of newtons (`|a_k|` large) while the box pins `f_Σ` to a few millinewtons:
+    /// clipped from `|x| ≤ span`, the corners' sides were `|a_k| span ≈ 2·10⁴ N` and their
+    /// `f32` rounding put a vertex 14 mN outside a thrust bound
+    /// (`tests/allocation_perturbed.rs`' committed seed 27c9…); from `|x| ≤ X` the same
+    /// answer is 2.4e-5 N outside.
     fn polygon<'b>(
         &self,
         buffers: &'b mut [Polygon<T>; 2],
@@ -297,32 +327,17 @@ impl<T: Real> Clamp<'_, T> {
         tol: T,
     ) -> &'b Polygon<T> {
         let p = self.problem;
-        let span = self.span;
-        let plane = |k: usize| {
+        let extent = rows.extent;
+        let [poly, scratch] = buffers;
+        poly.set_rectangle(-extent, extent, T::zero(), T::one());
+        let planes = rows.order().filter_map(|k| {
             let (row, rhs) = (p.rows_in_coordinates.get(k)?, rows.rhs.get(k)?);
             // dx is the first coordinate axis.
+            let a = row[0];
             let (b, base) = products(k);
-            Some((row[0], b, base - *rhs))
-        };
-        let (mut lo, mut hi) = (-span, span);
-        for (a, b, c0) in rows.order().filter_map(plane) {
-            let reach =
-                b.larger(T::zero()) + c0 + tol * (T::one() + a.abs() * span + b.abs() + c0.abs());
-            if a > T::zero() {
-                lo = lo.larger(-reach / a);
-            } else if a < T::zero() {
-                hi = hi.smaller(-reach / a);
-            }
-        }
-        if !(lo <= hi) {
-            (lo, hi) = (-span, span);
-        }
-        let extent = lo.abs().larger(hi.abs());
-        let [poly, scratch] = buffers;
-        poly.set_rectangle(lo, hi, T::zero(), T::one());
-        let planes = rows.order().filter_map(plane).map(|(a, b, c0)| {
+            let c0 = base - *rhs;
             let scale = T::one() + a.abs() * extent + b.abs() + c0.abs();
-            (a, b, c0, tol * scale)
+            Some((a, b, c0, tol * scale))
         });
         clip_all(poly, scratch, planes)
     }

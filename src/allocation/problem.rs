@@ -287,41 +287,35 @@ impl<T: Real> AllocationProblem<T> {
             PropellerDirection::Forward => idle <= prop.thrust_max,
             PropellerDirection::Reverse => idle <= -prop.thrust_min,
         });
-        let built = if idle_in_range {
-            let bounds = ThrustBounds::for_configuration(configuration, prop, idle);
-            Self::with_bounds(model, configuration, bounds, settings.folding_margin)
-        } else {
-            Err(AllocationError::UnreachableMargin {
-                configuration,
-                field: "thrust_bounds",
-                value: to_f64(settings.folding_margin),
-            })
+        let relax = settings.relax_unreachable_margins;
+        let zero_idle = || ThrustBounds::for_configuration(configuration, prop, T::zero());
+        let idle_unreachable = AllocationError::UnreachableMargin {
+            configuration,
+            field: "allocation.idle_margin",
+            value: to_f64(idle),
         };
-        match built {
-            Err(AllocationError::UnreachableMargin { field, value, .. }) => {
-                if settings.relax_unreachable_margins {
-                    let bounds = ThrustBounds::for_configuration(configuration, prop, T::zero());
-                    let mut p = Self::with_bounds(model, configuration, bounds, T::zero())?;
-                    p.margin_relaxed = true;
-                    Ok(p)
-                } else if field == "thrust_bounds" {
-                    // The configuration's own box with δ = 0 always admits u = 0: the idle
-                    // margin is what cannot be met.
-                    Err(AllocationError::UnreachableMargin {
-                        configuration,
-                        field: "allocation.idle_margin",
-                        value: to_f64(idle),
-                    })
-                } else {
-                    Err(AllocationError::UnreachableMargin {
-                        configuration,
-                        field,
-                        value,
-                    })
-                }
-            }
-            other => other,
-        }
+        // One problem is built (it is most of an allocator: no second copy on the stack).
+        let (bounds, delta, fallback) = match (idle_in_range, relax) {
+            (true, _) => (
+                ThrustBounds::for_configuration(configuration, prop, idle),
+                settings.folding_margin,
+                relax.then(zero_idle),
+            ),
+            (false, true) => (zero_idle(), T::zero(), None),
+            (false, false) => return Err(idle_unreachable),
+        };
+        let mut problem =
+            Self::build(model, configuration, bounds, delta, fallback).map_err(|e| match e {
+                // The configuration's own box with δ = 0 always admits u = 0: the idle
+                // margin is what cannot be met.
+                AllocationError::UnreachableMargin {
+                    field: "thrust_bounds",
+                    ..
+                } => idle_unreachable,
+                e => e,
+            })?;
+        problem.margin_relaxed |= !idle_in_range;
+        Ok(problem)
     }
 
     /// The problem with explicit thrust bounds and folding margin `δ`; an
@@ -332,6 +326,18 @@ impl<T: Real> AllocationProblem<T> {
         configuration: Configuration,
         bounds: ThrustBounds<T>,
         folding_margin: T,
+    ) -> Result<Self, AllocationError> {
+        Self::build(model, configuration, bounds, folding_margin, None)
+    }
+
+    /// [`AllocationProblem::with_bounds`], with `fallback` bounds (and `δ = 0`) taking over,
+    /// reported in [`AllocationProblem::margin_relaxed`], where the margins are unreachable.
+    fn build(
+        model: &VehicleModel<T>,
+        configuration: Configuration,
+        bounds: ThrustBounds<T>,
+        folding_margin: T,
+        fallback: Option<ThrustBounds<T>>,
     ) -> Result<Self, AllocationError> {
         non_negative("allocation.folding_margin", folding_margin)?;
         for i in 0..4 {
@@ -390,17 +396,26 @@ impl<T: Real> AllocationProblem<T> {
         let zero_torque = |b: &ThrustBounds<T>, delta: T| {
             feasible_interval(b, Some(&folding), delta, &Vector4::zeros(), &direction)
         };
-        let Some(interval) = zero_torque(&bounds, folding_margin) else {
-            let field = if zero_torque(&bounds, T::zero()).is_some() {
-                "allocation.folding_margin"
-            } else {
-                "thrust_bounds"
-            };
-            return Err(AllocationError::UnreachableMargin {
-                configuration,
-                field,
-                value: to_f64(folding_margin),
-            });
+        let interval = match (zero_torque(&bounds, folding_margin), fallback) {
+            (Some(iv), _) => iv,
+            (None, Some(relaxed)) => {
+                problem.margin_relaxed = true;
+                problem.folding_margin = T::zero();
+                problem.bounds = relaxed;
+                zero_torque(&relaxed, T::zero()).unwrap_or((T::zero(), T::zero()))
+            }
+            (None, None) => {
+                let field = if zero_torque(&bounds, T::zero()).is_some() {
+                    "allocation.folding_margin"
+                } else {
+                    "thrust_bounds"
+                };
+                return Err(AllocationError::UnreachableMargin {
+                    configuration,
+                    field,
+                    value: to_f64(folding_margin),
+                });
+            }
         };
         let t = safe_target.larger(interval.0).smaller(interval.1);
         problem.safe_thrusts = problem.bounds.clamp(&(direction * t));
