@@ -10,13 +10,19 @@
 //! - [`RequestGenerator`]: the same distribution from a seeded, dependency-free generator,
 //!   for runs of 10⁵ requests and for benchmarks;
 //! - `check_*`: the invariants every allocator must keep, returning a description of the
-//!   first violation.
+//!   first violation;
+//! - [`FlightOp`], [`flight_ops`] and [`check_flight_step`]: hostile flights through
+//!   [`FlightState`] — random transitions, clock steps and control steps whose numbers are
+//!   now and then NaN, ±∞, ±MAX or huge — and the invariants every step must keep.
 
-use nalgebra::Vector4;
+use nalgebra::{UnitQuaternion, Vector3, Vector4};
 use proptest::prelude::*;
 
-use crate::allocation::{Allocation, AllocationProblem, FoldingOffsets};
-use crate::scalar::{to_f64, Real};
+use crate::allocation::{Allocation, AllocationProblem, Allocator, FoldingOffsets, Status};
+use crate::arm_swing::HingeState;
+use crate::control::{PositionSetpoint, VehicleState};
+use crate::scalar::{c, to_f64, Real};
+use crate::states::{ControlOutput, FlightState, IllegalTransition, StateKind};
 use crate::{Configuration, VehicleModel, VehicleParams};
 
 /// The paper's experimental vehicle, built once per process.
@@ -337,4 +343,476 @@ pub fn check_achieved<T: Real>(
     } else {
         Err(format!("achieved differs from M u by {d:e}"))
     }
+}
+
+/// The numbers a hostile caller passes besides ordinary ones: NaN, ±∞, ±MAX of `f64` and
+/// `f32`, huge and tiny finite values, −0, and values just past the default
+/// [`InputLimits`](crate::control::InputLimits) of the yaw and the body rate.
+pub const HOSTILE_NUMBERS: [f64; 18] = [
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::MAX,
+    -f64::MAX,
+    f32::MAX as f64,
+    -(f32::MAX as f64),
+    1e308,
+    -1e20,
+    1e20,
+    1e6,
+    -1e6,
+    5e-324,
+    -0.0,
+    1e-30,
+    10_000.000_1,
+    -100.001,
+    3e38,
+];
+
+/// A number from `g`: with probability `p` one of [`HOSTILE_NUMBERS`], else `typical`
+/// times a uniform number in `[−1, 1)`.
+fn hostile_number(g: &mut RequestGenerator, p: f64, typical: f64) -> f64 {
+    if g.unit() < p {
+        HOSTILE_NUMBERS[((g.unit() * HOSTILE_NUMBERS.len() as f64) as usize).min(17)]
+    } else {
+        typical * (2.0 * g.unit() - 1.0)
+    }
+}
+
+/// One step of a flight through [`FlightState`]: a transition with its arguments, a clock
+/// step, or a control step with its inputs (any of which may be hostile).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FlightOp {
+    /// [`FlightState::control`], or [`FlightState::control_with_hinges`] with hinges.
+    Control {
+        /// The state estimate.
+        state: VehicleState<f64>,
+        /// The setpoint.
+        setpoint: PositionSetpoint<f64>,
+        /// The measured hinges (`None`: `control`).
+        hinges: Option<HingeState<f64>>,
+    },
+    /// [`FlightState::advance`] by this many seconds.
+    Advance(f64),
+    /// [`FlightState::fold_two_arms`].
+    FoldTwoArms {
+        /// The pair (sometimes one that cannot be folded into).
+        pair: Configuration,
+        /// Its current yaw, rad.
+        current_yaw: f64,
+        /// Its setpoint yaw, rad.
+        setpoint_yaw: f64,
+    },
+    /// [`FlightState::unfold_two_arms`].
+    UnfoldTwoArms {
+        /// Its current yaw, rad.
+        current_yaw: f64,
+        /// Its setpoint yaw, rad.
+        setpoint_yaw: f64,
+    },
+    /// [`FlightState::complete_rebased`].
+    CompleteRebased {
+        /// Its current yaw, rad.
+        current_yaw: f64,
+        /// Its setpoint yaw, rad.
+        setpoint_yaw: f64,
+    },
+    /// [`FlightState::complete`].
+    Complete,
+    /// [`FlightState::begin_fold_four`].
+    BeginFoldFour,
+    /// [`FlightState::begin_unfold_four`].
+    BeginUnfoldFour,
+    /// [`FlightState::land`].
+    Land,
+    /// [`FlightState::take_off`].
+    TakeOff,
+    /// [`FlightState::grasp`].
+    Grasp,
+}
+
+impl FlightOp {
+    /// An operation drawn from `g`: control steps three times in five (half of them with
+    /// every number ordinary, the others with each number hostile one time in five; a
+    /// quarter with hinges), clock steps one in ten, transitions the rest (their yaws hostile
+    /// one time in four).
+    pub fn draw(g: &mut RequestGenerator) -> Self {
+        let kind = g.unit();
+        let yaw = |g: &mut RequestGenerator| hostile_number(g, 0.25, 4.0);
+        if kind < 0.6 {
+            let p = if g.unit() < 0.5 { 0.0 } else { 0.2 };
+            let v = |g: &mut RequestGenerator, typical: f64| {
+                Vector3::new(
+                    hostile_number(g, p, typical),
+                    hostile_number(g, p, typical),
+                    hostile_number(g, p, typical),
+                )
+            };
+            let position = v(g, 2.0);
+            let velocity = v(g, 2.0);
+            let euler = v(g, 0.6);
+            let rate = v(g, 6.0);
+            let acceleration = v(g, 100.0);
+            let mut attitude = UnitQuaternion::from_euler_angles(euler.x, euler.y, euler.z);
+            if g.unit() < p * 0.25 {
+                // Not a unit quaternion.
+                attitude = UnitQuaternion::new_unchecked(attitude.into_inner() * 1.1);
+            }
+            let state = VehicleState {
+                position_e: position,
+                velocity_e: velocity,
+                attitude,
+                angular_velocity_b: rate,
+                angular_acceleration_b: acceleration,
+            };
+            let setpoint = PositionSetpoint {
+                position_e: v(g, 2.0),
+                velocity_e: v(g, 1.0),
+                acceleration_e: v(g, 3.0),
+                yaw: hostile_number(g, p, 4.0),
+                yaw_rate: hostile_number(g, p, 3.0),
+                yaw_acceleration: hostile_number(g, p, 10.0),
+            };
+            let hinges = (g.unit() < 0.25).then(|| HingeState {
+                angle: core::array::from_fn(|_| 0.8 + hostile_number(g, p, 0.8)),
+                rate: core::array::from_fn(|_| hostile_number(g, p, 30.0)),
+            });
+            FlightOp::Control {
+                state,
+                setpoint,
+                hinges,
+            }
+        } else if kind < 0.7 {
+            FlightOp::Advance(hostile_number(g, 0.2, 0.3))
+        } else {
+            let which = ((g.unit() * 9.0) as usize).min(8);
+            let (current_yaw, setpoint_yaw) = (yaw(g), yaw(g));
+            match which {
+                0 | 1 => FlightOp::FoldTwoArms {
+                    pair: Configuration::ALL[((g.unit() * 5.0) as usize).min(4)],
+                    current_yaw,
+                    setpoint_yaw,
+                },
+                2 => FlightOp::UnfoldTwoArms {
+                    current_yaw,
+                    setpoint_yaw,
+                },
+                3 => FlightOp::CompleteRebased {
+                    current_yaw,
+                    setpoint_yaw,
+                },
+                4 => FlightOp::Complete,
+                5 => FlightOp::BeginFoldFour,
+                6 => FlightOp::BeginUnfoldFour,
+                7 => {
+                    if g.unit() < 0.5 {
+                        FlightOp::Land
+                    } else {
+                        FlightOp::TakeOff
+                    }
+                }
+                _ => FlightOp::Grasp,
+            }
+        }
+    }
+
+    /// The yaw arguments of a transition that takes them.
+    pub fn yaws(&self) -> Option<(f64, f64)> {
+        match *self {
+            FlightOp::FoldTwoArms {
+                current_yaw,
+                setpoint_yaw,
+                ..
+            }
+            | FlightOp::UnfoldTwoArms {
+                current_yaw,
+                setpoint_yaw,
+            }
+            | FlightOp::CompleteRebased {
+                current_yaw,
+                setpoint_yaw,
+            } => Some((current_yaw, setpoint_yaw)),
+            _ => None,
+        }
+    }
+
+    /// Applies the operation to `flight` (numbers converted to `T`): the next state, the
+    /// control step's output (for [`FlightOp::Control`]) and the refusal's argument (for a
+    /// refused transition: `Some(None)` no such transition, `Some(Some(field))` an invalid
+    /// argument).
+    pub fn apply<'c, T: Real, A: Allocator<T>>(
+        &self,
+        flight: FlightState<'c, T, A>,
+    ) -> StepResult<'c, T, A> {
+        let t = |x: f64| c::<T>(x);
+        let mut out = None;
+        let transition = |r: Result<FlightState<'c, T, A>, IllegalTransition<'c, T, A>>| match r {
+            Ok(s) => (s, None),
+            Err(e) => (e.state, Some(e.invalid_argument.map(|p| p.field))),
+        };
+        let (flight, refused) = match *self {
+            FlightOp::Control {
+                state,
+                setpoint,
+                hinges,
+            } => {
+                let mut flight = flight;
+                let (state, setpoint) = cast_inputs::<T>(&state, &setpoint);
+                out = Some(match hinges {
+                    None => flight.control(&state, &setpoint),
+                    Some(h) => flight.control_with_hinges(
+                        &state,
+                        &setpoint,
+                        &HingeState {
+                            angle: h.angle.map(t),
+                            rate: h.rate.map(t),
+                        },
+                    ),
+                });
+                (flight, None)
+            }
+            FlightOp::Advance(dt) => (flight.advance(t(dt)), None),
+            FlightOp::FoldTwoArms {
+                pair,
+                current_yaw,
+                setpoint_yaw,
+            } => transition(flight.fold_two_arms(pair, t(current_yaw), t(setpoint_yaw))),
+            FlightOp::UnfoldTwoArms {
+                current_yaw,
+                setpoint_yaw,
+            } => transition(flight.unfold_two_arms(t(current_yaw), t(setpoint_yaw))),
+            FlightOp::CompleteRebased {
+                current_yaw,
+                setpoint_yaw,
+            } => transition(flight.complete_rebased(t(current_yaw), t(setpoint_yaw))),
+            FlightOp::Complete => transition(flight.complete()),
+            FlightOp::BeginFoldFour => transition(flight.begin_fold_four()),
+            FlightOp::BeginUnfoldFour => transition(flight.begin_unfold_four()),
+            FlightOp::Land => transition(flight.land()),
+            FlightOp::TakeOff => transition(flight.take_off()),
+            FlightOp::Grasp => transition(flight.grasp()),
+        };
+        StepResult {
+            flight,
+            output: out,
+            refused,
+        }
+    }
+}
+
+/// A state and setpoint in `T` (each number rounded: `f64::MAX` becomes `∞` in `f32`).
+fn cast_inputs<T: Real>(
+    state: &VehicleState<f64>,
+    setpoint: &PositionSetpoint<f64>,
+) -> (VehicleState<T>, PositionSetpoint<T>) {
+    let t = |x: f64| c::<T>(x);
+    (
+        VehicleState {
+            position_e: state.position_e.map(t),
+            velocity_e: state.velocity_e.map(t),
+            attitude: UnitQuaternion::new_unchecked(nalgebra::Quaternion::from(
+                state.attitude.coords.map(t),
+            )),
+            angular_velocity_b: state.angular_velocity_b.map(t),
+            angular_acceleration_b: state.angular_acceleration_b.map(t),
+        },
+        PositionSetpoint {
+            position_e: setpoint.position_e.map(t),
+            velocity_e: setpoint.velocity_e.map(t),
+            acceleration_e: setpoint.acceleration_e.map(t),
+            yaw: t(setpoint.yaw),
+            yaw_rate: t(setpoint.yaw_rate),
+            yaw_acceleration: t(setpoint.yaw_acceleration),
+        },
+    )
+}
+
+/// What [`FlightOp::apply`] did.
+pub struct StepResult<'c, T: Real, A> {
+    /// The state after the operation.
+    pub flight: FlightState<'c, T, A>,
+    /// The control step's output.
+    pub output: Option<ControlOutput<T>>,
+    /// A refused transition: `None` inside when the state has no such transition, else the
+    /// invalid argument's name.
+    pub refused: Option<Option<&'static str>>,
+}
+
+/// Random flights: 1 to `max_len` operations, each drawn by [`FlightOp::draw`] from its own
+/// seed (so shrinking drops operations).
+pub fn flight_ops(max_len: usize) -> impl Strategy<Value = Vec<FlightOp>> {
+    prop::collection::vec(any::<u64>(), 1..max_len).prop_map(|seeds| {
+        seeds
+            .into_iter()
+            .map(|s| FlightOp::draw(&mut RequestGenerator::new(s)))
+            .collect()
+    })
+}
+
+/// The configuration whose cascade a state flies (`None`: a constant command).
+fn flying(kind: StateKind) -> Option<Configuration> {
+    match kind {
+        StateKind::FoldingFourArms
+        | StateKind::UnfoldingFourArms
+        | StateKind::Landed
+        | StateKind::Grasping => None,
+        k => k.configuration().or(k.change().map(|(_, to)| to)),
+    }
+}
+
+/// Whether `kind` has the transition `op` at all (the vehicle has every configuration).
+fn has_transition(kind: StateKind, op: &FlightOp) -> bool {
+    use StateKind as K;
+    let two_arms_change = matches!(
+        kind,
+        K::FoldingTwoArms24
+            | K::FoldingTwoArms13
+            | K::UnfoldingTwoArms24
+            | K::UnfoldingTwoArms13
+            | K::UnfoldingTwoArms24Payload
+    );
+    let change = two_arms_change || matches!(kind, K::FoldingFourArms | K::UnfoldingFourArms);
+    match op {
+        FlightOp::FoldTwoArms { pair, .. } => {
+            kind == K::Unfolded
+                && matches!(
+                    pair,
+                    Configuration::TwoArmsFolded24 | Configuration::TwoArmsFolded13
+                )
+        }
+        FlightOp::UnfoldTwoArms { .. } => {
+            matches!(kind, K::TwoArms24 | K::TwoArms13 | K::TwoArms24Payload)
+        }
+        FlightOp::CompleteRebased { .. } | FlightOp::Complete => change,
+        FlightOp::BeginFoldFour | FlightOp::Land => kind == K::Unfolded,
+        FlightOp::BeginUnfoldFour => kind == K::FourArms,
+        FlightOp::TakeOff | FlightOp::Grasp => kind == K::Landed,
+        FlightOp::Control { .. } | FlightOp::Advance(_) => true,
+    }
+}
+
+/// The invariants of one step `op` taken from a state of `before` (its kind, yaw offset and
+/// clock), with `step` its result:
+/// - no internal number is ever non-finite: the yaw offset lies in `[−π, π]`, the clock is
+///   finite and not negative;
+/// - a transition is refused exactly when the state lacks it or one of its yaws is not
+///   within the limits ([`InputLimits::admits_yaw`](crate::control::InputLimits::admits_yaw)),
+///   naming which, and a refused one changes nothing;
+/// - a control step's thrusts and speeds are finite; in a state that flies a cascade
+///   either the step controls attitude (an allocation of a usable request, thrusts in the
+///   box) or it reports a fault (with exactly the flying configuration's safe thrusts), and
+///   it reports one exactly when an input is not finite or beyond its limits; a state with
+///   a constant command gives it, with neither allocation nor fault.
+pub fn check_flight_step<T: Real, A: Allocator<T>>(
+    before: (StateKind, T, T),
+    op: &FlightOp,
+    step: &StepResult<'_, T, A>,
+) -> Result<(), String> {
+    let (kind, yaw_offset, elapsed) = before;
+    let st = &step.flight;
+    let offset = to_f64(st.yaw_offset());
+    if !(offset.abs() <= core::f64::consts::PI * (1.0 + 1e-6)) {
+        return Err(format!("yaw offset {offset} after {op:?}"));
+    }
+    let clock = to_f64(st.elapsed());
+    if !(clock.is_finite() && clock >= 0.0) {
+        return Err(format!("clock {clock} after {op:?}"));
+    }
+    let ctx = st.context();
+    let limits = ctx.settings().limits;
+    let admits = |y: f64| limits.admits_yaw(c::<T>(y));
+    if let Some(refused) = step.refused {
+        if st.kind() != kind || st.yaw_offset() != yaw_offset || st.elapsed() != elapsed {
+            return Err(format!(
+                "refused {op:?} changed {kind:?} to {:?}",
+                st.kind()
+            ));
+        }
+        let valid_yaws = op.yaws().is_none_or(|(a, b)| admits(a) && admits(b));
+        match refused {
+            None if has_transition(kind, op) && valid_yaws => {
+                return Err(format!("{op:?} refused in {kind:?} as no transition"))
+            }
+            Some(field) if valid_yaws || !has_transition(kind, op) => {
+                return Err(format!("{op:?} refused in {kind:?} for {field}"))
+            }
+            _ => {}
+        }
+    } else if !matches!(op, FlightOp::Control { .. } | FlightOp::Advance(_)) {
+        if !has_transition(kind, op) {
+            return Err(format!("{op:?} accepted in {kind:?}"));
+        }
+        if let Some((a, b)) = op.yaws() {
+            if !(admits(a) && admits(b)) {
+                return Err(format!("{op:?} accepted with an invalid yaw"));
+            }
+        }
+    }
+    let Some(out) = &step.output else {
+        return Ok(());
+    };
+    let finite = |v: &Vector4<T>| v.iter().all(|x| x.is_finite());
+    if !(finite(&out.thrusts) && finite(&out.speeds)) {
+        return Err(format!("{kind:?}: thrusts {} after {op:?}", out.thrusts));
+    }
+    let FlightOp::Control {
+        state, setpoint, ..
+    } = op
+    else {
+        return Err("an output without a control step".into());
+    };
+    let Some(cfg) = flying(kind) else {
+        return if out.fault.is_some() || out.allocation.is_some() {
+            Err(format!("{kind:?}: a constant command with {:?}", out.fault))
+        } else {
+            Ok(())
+        };
+    };
+    let problem = ctx
+        .allocator(cfg)
+        .ok_or("no allocator for the configuration that flies")?
+        .problem();
+    // The inputs as the controller saw them (in T), judged independently of it.
+    let (s, p) = cast_inputs::<T>(state, setpoint);
+    let usable = s.is_finite()
+        && p.is_finite()
+        && limits.implausible_state(&s).is_none()
+        && limits.implausible_setpoint(&p).is_none();
+    match (out.fault, &out.allocation) {
+        (Some(fault), None) => {
+            if usable {
+                return Err(format!("{kind:?}: fault {fault} on usable inputs"));
+            }
+            if out.thrusts != problem.safe_thrusts {
+                return Err(format!(
+                    "{kind:?}: fault {fault} with thrusts {} instead of {cfg}'s safe {}",
+                    out.thrusts, problem.safe_thrusts
+                ));
+            }
+        }
+        (None, Some(a)) => {
+            if !usable {
+                return Err(format!("{kind:?}: no fault on unusable inputs {op:?}"));
+            }
+            if a.status == Status::NonFiniteRequest || !finite(&out.request) {
+                return Err(format!(
+                    "{kind:?}: attitude control off ({:?}, request {}) with no fault",
+                    a.status, out.request
+                ));
+            }
+            let b = &problem.bounds;
+            let inside =
+                (0..4).all(|i| out.thrusts[i] >= b.lower[i] && out.thrusts[i] <= b.upper[i]);
+            if !inside {
+                return Err(format!("{kind:?}: thrusts {} outside the box", out.thrusts));
+            }
+        }
+        (fault, a) => {
+            return Err(format!(
+                "{kind:?}: fault {fault:?} with allocation {}",
+                a.is_some()
+            ))
+        }
+    }
+    Ok(())
 }
