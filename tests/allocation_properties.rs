@@ -8,7 +8,7 @@ use clarabel::solver::{
 use hinged_quad::allocation::hierarchical::ClampStep;
 use hinged_quad::allocation::{
     ActiveSetAllocator, AllocationProblem, AllocationSettings, Allocator, ClarabelAllocator,
-    HierarchicalAllocator, PseudoinverseAllocator, QpSettings, Status, Termination,
+    FoldingOffsets, HierarchicalAllocator, PseudoinverseAllocator, QpSettings, Status, Termination,
 };
 use hinged_quad::testing::{
     check_achieved, check_finite, check_folding_bounds, check_thrust_bounds, non_finite_requests,
@@ -487,6 +487,54 @@ fn at_the_iteration_limit_the_output_is_still_feasible_and_flagged() {
     assert_eq!(out.iterations, 1);
     check_thrust_bounds(&p, &out, 1e-12).unwrap();
     check_folding_bounds(&p, &out, 1e-12).unwrap();
+}
+
+#[test]
+fn at_the_iteration_limit_under_offsets_the_safe_thrusts_break_the_pull_back_starts_feasible() {
+    // Offsets 20 mN m above what the hover thrusts hold (the unfolded hover holds 0.088 N m
+    // per arm) but below what more thrust holds: the safe thrusts break every folding row of
+    // the call, so the pull-back must start from the margin LP's point, not from them.
+    for cfg in Configuration::ALL {
+        let p = problem(cfg);
+        let safe_holds = p.folding * p.safe_thrusts;
+        let offsets = FoldingOffsets::new(safe_holds.add_scalar(0.02));
+        let call = p.call_bounds(&offsets);
+        assert!(!p.is_feasible_for(&p.safe_thrusts, &call, 1e-3), "{cfg}");
+        let mut limited = 0;
+        for max_iterations in 1..=3 {
+            let settings = QpSettings {
+                max_iterations,
+                ..QpSettings::recommended(cfg)
+            };
+            let mut a = ActiveSetAllocator::new(p, settings).unwrap();
+            for v in [
+                Vector4::new(6.0, 0.4, -0.3, 0.2),
+                Vector4::new(40.0, 2.0, -2.0, 0.5),
+                Vector4::new(3.0, -1.0, 0.5, -0.3),
+            ] {
+                a.reset();
+                let out = a.allocate_with(&v, &offsets);
+                assert_ne!(
+                    out.termination,
+                    Termination::MarginsUnreachable,
+                    "{cfg} {v}"
+                );
+                if out.termination != Termination::IterationLimit {
+                    continue;
+                }
+                limited += 1;
+                check_thrust_bounds(&p, &out, 1e-12).unwrap();
+                hinged_quad::testing::check_folding_bounds_with(&p, &offsets, &out, 1e-9)
+                    .map_err(|e| format!("{cfg}, {max_iterations} iterations, {v}: {e}"))
+                    .unwrap();
+                assert!(p.is_feasible_for(&out.raw_thrusts, &call, 1e-9));
+            }
+        }
+        assert!(
+            limited >= 3,
+            "{cfg}: only {limited} calls reached the limit"
+        );
+    }
 }
 
 #[test]

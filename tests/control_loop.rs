@@ -3,13 +3,16 @@
 //! propellers' sideways push, inertia `J_Σ`), it brings the vehicle from an offset back to the
 //! setpoint, in the unfolded and two-arms-folded configurations, in f64 and f32; with four
 //! arms folded the attitude loop levels the vehicle. (The full five-body simulator is another
-//! issue; a rigid body is what the controller's model assumes.)
+//! issue; a rigid body is what the controller's model assumes.) Every case flies the
+//! default context (the paper's bound, `c ≡ 0`) and the exact locked-arm bound (`c(ω)` and
+//! its lead term, what the comparison flies).
 
-use hinged_quad::allocation::ActiveSetAllocator;
+use hinged_quad::allocation::{ActiveSetAllocator, AllocationSettings};
+use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{yaw_of, PositionSetpoint, VehicleState};
 use hinged_quad::scalar::{c, Real};
 use hinged_quad::states::{FlightContext, FlightState};
-use hinged_quad::Configuration;
+use hinged_quad::{Configuration, FoldingBoundSettings, VehicleModel, VehicleParams};
 use nalgebra::{UnitQuaternion, Vector3};
 
 type Flight<'c, T> = FlightState<'c, T, ActiveSetAllocator<T>>;
@@ -65,8 +68,25 @@ fn setpoint<T: Real>() -> PositionSetpoint<T> {
     PositionSetpoint::hold(Vector3::zeros(), T::zero())
 }
 
+/// The experimental vehicle's flight context with `bounds`.
+fn context<T: Real>(bounds: FoldingBoundSettings) -> FlightContext<T, ActiveSetAllocator<T>> {
+    let params = VehicleParams::<f64>::experimental().cast::<T>();
+    let model = VehicleModel::with_settings(params, bounds).unwrap();
+    let gains = Configuration::ALL.map(AttitudeGains::experimental);
+    FlightContext::with_qp(model, gains, &AllocationSettings::default()).unwrap()
+}
+
+const BOUNDS: [FoldingBoundSettings; 2] =
+    [FoldingBoundSettings::PAPER, FoldingBoundSettings::EXACT];
+
 fn recovers<T: Real>(cfg: Configuration) {
-    let mut ctx = FlightContext::<T, _>::experimental();
+    for bounds in BOUNDS {
+        recovers_with::<T>(cfg, bounds);
+    }
+}
+
+fn recovers_with<T: Real>(cfg: Configuration, bounds: FoldingBoundSettings) {
+    let mut ctx = context::<T>(bounds);
     let h: T = c(core::f64::consts::FRAC_PI_2);
     // The configuration as a restarting controller would resume it from its hinge angles.
     let angles = cfg.fold_pattern().0.map(|f| if f { h } else { T::zero() });
@@ -78,9 +98,9 @@ fn recovers<T: Real>(cfg: Configuration) {
     let yaw = hinged_quad::scalar::to_f64(yaw_of(&s.attitude));
     assert!(
         pos < 0.02 && vel < 0.02,
-        "{cfg}: position error {pos} m, speed {vel} m/s after 8 s"
+        "{cfg} ({bounds:?}): position error {pos} m, speed {vel} m/s after 8 s"
     );
-    assert!(yaw.abs() < 0.02, "{cfg}: yaw {yaw}");
+    assert!(yaw.abs() < 0.02, "{cfg} ({bounds:?}): yaw {yaw}");
 }
 
 #[test]
@@ -98,7 +118,13 @@ fn two_arms_folded_recovers_from_an_offset_and_the_payload_too() {
 
 #[test]
 fn four_arms_folded_attitude_control_levels_the_vehicle() {
-    let mut ctx = FlightContext::<f64, _>::experimental();
+    for bounds in BOUNDS {
+        four_arms_level(bounds);
+    }
+}
+
+fn four_arms_level(bounds: FoldingBoundSettings) {
+    let mut ctx = context::<f64>(bounds);
     let mut st = FlightState::start(&mut ctx)
         .begin_fold_four()
         .unwrap()
