@@ -381,6 +381,9 @@ fn hostile_number(g: &mut RequestGenerator, p: f64, typical: f64) -> f64 {
 
 /// One step of a flight through [`FlightState`]: a transition with its arguments, a clock
 /// step, or a control step with its inputs (any of which may be hostile).
+// The control step's inputs are most of an operation: boxing them would only cost the
+// long run an allocation per step.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FlightOp {
     /// [`FlightState::control`], or [`FlightState::control_with_hinges`] with hinges.
