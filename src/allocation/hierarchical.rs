@@ -18,6 +18,11 @@
 //!    the bounds — scale `(τ_x, τ_y)` by `ρ`: the feasible `(f_Σ, ρ)` with `τ_z = 0` form a
 //!    polygon that always contains `ρ = 0` (the problem's zero-torque point); take the largest
 //!    `ρ` and the `f_Σ` closest to `r_f` there; finally give back as much yaw as fits (1-D).
+//!    The give-back acts under per-call offsets: in 1.46·10⁶ roll/pitch answers over every
+//!    configuration, margin and idle margin it gave yaw back 280 times, all with four arms
+//!    folded and offsets `c ≠ 0` (up to 97 % of the requested `τ_z`; a unit test pins one
+//!    partial and one full give-back), and never with `c = 0`, where the polygon's top
+//!    vertex lies on two rows that any yaw breaks.
 //!
 //! With per-call offsets `c` ([`FoldingOffsets`]) the same steps run on the shifted rows
 //! `G u ⪰ c + δ`; only when not even the zero-torque line meets them (step 3's polygon is
@@ -67,6 +72,8 @@ struct PolygonRows<'a, T> {
     roll_pitch: [T; 12],
     yaw: [T; 12],
     rhs: &'a [T; 12],
+    /// `X`: no point of either polygon has `|x|` beyond it ([`PolygonRows::extent`]).
+    extent: T,
 }
 
 impl<'a, T: Real> PolygonRows<'a, T> {
@@ -76,6 +83,7 @@ impl<'a, T: Real> PolygonRows<'a, T> {
         slacks: &[T; 12],
         tol: T,
         r: &Vector4<T>,
+        span: T,
     ) -> Self {
         let enabled = call.enabled.bits();
         let broken = slacks
@@ -95,13 +103,43 @@ impl<'a, T: Real> PolygonRows<'a, T> {
             }
         }
         let rows = &p.rows_in_coordinates;
+        let roll_pitch: [T; 12] = core::array::from_fn(|k| rows[k][1] * r[1] + rows[k][2] * r[2]);
+        let yaw: [T; 12] = core::array::from_fn(|k| rows[k][3] * r[3]);
         PolygonRows {
             order,
             len,
-            roll_pitch: core::array::from_fn(|k| rows[k][1] * r[1] + rows[k][2] * r[2]),
-            yaw: core::array::from_fn(|k| rows[k][3] * r[3]),
+            extent: Self::extent(p, call, &roll_pitch, &yaw, span),
+            roll_pitch,
+            yaw,
             rhs: &call.rhs,
         }
+    }
+
+    /// `X`, a bound on `|x|` over both polygons, from the thrust box alone: propeller `i`'s
+    /// thrust is `(B)_{i0} x + s (products)` with `s ∈ [0, 1]` and must lie in
+    /// `[lo_i, hi_i]`, so `|(B)_{i0} x| ≤ max(|lo_i|, |hi_i|) + |roll/pitch product| +
+    /// |yaw product|` in either polygon; the smallest such bound, widened by the planes'
+    /// tolerance (relative 1e-3, and `16 ε (1 + span)`), capped at `span`.
+    fn extent(
+        p: &AllocationProblem<T>,
+        call: &CallBounds<T>,
+        roll_pitch: &[T; 12],
+        yaw: &[T; 12],
+        span: T,
+    ) -> T {
+        let rows = &p.rows_in_coordinates;
+        let mut x = span;
+        for i in 0..4 {
+            let a = rows[i][0].abs();
+            let reach = call.rhs[i].abs().larger(call.rhs[i + 4].abs())
+                + roll_pitch[i].abs()
+                + yaw[i].abs();
+            if reach < x * a {
+                x = reach / a;
+            }
+        }
+        let eps = T::default_epsilon() * c(16.0);
+        (x * c(1.001) + eps * (T::one() + span)).smaller(span)
     }
 
     /// The rows to clip by, in order.
@@ -226,7 +264,7 @@ impl<T: Real> Clamp<'_, T> {
         }
         // The planes of both polygons: the enabled rows, those the request breaks first; each
         // row's products with the request's roll/pitch and yaw parts, once.
-        let rows = PolygonRows::new(p, &call, &direct_slacks, tol, &r);
+        let rows = PolygonRows::new(p, &call, &direct_slacks, tol, &r, self.span);
         let tol = T::default_epsilon() * c(16.0);
         // Step 2: polygon in (f, y), w = (f, r_x, r_y, y r_z).
         let yaw = Vector4::new(T::zero(), T::zero(), T::zero(), r[3]);
@@ -271,11 +309,21 @@ impl<T: Real> Clamp<'_, T> {
         self.finish(request, &(u0 + dir * y), &call, None, repaired)
     }
 
-    /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ span`: clipped
+    /// Feasible `(x, y)` with `w = base + x dx + y dy`, `y ∈ [0, 1]`, `|x| ≤ X`: clipped
     /// in the two buffers, the one holding the result returned. Row `k`'s plane is
     /// `a_k x + b_k y + c_k ≥ 0` with `a_k` the row's first coordinate, `(b_k, β_k) =
     /// products(k)` its products with `dy` and `base` ([`PolygonRows`]) and `c_k = β_k −`
     /// its right-hand side.
+    ///
+    /// **Scale.** Each plane is clipped with the tolerance `tol (1 + |a_k| X + |b_k| + |c_k|)`
+    /// — the rounding of its side at the rectangle's corners — where `X` bounds `|x|` over
+    /// the polygon ([`PolygonRows::extent`], from the thrust box), not the `span` of every
+    /// thrust the box can make. Where `M` is nearly singular a unit of `f_Σ` moves a thrust
+    /// by hundreds of newtons (`|a_k|` large) while the box pins `f_Σ` to a few millinewtons:
+    /// clipped from `|x| ≤ span`, the corners' sides were `|a_k| span ≈ 2·10⁴ N` and their
+    /// `f32` rounding put a vertex 14 mN outside a thrust bound
+    /// (`tests/allocation_perturbed.rs`' committed seed 27c9…); from `|x| ≤ X` the same
+    /// answer is 2.4e-5 N outside.
     fn polygon<'b>(
         &self,
         buffers: &'b mut [Polygon<T>; 2],
@@ -284,16 +332,16 @@ impl<T: Real> Clamp<'_, T> {
         tol: T,
     ) -> &'b Polygon<T> {
         let p = self.problem;
-        let span = self.span;
+        let extent = rows.extent;
         let [poly, scratch] = buffers;
-        poly.set_rectangle(-span, span, T::zero(), T::one());
+        poly.set_rectangle(-extent, extent, T::zero(), T::one());
         let planes = rows.order().filter_map(|k| {
             let (row, rhs) = (p.rows_in_coordinates.get(k)?, rows.rhs.get(k)?);
             // dx is the first coordinate axis.
             let a = row[0];
             let (b, base) = products(k);
             let c0 = base - *rhs;
-            let scale = T::one() + a.abs() * span + b.abs() + c0.abs();
+            let scale = T::one() + a.abs() * extent + b.abs() + c0.abs();
             Some((a, b, c0, tol * scale))
         });
         clip_all(poly, scratch, planes)
@@ -370,6 +418,7 @@ mod tests {
     use super::*;
     use crate::allocation::{AllocationSettings, Status};
     use crate::{Configuration, VehicleModel};
+    use nalgebra::Vector4;
 
     fn clamp(cfg: Configuration) -> HierarchicalAllocator<f64> {
         let m = VehicleModel::experimental();
@@ -428,5 +477,39 @@ mod tests {
             (limit * 0.641 - 0.0675).abs() < 2e-3,
             "conventional authority {limit}"
         );
+    }
+
+    #[test]
+    fn once_roll_and_pitch_gave_way_as_much_yaw_as_fits_is_given_back() {
+        // Four arms folded, δ = 5 mN m, offsets as the exact bound's c(ω) gives them.
+        let m = VehicleModel::<f64>::experimental();
+        let settings = AllocationSettings {
+            folding_margin: 0.005,
+            ..AllocationSettings::default()
+        };
+        let p = AllocationProblem::new(&m, Configuration::FourArmsFolded, &settings).unwrap();
+        let mut a = HierarchicalAllocator::new(p);
+        let offsets = FoldingOffsets::new(Vector4::new(0.0288, 0.0272, 0.0183, 0.0096));
+        let call = p.call_bounds(&offsets);
+        // With four arms folded the achieved torque is the coordinates (ρ r_x, ρ r_y, y r_z).
+        let v = Vector4::new(0.0, 0.4, -3.7, -0.00115);
+        let (out, step) = a.allocate_step(&v, &offsets);
+        assert_eq!(step, ClampStep::RollPitch);
+        let rho = out.achieved[2] / v[2];
+        assert!(rho > 0.01 && rho < 0.1, "roll and pitch gave way: {rho}");
+        assert!((out.achieved[1] / v[1] - rho).abs() < 1e-9, "together");
+        let y = out.achieved[3] / v[3];
+        assert!((y - 0.63).abs() < 0.01, "a part of the yaw came back: {y}");
+        assert!(p.is_feasible_for(&out.raw_thrusts, &call, 1e-12));
+        // It is all that fits: 1 % more of the requested yaw breaks a bound.
+        let more = p.basis.column(3) * (v[3] * 0.01);
+        assert!(!p.is_feasible_for(&(out.raw_thrusts + more), &call, 1e-9));
+        // A smaller yaw request comes back whole while roll and pitch still give way.
+        let v = Vector4::new(0.0, 0.1, -1.0, -0.002);
+        let (out, step) = a.allocate_step(&v, &offsets);
+        assert_eq!(step, ClampStep::RollPitch);
+        assert!(out.achieved[2] / v[2] < 0.2);
+        assert!((out.achieved[3] - v[3]).abs() < 1e-12, "{}", out.achieved);
+        assert!(p.is_feasible_for(&out.raw_thrusts, &call, 1e-12));
     }
 }

@@ -222,6 +222,22 @@ fn allocation_error(e: &AllocationError, idle_margin: f64) -> HqError {
         }
         AllocationError::SolverSetup => setup(c"method"),
         AllocationError::Model(m) => model_error(m),
+        // The C interface never relaxes a margin: one no zero-torque thrusts can meet is
+        // refused, naming it.
+        AllocationError::UnreachableMargin {
+            configuration,
+            field,
+            value,
+        } => {
+            let mut e = setup(c"allocation.folding_margin")
+                .with_value(*value)
+                .in_configuration(*configuration);
+            let named = fields::core_field(field);
+            if !named.is_null() {
+                e.field = named;
+            }
+            e
+        }
     }
 }
 
@@ -772,6 +788,7 @@ where
         let settings = AllocationSettings {
             idle_margin: hinged_quad::scalar::c(idle_margin),
             folding_margin: hinged_quad::scalar::c(folding_margin),
+            relax_unreachable_margins: false,
         };
         let allocator = AllocationProblem::new(m, cfg, &settings)
             .and_then(|p| AnyAllocator::new(method, p, QpSettings::recommended(cfg)))
@@ -1274,8 +1291,10 @@ pub struct HqControlOutput {
     /// Whether an allocation ran (0 during a four-arms change, landed, after a fault).
     pub allocated: u8,
     /// 0: none; 1: the state estimate is refused (an entry not finite, or the attitude not
-    /// a unit quaternion); 2: the setpoint is refused (not finite). With a fault the
-    /// command is the safe one (the configuration's zero-torque thrusts).
+    /// a unit quaternion); 2: the setpoint is refused (not finite); 3: a state entry beyond
+    /// its physical limit; 4: a setpoint entry beyond its limit; 5: usable inputs gave no
+    /// usable command. With a fault the command is the safe one (the configuration's
+    /// zero-torque thrusts) and the call's error names the member.
     pub fault: u8,
     /// The allocation, when one ran.
     pub allocation: HqAllocation,
@@ -1533,11 +1552,43 @@ unsafe fn control_step(
             return Err(HqError::bad_argument(c"state.attitude_wxyz").with_value(f64::from(norm)));
         }
         Some(ControlFault::NonFiniteSetpoint) => return Err(HqError::bad_argument(c"setpoint")),
+        // A finite entry beyond the controller's physical limits: named as the C member.
+        Some(
+            ControlFault::ImplausibleState { field } | ControlFault::ImplausibleSetpoint { field },
+        ) => {
+            return Err(HqError::bad_argument(member_field(field)));
+        }
+        // Usable inputs gave no usable command (gains large enough to overflow).
+        Some(ControlFault::NonFiniteCommand) => return Err(HqError::bad_argument(c"gains")),
     }
     // What the step asked for must be finite (user gains large enough to overflow would
     // make it not: the allocator then sent the safe thrusts).
     finite(c"request", &o.request)?;
     hinges_refused.map_or(Ok(()), Err)
+}
+
+/// The C member of a state or setpoint field the core's plausibility limits name (the
+/// structs' members carry the core's names).
+fn member_field(path: &str) -> &'static CStr {
+    const MEMBERS: &[&CStr] = &[
+        c"state.position_e",
+        c"state.velocity_e",
+        c"state.attitude_wxyz",
+        c"state.angular_velocity_b",
+        c"state.angular_acceleration_b",
+        c"setpoint.position_e",
+        c"setpoint.velocity_e",
+        c"setpoint.acceleration_e",
+        c"setpoint.yaw",
+        c"setpoint.yaw_rate",
+        c"setpoint.yaw_acceleration",
+        c"desired_attitude",
+    ];
+    MEMBERS
+        .iter()
+        .find(|c| c.to_bytes() == path.as_bytes())
+        .copied()
+        .unwrap_or(c"state")
 }
 
 fn control_output(c: &ControlOutput<f32>) -> HqControlOutput {
@@ -1550,6 +1601,9 @@ fn control_output(c: &ControlOutput<f32>) -> HqControlOutput {
             None => 0,
             Some(ControlFault::NonFiniteState) => 1,
             Some(ControlFault::NonFiniteSetpoint) => 2,
+            Some(ControlFault::ImplausibleState { .. }) => 3,
+            Some(ControlFault::ImplausibleSetpoint { .. }) => 4,
+            Some(ControlFault::NonFiniteCommand) => 5,
         },
         allocation: c.allocation.as_ref().map(answer).unwrap_or_default(),
     }
