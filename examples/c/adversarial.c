@@ -577,6 +577,43 @@ static void vehicle_parameters(void) {
 }
 
 /* ---------------------------------------------------------------------------------------
+ * Inertia findings: the measured inertias against the parts. */
+
+static void inertia_findings(void) {
+    begin();
+    HqInertiaFinding f[8];
+    size_t n = 99;
+    build();
+    truth("experimental vehicle", hq_model_inertia_findings(model, f, 8, &n) == HQ_STATUS_OK && n == 0,
+          "the embedded vehicle has findings");
+    /* The source's printed sign: the CAD product of inertia where the tensor entry belongs. */
+    HqVehicleParams q = P;
+    q.inertia_two_arms_folded_24_kg_m2[0][1] = -q.inertia_two_arms_folded_24_kg_m2[0][1];
+    q.inertia_two_arms_folded_24_kg_m2[1][0] = -q.inertia_two_arms_folded_24_kg_m2[1][0];
+    HqModel *mm;
+    HqError e;
+    expect("printed sign builds", hq_model_init(scratch, STORAGE, &q, HQ_BOUNDS_EXACT, &mm, &e), &e, HQ_STATUS_OK, NULL);
+    /* One finding per product (the upper triangle of the symmetric tensor). */
+    truth("printed sign found", hq_model_inertia_findings(mm, f, 8, &n) == HQ_STATUS_OK && n == 1, "not one finding");
+    int found = 0;
+    for (size_t k = 0; k < n && k < 8; k++) {
+        found += f[k].kind == 2 && f[k].configuration == HQ_CONFIGURATION_TWO_ARMS_FOLDED24 && f[k].row == 0 && f[k].col == 1 &&
+                 same_field(f[k].field, "inertia.two_arms_folded_24_kg_m2") && f[k].measured < 0.0 && f[k].derived > 0.0;
+    }
+    truth("printed sign named", found == 1, "the findings do not name the entries");
+    truth("capacity 0 counts", hq_model_inertia_findings(mm, NULL, 0, &n) == HQ_STATUS_OK && n == 1, "wrong count");
+    truth("capacity 1 writes one", hq_model_inertia_findings(mm, f, 1, &n) == HQ_STATUS_OK && n == 1, "wrong count");
+    truth("count NULL", hq_model_inertia_findings(mm, f, 8, NULL) == HQ_STATUS_BAD_ARGUMENT, "accepted");
+    truth("out NULL", hq_model_inertia_findings(mm, NULL, 8, &n) == HQ_STATUS_BAD_ARGUMENT, "accepted");
+    truth("model NULL", hq_model_inertia_findings(NULL, f, 8, &n) == HQ_STATUS_BAD_HANDLE, "accepted");
+    truth("an allocator as model", hq_model_inertia_findings((const HqModel *)allocator, f, 8, &n) == HQ_STATUS_BAD_HANDLE,
+          "accepted");
+    hq_model_deinit(mm);
+    truth("ended model", hq_model_inertia_findings(mm, f, 8, &n) == HQ_STATUS_BAD_HANDLE, "accepted");
+    end("inertia findings: none on the embedded vehicle, the printed sign named, counts, bad arguments and handles");
+}
+
+/* ---------------------------------------------------------------------------------------
  * Allocators. */
 
 static void allocators(void) {
@@ -879,7 +916,7 @@ static void flight_setup(void) {
         HqError le;
         hq_flight_last_error(f, &le);
         expect("control with gains 3e38", s, &le, HQ_STATUS_BAD_ARGUMENT, "request");
-        truth("control with gains 3e38", in_box(o.thrusts) && o.allocation.status == 2, "not the safe thrusts");
+        truth("control with gains 3e38", in_box(o.thrusts) && o.fault == 5, "not the no-usable-command fault with safe thrusts");
     }
     expect("gains misaligned", hq_flight_init(scratch, STORAGE, model, (const double(*)[5][3][6])(bad_storage + 4), &f, &e), &e,
            HQ_STATUS_BAD_ARGUMENT, "gains");
@@ -1067,18 +1104,32 @@ static void flight_control(void) {
 
     /* Every entry at its limit at once, in every state the flight can be in (and through
      * every transition): the cascade does not overflow, the step is a finite command. */
+    /* Pass 0: every entry at the core's physical limit (InputLimits::default(): position
+     * 1e4 m, velocity and acceleration 100, body rate 100 rad/s, angular acceleration 1e5,
+     * yaw rate 50, yaw acceleration 1e3, hinge rate 500): a finite command, no fault.
+     * Pass 1: every entry at HQ_INPUT_LIMIT, beyond them: the implausible-state fault
+     * (fault 3), the error naming the first member, the safe thrusts. */
     begin();
+    for (int pass = 0; pass < 2; pass++)
     for (int sign = -1; sign <= 1; sign += 2) {
         HqVehicleState st = hover_state();
         HqSetpoint sp = hover_setpoint();
         float L = sign * HQ_INPUT_LIMIT;
+        float pos = pass ? L : sign * 1e4f, vel = pass ? L : sign * 100.0f, rate = pass ? L : sign * 100.0f;
+        float angacc = pass ? L : sign * 1e5f;
         for (int i = 0; i < 3; i++) {
-            st.position_e[i] = st.velocity_e[i] = st.angular_velocity_b[i] = st.angular_acceleration_b[i] = L;
-            sp.position_e[i] = sp.velocity_e[i] = sp.acceleration_e[i] = -L;
+            st.position_e[i] = pos;
+            st.velocity_e[i] = vel;
+            st.angular_velocity_b[i] = rate;
+            st.angular_acceleration_b[i] = angacc;
+            sp.position_e[i] = -pos;
+            sp.velocity_e[i] = sp.acceleration_e[i] = -vel;
         }
         sp.yaw = sign * HQ_YAW_LIMIT_RAD;
-        sp.yaw_rate = sp.yaw_acceleration = L;
-        HqHingeState h = {{L, L, L, L}, {L, L, L, L}};
+        sp.yaw_rate = pass ? L : sign * 50.0f;
+        sp.yaw_acceleration = pass ? L : sign * 1e3f;
+        float hr = pass ? L : sign * 500.0f;
+        HqHingeState h = {{hr, hr, hr, hr}, {hr, hr, hr, hr}};
         const char *script[] = {"unfolded", "fold_two_arms", "complete", "unfold_two_arms", "complete_rebased",
                                 "begin_fold_four", "advance", "begin_unfold_four", "complete", "land", "take_off"};
         build();
@@ -1095,20 +1146,29 @@ static void flight_control(void) {
             if (strcmp(t, "land") == 0) ts = hq_flight_land(flight);
             if (strcmp(t, "take_off") == 0) ts = hq_flight_take_off(flight);
             char what[128];
-            snprintf(what, sizeof what, "every input at %+g after %s (%s)", (double)L, t, name_of_state());
+            snprintf(what, sizeof what, "every input at %s %+g after %s (%s)", pass ? "HQ_INPUT_LIMIT" : "the core's limits",
+                     (double)sign, t, name_of_state());
             truth(what, ts == HQ_STATUS_OK, "the transition failed");
             for (int hinged = 0; hinged < 2; hinged++) {
                 HqStatus s = hinged ? hq_flight_control_with_hinges(flight, &st, &sp, &h, &o)
                                     : hq_flight_control(flight, &st, &sp, &o);
                 HqError le = last_flight();
-                expect(what, s, &le, HQ_STATUS_OK, NULL);
                 int finite = 1;
                 for (int k = 0; k < 4; k++) finite &= isfinite(o.request[k]) && isfinite(o.speeds[k]);
-                truth(what, o.fault == 0 && finite && in_box(o.thrusts), "a fault or an output not finite");
+                /* A four-arms change flies open loop and a landed vehicle idles (no state is
+                 * read): nothing to refuse. */
+                int open_loop = strstr(name_of_state(), "ing_four_arms") != NULL || strcmp(name_of_state(), "landed") == 0;
+                if (pass && !open_loop) {
+                    expect(what, s, &le, HQ_STATUS_BAD_ARGUMENT, "state.position_e");
+                    truth(what, o.fault == 3 && in_box(o.thrusts), "not the implausible-state fault with safe thrusts");
+                } else {
+                    expect(what, s, &le, HQ_STATUS_OK, NULL);
+                    truth(what, o.fault == 0 && finite && in_box(o.thrusts), "a fault or an output not finite");
+                }
             }
         }
     }
-    end("control: every input at its limit at once, in every state");
+    end("control: every input at the core's limits at once (and beyond them: a fault), in every state");
 
     begin();
     /* NULL and misaligned pointers: nothing written. */
@@ -1283,6 +1343,7 @@ int main(void) {
     }
     bad_handles();
     vehicle_parameters();
+    inertia_findings();
     allocators();
     flight_setup();
     flight_control();

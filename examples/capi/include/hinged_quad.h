@@ -198,6 +198,29 @@ typedef struct HqAllocation {
   uint16_t iterations;
 } HqAllocation;
 
+// One disagreement between a vehicle's measured whole-vehicle inertia and the one its
+// parts give (the core's `InertiaFinding`): the vehicle file's field and entry, both values.
+typedef struct HqInertiaFinding {
+  // The configuration whose inertia it is (an `HqConfiguration` value).
+  int32_t configuration;
+  // The parameter's path (`"inertia.two_arms_folded_24_kg_m2"`, …), static.
+  const char *field;
+  // Row of the entry (0-based: x, y, z of the body frame B, z up).
+  uint8_t row;
+  // Column of the entry (0-based).
+  uint8_t col;
+  // What disagrees: 0 a moment off by more than 5 %, 1 a product off by more than 5 %
+  // of the moments (same sign), 2 a product of the opposite sign (a CAD product of
+  // inertia written where the tensor entry belongs), 3 the body inertia the measured
+  // unfolded inertia leaves after the arms is not positive definite; 255 a kind newer
+  // than this header.
+  uint8_t kind;
+  // The parameters' value, kg m².
+  double measured;
+  // The parts' value, kg m² (for kind 3: the body's smallest principal moment).
+  double derived;
+} HqInertiaFinding;
+
 // The vehicle's state estimate.
 typedef struct HqVehicleState {
   // Position of the centre of mass, inertial frame, m.
@@ -239,8 +262,10 @@ typedef struct HqControlOutput {
   // Whether an allocation ran (0 during a four-arms change, landed, after a fault).
   uint8_t allocated;
   // 0: none; 1: the state estimate is refused (an entry not finite, or the attitude not
-  // a unit quaternion); 2: the setpoint is refused (not finite). With a fault the
-  // command is the safe one (the configuration's zero-torque thrusts).
+  // a unit quaternion); 2: the setpoint is refused (not finite); 3: a state entry beyond
+  // its physical limit; 4: a setpoint entry beyond its limit; 5: usable inputs gave no
+  // usable command. With a fault the command is the safe one (the configuration's
+  // zero-torque thrusts) and the call's error names the member.
   uint8_t fault;
   // The allocation, when one ran.
   struct HqAllocation allocation;
@@ -437,6 +462,21 @@ enum HqStatus hq_folding_margins64(const struct HqModel64 *model,
                                    const double (*thrusts)[4],
                                    const double (*omega_b)[3],
                                    double (*out)[4]);
+
+// The inertia findings of `model`'s parameters (every measured whole-vehicle inertia
+// against the one its parts give, at the core's stated tolerances): writes up to
+// `capacity` of them into `out` and their total number into `*count` (0: the parameters
+// agree with their geometry). A flight stack should refuse to fly, or log, a model with
+// findings unless its inertias are trusted on purpose.
+//
+// Requires: `model` NULL or pointing to at least 16 readable bytes; `out` valid for writing
+// `capacity` findings (may be NULL when `capacity` is 0); `count` valid for writing. Checks:
+// the handle (`HQ_STATUS_BAD_HANDLE`); `count` non-NULL and aligned, `out` non-NULL and
+// aligned when `capacity > 0` (`HQ_STATUS_BAD_ARGUMENT`).
+enum HqStatus hq_model_inertia_findings(const struct HqModel *model,
+                                        struct HqInertiaFinding *out,
+                                        size_t capacity,
+                                        size_t *count);
 
 // Bytes of storage a flight needs.
 size_t hq_flight_size(void);

@@ -47,6 +47,7 @@ use hinged_quad::allocation::{
 use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{PositionSetpoint, VehicleState};
 use hinged_quad::folding_bounds::FoldingBounds;
+use hinged_quad::inertia_consistency::InertiaDiscrepancy;
 use hinged_quad::scalar::{to_f64, Real};
 use hinged_quad::states::{
     ContextError, ControlFault, ControlOutput, FlightContext, FlightState, IllegalTransition,
@@ -1171,6 +1172,81 @@ pub unsafe extern "C" fn hq_folding_margins64(
     })
 }
 
+/// One disagreement between a vehicle's measured whole-vehicle inertia and the one its
+/// parts give (the core's `InertiaFinding`): the vehicle file's field and entry, both values.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct HqInertiaFinding {
+    /// The configuration whose inertia it is (an `HqConfiguration` value).
+    pub configuration: i32,
+    /// The parameter's path (`"inertia.two_arms_folded_24_kg_m2"`, …), static.
+    pub field: *const c_char,
+    /// Row of the entry (0-based: x, y, z of the body frame B, z up).
+    pub row: u8,
+    /// Column of the entry (0-based).
+    pub col: u8,
+    /// What disagrees: 0 a moment off by more than 5 %, 1 a product off by more than 5 %
+    /// of the moments (same sign), 2 a product of the opposite sign (a CAD product of
+    /// inertia written where the tensor entry belongs), 3 the body inertia the measured
+    /// unfolded inertia leaves after the arms is not positive definite; 255 a kind newer
+    /// than this header.
+    pub kind: u8,
+    /// The parameters' value, kg m².
+    pub measured: f64,
+    /// The parts' value, kg m² (for kind 3: the body's smallest principal moment).
+    pub derived: f64,
+}
+
+/// The inertia findings of `model`'s parameters (every measured whole-vehicle inertia
+/// against the one its parts give, at the core's stated tolerances): writes up to
+/// `capacity` of them into `out` and their total number into `*count` (0: the parameters
+/// agree with their geometry). A flight stack should refuse to fly, or log, a model with
+/// findings unless its inertias are trusted on purpose.
+///
+/// Requires: `model` NULL or pointing to at least 16 readable bytes; `out` valid for writing
+/// `capacity` findings (may be NULL when `capacity` is 0); `count` valid for writing. Checks:
+/// the handle (`HQ_STATUS_BAD_HANDLE`); `count` non-NULL and aligned, `out` non-NULL and
+/// aligned when `capacity > 0` (`HQ_STATUS_BAD_ARGUMENT`).
+#[no_mangle]
+pub unsafe extern "C" fn hq_model_inertia_findings(
+    model: *const HqModel,
+    out: *mut HqInertiaFinding,
+    capacity: usize,
+    count: *mut usize,
+) -> HqStatus {
+    handle::call(model, |h| {
+        let n = arg_mut(count, c"count")?;
+        if capacity > 0 && aligned_mut(out).is_none() {
+            return Err(HqError::bad_argument(c"out"));
+        }
+        let findings = (*h).value.inertia_findings();
+        *n = findings.len();
+        for (k, f) in findings.iter().take(capacity).enumerate() {
+            let named = fields::core_field(f.field);
+            *out.add(k) = HqInertiaFinding {
+                configuration: f.configuration.index() as i32,
+                field: if named.is_null() {
+                    c"inertia".as_ptr()
+                } else {
+                    named
+                },
+                row: f.row,
+                col: f.col,
+                kind: match f.kind {
+                    InertiaDiscrepancy::Moment => 0,
+                    InertiaDiscrepancy::ProductMagnitude => 1,
+                    InertiaDiscrepancy::ProductSign => 2,
+                    InertiaDiscrepancy::BodyNotPhysical => 3,
+                    _ => u8::MAX,
+                },
+                measured: f64::from(f.measured),
+                derived: f64::from(f.derived),
+            };
+        }
+        Ok(())
+    })
+}
+
 // ---------------------------------------------------------------------------------------
 // The flight state (f32, the QP on the active set in every configuration).
 
@@ -1559,7 +1635,7 @@ unsafe fn control_step(
             return Err(HqError::bad_argument(member_field(field)));
         }
         // Usable inputs gave no usable command (gains large enough to overflow).
-        Some(ControlFault::NonFiniteCommand) => return Err(HqError::bad_argument(c"gains")),
+        Some(ControlFault::NonFiniteCommand) => return Err(HqError::bad_argument(c"request")),
     }
     // What the step asked for must be finite (user gains large enough to overflow would
     // make it not: the allocator then sent the safe thrusts).

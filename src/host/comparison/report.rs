@@ -194,7 +194,7 @@ pub fn sweep_limits(summaries: &[&RunSummary]) -> Vec<(String, Option<f64>, Opti
 /// The whole `summary.md`.
 pub fn summary_markdown(vehicle: &str, summaries: &[&RunSummary], wall_s: f64) -> String {
     let mut s = format!(
-        "# hinged-quad comparison: {vehicle}\n\n{} runs in {wall_s:.1} s (wall). Simulator: five bodies, free hinges with stops, 1 ms RK4; controller at 1 kHz on the exact state.\n\n",
+        "# hinged-quad comparison: {vehicle}\n\n{} runs in {wall_s:.1} s (wall). Simulator: five bodies, free hinges with stops, 1 ms RK4 (positions, rates, hinges) with RKMK4 on the attitude; controller at 1 kHz on the exact state.\n\n",
         summaries.len()
     );
     s.push_str(&summary_markdown_table(summaries));
