@@ -236,7 +236,8 @@ impl<A: Allocator<f32>> Allocator<f64> for SinglePrecision<A> {
 }
 
 /// Any method for one configuration of `model`, boxed (host): the `f32` active set builds its
-/// own `f32` model from the same parameters, Clarabel runs in `f64`.
+/// own `f32` model from the same parameters, Clarabel runs in `f64`. Every allocator owns its
+/// data, so the box is `Send` (a host can move it to a worker thread).
 #[cfg(feature = "clarabel")]
 pub fn boxed(
     method: Method,
@@ -244,7 +245,7 @@ pub fn boxed(
     configuration: crate::Configuration,
     settings: &super::AllocationSettings<f64>,
     qp: QpSettings<f64>,
-) -> Result<Box<dyn Allocator<f64>>, AllocationError> {
+) -> Result<Box<dyn Allocator<f64> + Send>, AllocationError> {
     let problem = AllocationProblem::new(model, configuration, settings)?;
     boxed_for(method, problem, model, settings, qp)
 }
@@ -260,7 +261,7 @@ pub fn boxed_for(
     model: &crate::VehicleModel<f64>,
     settings: &super::AllocationSettings<f64>,
     qp: QpSettings<f64>,
-) -> Result<Box<dyn Allocator<f64>>, AllocationError> {
+) -> Result<Box<dyn Allocator<f64> + Send>, AllocationError> {
     Ok(match method {
         Method::Pseudoinverse => Box::new(PseudoinverseAllocator::new(problem)),
         Method::Hierarchical => Box::new(HierarchicalAllocator::new(problem)),
