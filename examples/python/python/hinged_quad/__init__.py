@@ -1,0 +1,89 @@
+"""hinged_quad: the hinged-quad library from Python.
+
+Vehicles and their models, every allocator by name (batched over numpy arrays with the
+GIL released), the flight states with their transitions and control steps, the five-body
+simulator, comparisons and Monte Carlo campaigns (records a DataFrame takes directly).
+``hinged_quad.testing`` holds Hypothesis strategies and invariant checkers,
+``hinged_quad.mujoco`` the vehicle's MJCF and flights in MuJoCo, ``hinged_quad.dask`` a
+campaign's shards as Dask tasks.
+
+>>> import numpy as np, hinged_quad as hq
+>>> vehicle = hq.Vehicle.experimental()
+>>> alloc = hq.Allocator("qp-active-set", "unfolded", vehicle)
+>>> out = alloc.allocate(np.array([[6.12, 0.0, 0.0, 0.1]]))
+>>> out.thrusts.shape
+(1, 4)
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+from . import _hinged_quad as _native
+from ._allocation import Allocation
+from ._errors import (
+    CampaignError,
+    HingedQuadError,
+    IllegalTransitionError,
+    ValidationError,
+    VehicleError,
+)
+from ._hinged_quad import (
+    AXES,
+    BOUNDS,
+    CONFIGURATIONS,
+    CONSTRAINTS,
+    METHODS,
+    STATUSES,
+    TERMINATIONS,
+    ConfigurationModel,
+    Model,
+    Problem,
+    Vehicle,
+    check_certificate,
+)
+
+__all__ = [
+    "AXES",
+    "BOUNDS",
+    "CONFIGURATIONS",
+    "CONSTRAINTS",
+    "METHODS",
+    "STATUSES",
+    "TERMINATIONS",
+    "Allocation",
+    "Allocator",
+    "CampaignError",
+    "ConfigurationModel",
+    "HingedQuadError",
+    "IllegalTransitionError",
+    "Model",
+    "Problem",
+    "ValidationError",
+    "Vehicle",
+    "VehicleError",
+    "check_certificate",
+]
+
+
+class Allocator(_native.Allocator):
+    __doc__ = _native.Allocator.__doc__
+
+    def allocate(
+        self,
+        requests: Any,
+        omega: Optional[Any] = None,
+        *,
+        offsets: Optional[Any] = None,
+        held: Optional[Any] = None,
+    ) -> Allocation:
+        """Thrusts for ``requests`` (``(n, 4)`` or ``(4,)``: ``(f_Σ [N], τ_x, τ_y, τ_z
+        [N m, frame B])``), answered in order with the GIL released (the warm start
+        carries from one request to the next, as in a control loop).
+
+        ``omega`` (``(n, 3)``, rad/s, frame B) gives each call the exact bound's offsets
+        ``c(ω)`` (as a request line's ``"omega"`` does for ``hinged-quad allocate``);
+        ``offsets`` (``(n, 4)``, N m) adds explicit offsets; ``held`` (four flags) keeps
+        only those arms' folding bounds (the others are released, as during a change).
+        """
+        return Allocation(self._allocate(requests, omega, offsets=offsets, held=held))
