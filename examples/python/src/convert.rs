@@ -1,7 +1,7 @@
 //! Conversions between the library's types and Python: numpy arrays in and out, names of
 //! configurations, methods and bounds, JSON documents as Python objects.
 
-use nalgebra::{Matrix3, Matrix4, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix4, UnitQuaternion, Vector3};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -90,11 +90,6 @@ pub fn fixed<const N: usize>(what: &str, x: &Bound<'_, PyAny>) -> PyResult<[f64;
 /// `[x, y, z]`.
 pub fn vector3(what: &str, x: &Bound<'_, PyAny>) -> PyResult<Vector3<f64>> {
     fixed::<3>(what, x).map(Vector3::from)
-}
-
-/// `[a, b, c, d]`.
-pub fn vector4(what: &str, x: &Bound<'_, PyAny>) -> PyResult<Vector4<f64>> {
-    fixed::<4>(what, x).map(Vector4::from)
 }
 
 /// A unit quaternion from `(w, x, y, z)`; it must have unit norm to 1e-6 (it is then

@@ -5,9 +5,12 @@
 //! Dask helpers.
 
 mod allocator;
+mod comparison;
 mod convert;
 mod errors;
+mod flight;
 mod rust;
+mod simulation;
 mod vehicle;
 
 use pyo3::prelude::*;
@@ -21,5 +24,18 @@ fn _hinged_quad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<allocator::PyAllocator>()?;
     m.add_class::<allocator::PyProblem>()?;
     allocator::add_names(m)?;
+    m.add_class::<flight::PyVehicleState>()?;
+    m.add_class::<flight::PySetpoint>()?;
+    m.add_class::<flight::PyControlOutput>()?;
+    m.add_class::<flight::PyFlightContext>()?;
+    m.add_class::<flight::PyFlightState>()?;
+    m.add_class::<simulation::PySimulator>()?;
+    m.add_class::<simulation::PyScenario>()?;
+    m.add_function(wrap_pyfunction!(simulation::stop_angles_of, m)?)?;
+    m.add_function(wrap_pyfunction!(comparison::compare, m)?)?;
+    m.add_class::<comparison::PyCampaign>()?;
+    m.add_class::<comparison::PyCampaignResult>()?;
+    m.add_function(wrap_pyfunction!(comparison::run_campaign, m)?)?;
+    m.add_function(wrap_pyfunction!(comparison::merge_campaigns, m)?)?;
     Ok(())
 }

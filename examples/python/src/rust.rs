@@ -3,7 +3,7 @@
 //! these lines.
 
 pub use hinged_quad::allocation::{
-    method, Allocation, AllocationError, AllocationProblem, AllocationSettings, Allocator,
+    method, Allocation, AxisSet, AllocationError, AllocationProblem, AllocationSettings, Allocator,
     AnyAllocator, ArmSet, ConstraintSet, FoldingOffsets, Method, QpSettings, Status, Termination,
 };
 pub use hinged_quad::analysis::analyze as analysis_report;
@@ -11,13 +11,15 @@ pub use hinged_quad::arm_swing::HingeState;
 pub use hinged_quad::certificate::checker::check_design;
 pub use hinged_quad::certificate::design::{certify_design, summary as certificate_summary};
 pub use hinged_quad::certificate::exact_model::ExactParams;
-pub use hinged_quad::comparison::campaign::report::campaign_json;
+pub use hinged_quad::comparison::campaign::report::{
+    campaign_json, read_shard, write_campaign_report,
+};
 pub use hinged_quad::comparison::campaign::{
     merge as merge_shards, run_campaign, Campaign, CampaignOutput, ShardFile, Shard, TimingRecord,
 };
 pub use hinged_quad::comparison::{
     plan as comparison_plan, run_all as run_comparison, ComparisonVehicle, Flyer, RunResult,
-    RunSettings,
+    RunSettings, Sample,
 };
 pub use hinged_quad::control::{yaw_of, PositionSetpoint, VehicleState};
 pub use hinged_quad::folding_bounds::ForceModel;
@@ -27,10 +29,10 @@ pub use hinged_quad::states::{
     ContextError, ControlOutput, FlightContext, FlightState, IllegalTransition,
 };
 pub use hinged_quad::testing::{
-    check_achieved, check_finite, check_folding_bounds_with, check_thrust_bounds, request_for,
+    check_finite, check_folding_bounds_with, check_thrust_bounds, request_for,
     RequestKind,
 };
-pub use hinged_quad::vehicle::{Field, Shape, FIELD_COUNT};
+pub use hinged_quad::vehicle::Shape;
 pub use hinged_quad::vehicle_file::{load_vehicle, parse_vehicle, to_toml, Vehicle, VehicleFileError};
 pub use hinged_quad::{
     Configuration, FoldingBoundSettings, ModelError, ParameterError, VehicleModel, VehicleParams,
