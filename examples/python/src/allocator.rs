@@ -124,6 +124,13 @@ impl Columns {
     }
 }
 
+/// The columns as a `hinged_quad.Allocation`.
+fn wrap<'py>(py: Python<'py>, columns: Bound<'py, PyDict>) -> PyResult<Bound<'py, PyAny>> {
+    py.import("hinged_quad._allocation")?
+        .getattr("Allocation")?
+        .call1((columns,))
+}
+
 /// `(n, width)` float64 rows of an array-like (`(width,)` is one row), without a copy when
 /// it is already a float64 array.
 fn batch<'py>(
@@ -205,6 +212,7 @@ enum Engine {
 
 /// Settings shared by `Allocator` and `Problem`.
 struct Setup {
+    vehicle: crate::rust::Vehicle,
     model: VehicleModel<f64>,
     configuration: Configuration,
     settings: AllocationSettings<f64>,
@@ -231,6 +239,7 @@ impl Setup {
         let problem = AllocationProblem::new(&model, configuration, &settings)
             .map_err(|e| errors::allocation(py, &e))?;
         Ok(Setup {
+            vehicle,
             model,
             configuration,
             settings,
@@ -253,7 +262,7 @@ impl Setup {
 /// `(s_f, s_x, s_y, s_z)`, `regularization` λ and `max_iterations` set the QP (defaults:
 /// `QpSettings::recommended`); `f32=True` runs a flight allocator in `f32` throughout (as
 /// `allocate --f32`).
-#[pyclass(name = "Allocator", module = "hinged_quad", frozen, subclass)]
+#[pyclass(name = "Allocator", module = "hinged_quad", frozen)]
 pub struct PyAllocator {
     /// Behind a mutex: a Python object may be shared by threads (free-threaded builds), the
     /// allocator's warm start is not.
@@ -335,17 +344,17 @@ impl PyAllocator {
     /// answered in order (the warm start carries over, as in a control loop), with the GIL
     /// released. `omega` (`(n, 3)`, rad/s, frame B) gives each call the exact bound's
     /// offsets `c(ω)`; `offsets` (`(n, 4)`, N m) adds explicit ones; `held` (four flags)
-    /// limits the folding bounds to those arms. Returns the columns of an `Allocation`
-    /// (see `hinged_quad.Allocation`).
+    /// limits the folding bounds to those arms. Returns an `Allocation` (numpy columns,
+    /// one row per request).
     #[pyo3(signature = (requests, omega = None, *, offsets = None, held = None))]
-    fn _allocate<'py>(
+    fn allocate<'py>(
         &self,
         py: Python<'py>,
         requests: &Bound<'py, PyAny>,
         omega: Option<&Bound<'py, PyAny>>,
         offsets: Option<&Bound<'py, PyAny>>,
         held: Option<[bool; 4]>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let req = batch(py, "requests", requests, 4)?;
         let n = req.shape()[0];
         let same_rows = |what: &str, a: &PyReadonlyArray2<'py, f64>| {
@@ -377,7 +386,7 @@ impl PyAllocator {
                 Engine::F32(a, b) => allocate_all(a, b, view, &inputs),
             }
         });
-        columns.into_dict(py)
+        wrap(py, columns.into_dict(py)?)
     }
 
     /// Forgets the warm start.
@@ -412,6 +421,7 @@ impl PyAllocator {
     fn problem(&self) -> PyProblem {
         PyProblem {
             setup: Setup {
+                vehicle: self.setup.vehicle.clone(),
                 model: self.setup.model,
                 configuration: self.setup.configuration,
                 settings: self.setup.settings,
@@ -489,6 +499,51 @@ impl PyProblem {
     #[getter]
     fn configuration(&self) -> &'static str {
         self.setup.configuration.name()
+    }
+
+    /// `"exact"` or `"paper"`.
+    #[getter]
+    fn bounds(&self) -> &'static str {
+        self.setup.model.settings.name()
+    }
+
+    /// The vehicle.
+    #[getter]
+    fn vehicle(&self) -> PyVehicle {
+        PyVehicle {
+            vehicle: self.setup.vehicle.clone(),
+        }
+    }
+
+    /// The allocator of `method` for this problem (its vehicle, bounds and margins), with
+    /// the QP settings of `Allocator`.
+    #[pyo3(signature = (method, *, weights = None, regularization = None, max_iterations = None, f32 = false))]
+    fn allocator(
+        &self,
+        py: Python<'_>,
+        method: &str,
+        weights: Option<[f64; 4]>,
+        regularization: Option<f64>,
+        max_iterations: Option<u16>,
+        f32: bool,
+    ) -> PyResult<PyAllocator> {
+        let v = PyVehicle {
+            vehicle: self.setup.vehicle.clone(),
+        };
+        let s = &self.setup.settings;
+        PyAllocator::new(
+            py,
+            method,
+            self.setup.configuration.name(),
+            Some(&v),
+            self.setup.model.settings.name(),
+            s.folding_margin,
+            s.idle_margin,
+            weights,
+            regularization,
+            max_iterations,
+            f32,
+        )
     }
 
     /// `M` (4×4).

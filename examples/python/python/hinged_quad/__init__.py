@@ -17,8 +17,6 @@ campaign's shards as Dask tasks.
 
 from __future__ import annotations
 
-from typing import Any, Optional
-
 from . import _hinged_quad as _native
 from ._allocation import Allocation
 from ._errors import (
@@ -31,6 +29,7 @@ from ._errors import (
 from ._hinged_quad import (
     AXES,
     BOUNDS,
+    Allocator,
     CONFIGURATIONS,
     CONSTRAINTS,
     METHODS,
@@ -91,25 +90,3 @@ __all__ = [
     "stop_angles",
 ]
 
-
-class Allocator(_native.Allocator):
-    __doc__ = _native.Allocator.__doc__
-
-    def allocate(
-        self,
-        requests: Any,
-        omega: Optional[Any] = None,
-        *,
-        offsets: Optional[Any] = None,
-        held: Optional[Any] = None,
-    ) -> Allocation:
-        """Thrusts for ``requests`` (``(n, 4)`` or ``(4,)``: ``(f_Σ [N], τ_x, τ_y, τ_z
-        [N m, frame B])``), answered in order with the GIL released (the warm start
-        carries from one request to the next, as in a control loop).
-
-        ``omega`` (``(n, 3)``, rad/s, frame B) gives each call the exact bound's offsets
-        ``c(ω)`` (as a request line's ``"omega"`` does for ``hinged-quad allocate``);
-        ``offsets`` (``(n, 4)``, N m) adds explicit offsets; ``held`` (four flags) keeps
-        only those arms' folding bounds (the others are released, as during a change).
-        """
-        return Allocation(self._allocate(requests, omega, offsets=offsets, held=held))

@@ -37,6 +37,7 @@ __all__ = [
     "commands",
     "perturbed_vehicles",
     "request_kinds",
+    "request_arguments",
     "requests",
     "non_finite_requests",
     "margins",
@@ -140,12 +141,16 @@ def request_kinds() -> st.SearchStrategy[str]:
     return st.sampled_from(REQUEST_KINDS)
 
 
+def request_arguments(kinds: Sequence[str] = REQUEST_KINDS) -> st.SearchStrategy[Any]:
+    """``(kind, unit)`` for ``Problem.request_for``: a kind and nine numbers in ``[0, 1)``
+    (one strategy for every problem: draw it, then build the request)."""
+    return st.tuples(st.sampled_from(list(kinds)), st.lists(_unit, min_size=9, max_size=9))
+
+
 def requests(problem: "_native.Problem", kinds: Sequence[str] = REQUEST_KINDS) -> st.SearchStrategy[np.ndarray]:
     """Requests of every kind for ``problem`` (``testing::requests``): the library's
     ``request_for`` on nine numbers in ``[0, 1)``."""
-    return st.tuples(st.sampled_from(list(kinds)), st.lists(_unit, min_size=9, max_size=9)).map(
-        lambda a: problem.request_for(a[0], a[1])
-    )
+    return request_arguments(kinds).map(lambda a: problem.request_for(*a))
 
 
 def non_finite_requests() -> st.SearchStrategy[np.ndarray]:
@@ -296,13 +301,15 @@ def allocator_property(
     to run it (inside pytest, or directly); it raises ``AssertionError`` with the
     falsifying example."""
     strategy = problem_strategy or problems()
+    arguments = request_arguments()
+    drawn_offsets = offsets(offset_scale)
 
     @settings(max_examples=max_examples, deadline=None, database=None)
     @given(data=st.data())
     def prop(data: st.DataObject) -> None:
         problem = data.draw(strategy, label="problem")
-        request = data.draw(requests(problem), label="request")
-        c = data.draw(offsets(offset_scale), label="offsets")
+        request = problem.request_for(*data.draw(arguments, label="request"))
+        c = data.draw(drawn_offsets, label="offsets")
         answer = allocate(problem, request, c)
         if not isinstance(answer, dict):
             answer = {"raw_thrusts": np.asarray(answer, dtype=float)}
