@@ -202,6 +202,36 @@ fn allocate_all<T: Real>(
     out
 }
 
+/// Per-call median and 99th percentile and the best whole pass's mean, ns
+/// ([`PyAllocator::time_calls`]).
+fn time_calls<T: Real>(alloc: &mut dyn Allocator<T>, requests: &[Vector4<T>], repeats: usize) -> (f64, f64, f64) {
+    use std::hint::black_box;
+    use std::time::Instant;
+    for v in requests {
+        black_box(alloc.allocate(black_box(v)));
+    }
+    let mut ns = Vec::with_capacity(requests.len() * repeats);
+    for _ in 0..repeats {
+        for v in requests {
+            let t = Instant::now();
+            let out = alloc.allocate(black_box(v));
+            ns.push(t.elapsed().as_nanos() as f64);
+            black_box(out);
+        }
+    }
+    let mut mean = f64::INFINITY;
+    for _ in 0..repeats {
+        let t = Instant::now();
+        for v in requests {
+            black_box(alloc.allocate(black_box(v)));
+        }
+        mean = mean.min(t.elapsed().as_nanos() as f64 / requests.len().max(1) as f64);
+    }
+    ns.sort_by(f64::total_cmp);
+    let at = |q: f64| ns.get(((ns.len() - 1) as f64 * q).round() as usize).copied().unwrap_or(0.0);
+    (at(0.5), at(0.99), mean)
+}
+
 /// The allocator in the arithmetic it runs in.
 enum Engine {
     /// Any method in `f64` (the `f32` active set behind the `f64` interface included).
@@ -387,6 +417,29 @@ impl PyAllocator {
             }
         });
         wrap(py, columns.into_dict(py)?)
+    }
+
+    /// Times the same calls in Rust, without Python (the benchmark's matching Rust
+    /// measurement, as `cargo bench --bench allocation` times them): after a warm-up pass,
+    /// every call timed on its own (`Instant` around one `allocate`, timer overhead
+    /// included) over `repeats` passes, and whole passes timed without a timer inside.
+    /// Returns `(median_ns, p99_ns, mean_ns)`: the per-call median and 99th percentile, and
+    /// the best whole pass's mean per call. The warm start carries through every pass.
+    #[pyo3(signature = (requests, repeats = 3))]
+    fn time_calls<'py>(&self, py: Python<'py>, requests: &Bound<'py, PyAny>, repeats: usize) -> PyResult<(f64, f64, f64)> {
+        let req = batch(py, "requests", requests, 4)?;
+        let rows: Vec<Vector4<f64>> = req.as_array().rows().into_iter().map(|r| Vector4::new(r[0], r[1], r[2], r[3])).collect();
+        let engine = &self.engine;
+        Ok(py.detach(|| {
+            let mut guard = engine.lock().unwrap_or_else(|p| p.into_inner());
+            match &mut *guard {
+                Engine::F64(a, _) => time_calls(&mut **a, &rows, repeats.max(1)),
+                Engine::F32(a, _) => {
+                    let narrow: Vec<Vector4<f32>> = rows.iter().map(|v| v.map(|x| x as f32)).collect();
+                    time_calls(a, &narrow, repeats.max(1))
+                }
+            }
+        }))
     }
 
     /// Forgets the warm start.
@@ -600,6 +653,22 @@ impl PyProblem {
     fn c<'py>(&self, py: Python<'py>, omega: [f64; 3]) -> Bound<'py, PyArray1<f64>> {
         let c = self.setup.folding_bounds().offsets(&Vector3::from(omega));
         vector(py, c.as_slice())
+    }
+
+    /// The benchmark's request sequences (`testing::benchmark_requests`, the ones
+    /// `cargo bench --bench allocation` times): `per_kind` each of `hover`, `aggressive`,
+    /// `saturated`, `infeasible`, as `(kind, (per_kind, 4) array)` pairs.
+    fn benchmark_requests<'py>(&self, py: Python<'py>, per_kind: usize) -> Vec<(&'static str, Bound<'py, PyArray2<f64>>)> {
+        let p = &self.setup.problem;
+        let weight = self.setup.model.params.gravity
+            * self.setup.model.configuration(self.setup.configuration).map_or(0.0, |c| c.geometry.total_mass);
+        crate::rust::benchmark_requests(p, weight, per_kind)
+            .into_iter()
+            .map(|(kind, v)| {
+                let flat: Vec<f64> = v.iter().flat_map(|r| [r[0], r[1], r[2], r[3]]).collect();
+                (kind, convert::vec_to_2d(py, flat, 4))
+            })
+            .collect()
     }
 
     /// A request of `kind` (`inside`, `boundary`, `far_outside`, `near_zero`) built from

@@ -29,7 +29,7 @@ pub use hinged_quad::states::{
     ContextError, ControlOutput, FlightContext, FlightState, IllegalTransition,
 };
 pub use hinged_quad::testing::{
-    check_finite, check_folding_bounds_with, check_thrust_bounds, request_for,
+    benchmark_requests, check_finite, check_folding_bounds_with, check_thrust_bounds, request_for,
     RequestKind,
 };
 pub use hinged_quad::vehicle::Shape;
