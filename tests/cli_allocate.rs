@@ -14,12 +14,11 @@ fn allocate(args: &[&str], input: &str) -> (Option<i32>, Vec<Value>, String) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
+    // A child that refuses its options exits before it reads: its closed pipe is no error.
+    match child.stdin.take().unwrap().write_all(input.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => panic!("stdin: {e}"),
+        _ => {}
+    }
     let out = child.wait_with_output().unwrap();
     let lines = String::from_utf8(out.stdout)
         .unwrap()
@@ -350,4 +349,23 @@ fn the_readme_allocate_example_prints_what_the_readme_shows() {
         "status {}",
         out["status"]
     );
+}
+
+/// The QP's options do not apply to the other methods: refused (on 299cf6b they were
+/// silently ignored), naming the option, before any line is read.
+#[test]
+fn qp_options_with_a_method_that_is_not_a_qp_are_refused() {
+    for method in ["pinv", "hierarchical"] {
+        for option in [["--weights", "1,40,40,10"], ["--regularization", "1e-4"]] {
+            let mut args = vec!["--method", method, "--configuration", "unfolded"];
+            args.extend(option);
+            let (code, lines, err) = allocate(&args, "{\"f_sigma\": 6.12, \"tau\": [0, 0, 0]}\n");
+            assert_eq!(code, Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains(option[0]) && err.contains("does not apply"),
+                "{err}"
+            );
+            assert!(lines.is_empty(), "{args:?} answered: {lines:?}");
+        }
+    }
 }
