@@ -36,6 +36,7 @@ fn problem_name(e: &ParameterError) -> &'static str {
         P::NotPhysicalInertia => "not_physical_inertia",
         P::Degenerate => "degenerate",
         P::DerivedNotFinite => "derived_not_finite",
+        P::Implausible { .. } => "implausible",
     }
 }
 

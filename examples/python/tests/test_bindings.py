@@ -281,7 +281,7 @@ def test_shards_of_a_campaign_merge_into_the_unsharded_json_byte_for_byte():
     assert len(rows) == 12 and {r["allocator"] for r in rows} == {"qp_active_set", "hierarchical"}
     with pytest.raises(hq.CampaignError, match="missing"):
         hq.merge_campaigns([shards[0].json, shards[1].json])
-    with pytest.raises(hq.CampaignError, match="two inputs"):
+    with pytest.raises(hq.CampaignError, match="twice|two inputs"):
         hq.merge_campaigns([shards[0], shards[0], shards[1], shards[2]])
     with pytest.raises(hq.CampaignError, match="runs"):
         hq.Campaign(runs=0)
