@@ -11,10 +11,10 @@ use pyo3::types::PyDict;
 use crate::convert::{self, matrix4, vector};
 use crate::errors;
 use crate::rust::{
-    check_finite, check_folding_bounds_with, check_thrust_bounds, method, request_for,
-    Allocation, AllocationProblem, AllocationSettings, Allocator, AnyAllocator, ArmSet,
-    Configuration, ConstraintSet, FoldingBoundSettings, FoldingOffsets, Method, QpSettings,
-    RequestKind, Status, Termination, VehicleModel,
+    check_finite, check_folding_bounds_with, check_thrust_bounds, method, request_for, Allocation,
+    AllocationProblem, AllocationSettings, Allocator, AnyAllocator, ArmSet, Configuration,
+    ConstraintSet, FoldingBoundSettings, FoldingOffsets, Method, QpSettings, RequestKind, Status,
+    Termination, VehicleModel,
 };
 use crate::vehicle::PyVehicle;
 use hinged_quad::scalar::{c as cast, to_f64, Real};
@@ -90,14 +90,18 @@ impl Columns {
         self.holding_shortfall.push(to_f64(a.holding_shortfall));
         let (code, axes) = match a.status {
             Status::Exact => (0, 0),
-            Status::Reduced { axes } => (1, (0..4).fold(0u8, |b, k| b | (u8::from(axes.contains(k)) << k))),
+            Status::Reduced { axes } => (
+                1,
+                (0..4).fold(0u8, |b, k| b | (u8::from(axes.contains(k)) << k)),
+            ),
             Status::NonFiniteRequest => (2, 0),
         };
         self.status.push(code);
         self.reduced.push(axes);
         self.termination.push(termination_code(a.termination));
         self.iterations.push(a.iterations);
-        let active = (0..ConstraintSet::COUNT).fold(0u16, |b, k| b | (u16::from(a.active.contains(k)) << k));
+        let active =
+            (0..ConstraintSet::COUNT).fold(0u16, |b, k| b | (u16::from(a.active.contains(k)) << k));
         self.active.push(active);
         self.folding_violated.push(arm_bits(a.folding_violated));
         self.clipped.push(arm_bits(a.clipped()));
@@ -111,13 +115,19 @@ impl Columns {
         d.set_item("raw_thrusts", convert::vec_to_2d(py, self.raw_thrusts, 4))?;
         d.set_item("achieved", convert::vec_to_2d(py, self.achieved, 4))?;
         d.set_item("shortfall", convert::vec_to_2d(py, self.shortfall, 4))?;
-        d.set_item("holding_shortfall", PyArray1::from_vec(py, self.holding_shortfall))?;
+        d.set_item(
+            "holding_shortfall",
+            PyArray1::from_vec(py, self.holding_shortfall),
+        )?;
         d.set_item("status_code", PyArray1::from_vec(py, self.status))?;
         d.set_item("reduced_mask", PyArray1::from_vec(py, self.reduced))?;
         d.set_item("termination_code", PyArray1::from_vec(py, self.termination))?;
         d.set_item("iterations", PyArray1::from_vec(py, self.iterations))?;
         d.set_item("active_mask", PyArray1::from_vec(py, self.active))?;
-        d.set_item("folding_violated_mask", PyArray1::from_vec(py, self.folding_violated))?;
+        d.set_item(
+            "folding_violated_mask",
+            PyArray1::from_vec(py, self.folding_violated),
+        )?;
         d.set_item("clipped_mask", PyArray1::from_vec(py, self.clipped))?;
         d.set_item("margin_relaxed", self.margin_relaxed)?;
         Ok(d)
@@ -169,7 +179,11 @@ impl CallInputs<'_> {
     /// The folding offsets of call `k`: `c(ω_k)` (zero without `omega`) plus `offsets_k`.
     fn offsets<T: Real>(&self, k: usize, bounds: &FoldingBounds<T>) -> FoldingOffsets<T> {
         let mut c = match &self.omega {
-            Some(w) => bounds.offsets(&Vector3::new(cast(w[(k, 0)]), cast(w[(k, 1)]), cast(w[(k, 2)]))),
+            Some(w) => bounds.offsets(&Vector3::new(
+                cast(w[(k, 0)]),
+                cast(w[(k, 1)]),
+                cast(w[(k, 2)]),
+            )),
             None => Vector4::zeros(),
         };
         if let Some(o) = &self.offsets {
@@ -204,7 +218,11 @@ fn allocate_all<T: Real>(
 
 /// Per-call median and 99th percentile and the best whole pass's mean, ns
 /// ([`PyAllocator::time_calls`]).
-fn time_calls<T: Real>(alloc: &mut dyn Allocator<T>, requests: &[Vector4<T>], repeats: usize) -> (f64, f64, f64) {
+fn time_calls<T: Real>(
+    alloc: &mut dyn Allocator<T>,
+    requests: &[Vector4<T>],
+    repeats: usize,
+) -> (f64, f64, f64) {
     use std::hint::black_box;
     use std::time::Instant;
     for v in requests {
@@ -228,7 +246,11 @@ fn time_calls<T: Real>(alloc: &mut dyn Allocator<T>, requests: &[Vector4<T>], re
         mean = mean.min(t.elapsed().as_nanos() as f64 / requests.len().max(1) as f64);
     }
     ns.sort_by(f64::total_cmp);
-    let at = |q: f64| ns.get(((ns.len() - 1) as f64 * q).round() as usize).copied().unwrap_or(0.0);
+    let at = |q: f64| {
+        ns.get(((ns.len() - 1) as f64 * q).round() as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
     (at(0.5), at(0.99), mean)
 }
 
@@ -340,13 +362,15 @@ impl PyAllocator {
                     "f32=True is not available with {m} (use qp-active-set with f32=True, or qp-active-set-f32)"
                 )));
             }
-            let model = VehicleModel::<f32>::with_settings(setup.model.params.cast(), setup.model.settings)
-                .map_err(|e| errors::model(py, &e))?;
+            let model =
+                VehicleModel::<f32>::with_settings(setup.model.params.cast(), setup.model.settings)
+                    .map_err(|e| errors::model(py, &e))?;
             let settings = AllocationSettings {
                 idle_margin: idle_margin as f32,
                 folding_margin: margin as f32,
             };
-            let problem = AllocationProblem::new(&model, setup.configuration, &settings).map_err(alloc_err)?;
+            let problem = AllocationProblem::new(&model, setup.configuration, &settings)
+                .map_err(alloc_err)?;
             let qp32 = QpSettings {
                 weights: qp.weights.map(|x| x as f32),
                 regularization: qp.regularization as f32,
@@ -357,9 +381,13 @@ impl PyAllocator {
                 Some(c) => c.folding_bounds,
                 None => unreachable!("the problem of the configuration exists"),
             };
-            Engine::F32(AnyAllocator::new(m, problem, qp32).map_err(alloc_err)?, bounds)
+            Engine::F32(
+                AnyAllocator::new(m, problem, qp32).map_err(alloc_err)?,
+                bounds,
+            )
         } else {
-            let a = method::boxed_for(m, setup.problem, &setup.model, &setup.settings, qp).map_err(alloc_err)?;
+            let a = method::boxed_for(m, setup.problem, &setup.model, &setup.settings, qp)
+                .map_err(alloc_err)?;
             Engine::F64(a, setup.folding_bounds())
         };
         Ok(PyAllocator {
@@ -391,7 +419,10 @@ impl PyAllocator {
             if a.shape()[0] == n {
                 Ok(())
             } else {
-                Err(PyValueError::new_err(format!("{what}: {} rows for {n} requests", a.shape()[0])))
+                Err(PyValueError::new_err(format!(
+                    "{what}: {} rows for {n} requests",
+                    a.shape()[0]
+                )))
             }
         };
         let omega = omega.map(|o| batch(py, "omega", o, 3)).transpose()?;
@@ -426,16 +457,27 @@ impl PyAllocator {
     /// Returns `(median_ns, p99_ns, mean_ns)`: the per-call median and 99th percentile, and
     /// the best whole pass's mean per call. The warm start carries through every pass.
     #[pyo3(signature = (requests, repeats = 3))]
-    fn time_calls<'py>(&self, py: Python<'py>, requests: &Bound<'py, PyAny>, repeats: usize) -> PyResult<(f64, f64, f64)> {
+    fn time_calls<'py>(
+        &self,
+        py: Python<'py>,
+        requests: &Bound<'py, PyAny>,
+        repeats: usize,
+    ) -> PyResult<(f64, f64, f64)> {
         let req = batch(py, "requests", requests, 4)?;
-        let rows: Vec<Vector4<f64>> = req.as_array().rows().into_iter().map(|r| Vector4::new(r[0], r[1], r[2], r[3])).collect();
+        let rows: Vec<Vector4<f64>> = req
+            .as_array()
+            .rows()
+            .into_iter()
+            .map(|r| Vector4::new(r[0], r[1], r[2], r[3]))
+            .collect();
         let engine = &self.engine;
         Ok(py.detach(|| {
             let mut guard = engine.lock().unwrap_or_else(|p| p.into_inner());
             match &mut *guard {
                 Engine::F64(a, _) => time_calls(&mut **a, &rows, repeats.max(1)),
                 Engine::F32(a, _) => {
-                    let narrow: Vec<Vector4<f32>> = rows.iter().map(|v| v.map(|x| x as f32)).collect();
+                    let narrow: Vec<Vector4<f32>> =
+                        rows.iter().map(|v| v.map(|x| x as f32)).collect();
                     time_calls(a, &narrow, repeats.max(1))
                 }
             }
@@ -613,9 +655,15 @@ impl PyProblem {
 
     /// The per-propeller bounds in effect (lower, upper), N.
     #[getter]
-    fn thrust_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    fn thrust_bounds<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
         let b = &self.setup.problem.bounds;
-        (vector(py, b.lower.as_slice()), vector(py, b.upper.as_slice()))
+        (
+            vector(py, b.lower.as_slice()),
+            vector(py, b.upper.as_slice()),
+        )
     }
 
     /// δ in effect, N m (0 when the requested margin was relaxed).
@@ -658,10 +706,18 @@ impl PyProblem {
     /// The benchmark's request sequences (`testing::benchmark_requests`, the ones
     /// `cargo bench --bench allocation` times): `per_kind` each of `hover`, `aggressive`,
     /// `saturated`, `infeasible`, as `(kind, (per_kind, 4) array)` pairs.
-    fn benchmark_requests<'py>(&self, py: Python<'py>, per_kind: usize) -> Vec<(&'static str, Bound<'py, PyArray2<f64>>)> {
+    fn benchmark_requests<'py>(
+        &self,
+        py: Python<'py>,
+        per_kind: usize,
+    ) -> Vec<(&'static str, Bound<'py, PyArray2<f64>>)> {
         let p = &self.setup.problem;
         let weight = self.setup.model.params.gravity
-            * self.setup.model.configuration(self.setup.configuration).map_or(0.0, |c| c.geometry.total_mass);
+            * self
+                .setup
+                .model
+                .configuration(self.setup.configuration)
+                .map_or(0.0, |c| c.geometry.total_mass);
         crate::rust::benchmark_requests(p, weight, per_kind)
             .into_iter()
             .map(|(kind, v)| {
@@ -674,7 +730,12 @@ impl PyProblem {
     /// A request of `kind` (`inside`, `boundary`, `far_outside`, `near_zero`) built from
     /// nine numbers in `[0, 1)`: `testing::request_for`, the generator of the library's
     /// property tests.
-    fn request_for<'py>(&self, py: Python<'py>, kind: &str, unit: [f64; 9]) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn request_for<'py>(
+        &self,
+        py: Python<'py>,
+        kind: &str,
+        unit: [f64; 9],
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let k = KINDS
             .iter()
             .find(|(name, _)| *name == kind)
@@ -683,7 +744,10 @@ impl PyProblem {
         if unit.iter().any(|u| !(0.0..1.0).contains(u)) {
             return Err(PyValueError::new_err("unit: nine numbers in [0, 1)"));
         }
-        Ok(vector(py, request_for(&self.setup.problem, k, &unit).as_slice()))
+        Ok(vector(
+            py,
+            request_for(&self.setup.problem, k, &unit).as_slice(),
+        ))
     }
 
     /// The invariants of `testing` on an answer to `request`: the method's `raw_thrusts`
@@ -768,11 +832,23 @@ pub fn add_names(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("STATUSES", STATUSES.to_vec())?;
     m.add(
         "CONSTRAINTS",
-        (0..ConstraintSet::COUNT).map(ConstraintSet::name).collect::<Vec<_>>(),
+        (0..ConstraintSet::COUNT)
+            .map(ConstraintSet::name)
+            .collect::<Vec<_>>(),
     )?;
     m.add("AXES", hinged_quad::allocation::AxisSet::NAMES.to_vec())?;
     m.add("METHODS", Method::ALL.map(|m| m.name()).to_vec())?;
-    m.add("CONFIGURATIONS", Configuration::ALL.map(|c| c.name()).to_vec())?;
-    m.add("BOUNDS", [FoldingBoundSettings::EXACT.name(), FoldingBoundSettings::PAPER.name()].to_vec())?;
+    m.add(
+        "CONFIGURATIONS",
+        Configuration::ALL.map(|c| c.name()).to_vec(),
+    )?;
+    m.add(
+        "BOUNDS",
+        [
+            FoldingBoundSettings::EXACT.name(),
+            FoldingBoundSettings::PAPER.name(),
+        ]
+        .to_vec(),
+    )?;
     Ok(())
 }

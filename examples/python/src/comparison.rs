@@ -13,9 +13,9 @@ use crate::convert;
 use crate::errors;
 use crate::flight::comparison_vehicle;
 use crate::rust::{
-    campaign_json, read_shard, write_campaign_report, AxisSet, Sample, comparison_plan, merge_shards, run_campaign as run_campaign_rust,
-    run_comparison, Campaign, CampaignOutput, Flyer, RunResult, RunSettings, Scenario, Shard,
-    ShardFile, TimingRecord,
+    campaign_json, comparison_plan, merge_shards, read_shard, run_campaign as run_campaign_rust,
+    run_comparison, write_campaign_report, AxisSet, Campaign, CampaignOutput, Flyer, RunResult,
+    RunSettings, Sample, Scenario, Shard, ShardFile, TimingRecord,
 };
 use crate::vehicle::PyVehicle;
 
@@ -45,7 +45,9 @@ fn samples<'py>(py: Python<'py>, r: &RunResult) -> PyResult<Bound<'py, PyDict>> 
     d.set_item("mode", s.iter().map(|x| x.mode).collect::<Vec<_>>())?;
     d.set_item(
         "status",
-        s.iter().map(|x| x.status.map(|st| st.to_string())).collect::<Vec<_>>(),
+        s.iter()
+            .map(|x| x.status.map(|st| st.to_string()))
+            .collect::<Vec<_>>(),
     )?;
     d.set_item("tracked", s.iter().map(|x| x.tracked).collect::<Vec<_>>())?;
     Ok(d)
@@ -121,10 +123,9 @@ impl PyCampaign {
     ) -> PyResult<Self> {
         let text = match (file, text) {
             (Some(_), Some(_)) => return Err(PyValueError::new_err("give file or text, not both")),
-            (Some(p), None) => Some(
-                std::fs::read_to_string(&p)
-                    .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", p.display())))?,
-            ),
+            (Some(p), None) => Some(std::fs::read_to_string(&p).map_err(|e| {
+                pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", p.display()))
+            })?),
             (None, t) => t,
         };
         let mut c = match text {
@@ -143,11 +144,15 @@ impl PyCampaign {
         if let Some(names) = scenarios {
             let mut v = Vec::new();
             for s in &names {
-                v.extend(Scenario::parse(s).map_err(|e| errors::campaign(py, format!("scenarios: {e}")))?);
+                v.extend(
+                    Scenario::parse(s)
+                        .map_err(|e| errors::campaign(py, format!("scenarios: {e}")))?,
+                );
             }
             c.scenario = v;
         }
-        c.validate().map_err(|e| errors::campaign(py, format!("campaign: {e}")))?;
+        c.validate()
+            .map_err(|e| errors::campaign(py, format!("campaign: {e}")))?;
         Ok(PyCampaign(c))
     }
 
@@ -274,11 +279,13 @@ pub fn run_campaign(
 ) -> PyResult<PyCampaignResult> {
     let shard = match shard {
         None => None,
-        Some(s) => Some(match s.extract::<(usize, usize)>() {
-            Ok((index, count)) => Shard::parse(&format!("{index}/{count}")),
-            Err(_) => Shard::parse(&s.extract::<String>()?),
-        }
-        .map_err(|e| errors::campaign(py, e))?),
+        Some(s) => Some(
+            match s.extract::<(usize, usize)>() {
+                Ok((index, count)) => Shard::parse(&format!("{index}/{count}")),
+                Err(_) => Shard::parse(&s.extract::<String>()?),
+            }
+            .map_err(|e| errors::campaign(py, e))?,
+        ),
     };
     let cv = comparison_vehicle(py, &PyVehicle::or_experimental(vehicle))?;
     let mut settings = RunSettings::default();
@@ -295,7 +302,10 @@ pub fn run_campaign(
 /// `campaign.json` files) into the unsharded campaign's output; refuses missing, duplicate
 /// or foreign shards.
 #[pyfunction]
-pub fn merge_campaigns(py: Python<'_>, shards: Vec<Bound<'_, PyAny>>) -> PyResult<PyCampaignResult> {
+pub fn merge_campaigns(
+    py: Python<'_>,
+    shards: Vec<Bound<'_, PyAny>>,
+) -> PyResult<PyCampaignResult> {
     let mut files = Vec::new();
     let mut timing = Vec::new();
     for (k, s) in shards.iter().enumerate() {
@@ -310,10 +320,12 @@ pub fn merge_campaigns(py: Python<'_>, shards: Vec<Bound<'_, PyAny>>) -> PyResul
         } else {
             s.extract::<String>()?
         };
-        let f: ShardFile = serde_json::from_str(&text)
-            .map_err(|e| errors::campaign(py, format!("input {}: not a campaign.json: {e}", k + 1)))?;
+        let f: ShardFile = serde_json::from_str(&text).map_err(|e| {
+            errors::campaign(py, format!("input {}: not a campaign.json: {e}", k + 1))
+        })?;
         files.push(f);
     }
-    let output = merge_shards(files).map_err(|e| errors::campaign(py, format!("cannot merge: {e}")))?;
+    let output =
+        merge_shards(files).map_err(|e| errors::campaign(py, format!("cannot merge: {e}")))?;
     Ok(PyCampaignResult { output, timing })
 }

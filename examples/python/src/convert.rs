@@ -78,9 +78,9 @@ pub fn vector<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
 pub fn fixed<const N: usize>(what: &str, x: &Bound<'_, PyAny>) -> PyResult<[f64; N]> {
     let v: Vec<f64> = match x.extract::<PyReadonlyArray1<f64>>() {
         Ok(a) => a.as_array().to_vec(),
-        Err(_) => x.extract::<Vec<f64>>().map_err(|_| {
-            PyValueError::new_err(format!("{what}: expected {N} numbers"))
-        })?,
+        Err(_) => x
+            .extract::<Vec<f64>>()
+            .map_err(|_| PyValueError::new_err(format!("{what}: expected {N} numbers")))?,
     };
     v.try_into().map_err(|v: Vec<f64>| {
         PyValueError::new_err(format!("{what}: expected {N} numbers, got {}", v.len()))
@@ -149,7 +149,10 @@ pub fn json_to_python<'py>(
 }
 
 /// A serialisable value as Python objects.
-pub fn to_python<'py, T: serde::Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
+pub fn to_python<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    value: &T,
+) -> PyResult<Bound<'py, PyAny>> {
     let v = serde_json::to_value(value)
         .map_err(|e| PyValueError::new_err(format!("cannot convert: {e}")))?;
     json_to_python(py, &v)

@@ -51,7 +51,11 @@ pub fn parameter(py: Python<'_>, class: &str, e: &ParameterError) -> PyErr {
 
 /// A validation error without a single field to blame.
 pub fn unnamed(py: Python<'_>, class: &str, message: String) -> PyErr {
-    raise(py, class, (message, None::<&str>, None::<f64>, None::<&str>))
+    raise(
+        py,
+        class,
+        (message, None::<&str>, None::<f64>, None::<&str>),
+    )
 }
 
 /// A validation error naming `field` (no numeric value).

@@ -48,7 +48,9 @@ impl PyVehicleState {
         Ok(PyVehicleState(VehicleState {
             position_e: convert::vector3("position", position)?,
             velocity_e: v3("velocity", velocity)?,
-            attitude: attitude.map_or(Ok(UnitQuaternion::identity()), |q| convert::quaternion("attitude", q))?,
+            attitude: attitude.map_or(Ok(UnitQuaternion::identity()), |q| {
+                convert::quaternion("attitude", q)
+            })?,
             angular_velocity_b: v3("angular_velocity", angular_velocity)?,
             angular_acceleration_b: v3("angular_acceleration", angular_acceleration)?,
         }))
@@ -199,10 +201,16 @@ impl PyControlOutput {
         d.set_item("iterations", a.iterations)?;
         d.set_item(
             "active",
-            a.active.iter().map(hinged_quad::allocation::ConstraintSet::name).collect::<Vec<_>>(),
+            a.active
+                .iter()
+                .map(hinged_quad::allocation::ConstraintSet::name)
+                .collect::<Vec<_>>(),
         )?;
         d.set_item("holding_shortfall", a.holding_shortfall)?;
-        d.set_item("folding_violated", a.folding_violated.iter().map(|i| i + 1).collect::<Vec<_>>())?;
+        d.set_item(
+            "folding_violated",
+            a.folding_violated.iter().map(|i| i + 1).collect::<Vec<_>>(),
+        )?;
         Ok(Some(d))
     }
 }
@@ -232,7 +240,13 @@ impl Recipe {
         let (method, allocation) = (self.method, self.allocation);
         FlightContext::new(self.model, self.vehicle.gains, settings, |cfg, model| {
             let problem = AllocationProblem::new(model, cfg, &allocation)?;
-            method::boxed_for(method, problem, model, &allocation, QpSettings::recommended(cfg))
+            method::boxed_for(
+                method,
+                problem,
+                model,
+                &allocation,
+                QpSettings::recommended(cfg),
+            )
         })
     }
 }
@@ -283,9 +297,10 @@ impl PyFlightContext {
 
     /// The initial state of a flight: unfolded.
     fn start(&self, py: Python<'_>) -> PyResult<PyFlightState> {
-        let owned = OwnedFlight::new(self.recipe.build().map_err(|e| errors::context(py, &e))?, |ctx| {
-            Ok(FlightState::start(ctx))
-        })
+        let owned = OwnedFlight::new(
+            self.recipe.build().map_err(|e| errors::context(py, &e))?,
+            |ctx| Ok(FlightState::start(ctx)),
+        )
         .map_err(|e: PyErr| e)?;
         Ok(PyFlightState(Mutex::new(owned)))
     }
@@ -295,7 +310,12 @@ impl PyFlightContext {
     /// folded around the payload. Raises `ValueError` for an arm between its stops or a
     /// pattern that is no configuration.
     #[pyo3(signature = (hinge_angles, holds_payload = false))]
-    fn resume(&self, py: Python<'_>, hinge_angles: [f64; 4], holds_payload: bool) -> PyResult<PyFlightState> {
+    fn resume(
+        &self,
+        py: Python<'_>,
+        hinge_angles: [f64; 4],
+        holds_payload: bool,
+    ) -> PyResult<PyFlightState> {
         let ctx = self.recipe.build().map_err(|e| errors::context(py, &e))?;
         let owned = OwnedFlight::new(ctx, |ctx| {
             ctx.resume(hinge_angles, holds_payload)
@@ -317,7 +337,11 @@ impl PyFlightContext {
     }
 
     /// The zero-torque thrusts of a configuration (hover thrust where it can hover).
-    fn safe_thrusts<'py>(&self, py: Python<'py>, configuration: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn safe_thrusts<'py>(
+        &self,
+        py: Python<'py>,
+        configuration: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = convert::configuration(configuration)?;
         let p = AllocationProblem::new(&self.recipe.model, c, &self.recipe.allocation)
             .map_err(|e| errors::allocation(py, &e))?;
@@ -385,7 +409,10 @@ impl OwnedFlight {
         py: Python<'_>,
         f: impl FnOnce(
             FlightState<'static, f64, Alloc>,
-        ) -> Result<FlightState<'static, f64, Alloc>, IllegalTransition<'static, f64, Alloc>>,
+        ) -> Result<
+            FlightState<'static, f64, Alloc>,
+            IllegalTransition<'static, f64, Alloc>,
+        >,
     ) -> PyResult<()> {
         let Some(state) = self.state.take() else {
             unreachable!("a state is always put back after a transition")
@@ -456,7 +483,13 @@ impl PyFlightState {
 
     /// Unfolded → folding two arms (`configuration`: `two_arms_folded_24` or `_13`).
     #[pyo3(signature = (configuration, current_yaw = 0.0, setpoint_yaw = 0.0))]
-    fn fold_two_arms(&self, py: Python<'_>, configuration: &str, current_yaw: f64, setpoint_yaw: f64) -> PyResult<()> {
+    fn fold_two_arms(
+        &self,
+        py: Python<'_>,
+        configuration: &str,
+        current_yaw: f64,
+        setpoint_yaw: f64,
+    ) -> PyResult<()> {
         let c = convert::configuration(configuration)?;
         self.with(|o| o.transition(py, |s| s.fold_two_arms(c, current_yaw, setpoint_yaw)))
     }
@@ -499,7 +532,12 @@ impl PyFlightState {
 
     /// Completes a change with the yaw target re-based on the current yaw.
     #[pyo3(signature = (current_yaw, setpoint_yaw))]
-    fn complete_rebased(&self, py: Python<'_>, current_yaw: f64, setpoint_yaw: f64) -> PyResult<()> {
+    fn complete_rebased(
+        &self,
+        py: Python<'_>,
+        current_yaw: f64,
+        setpoint_yaw: f64,
+    ) -> PyResult<()> {
         self.with(|o| o.transition(py, |s| s.complete_rebased(current_yaw, setpoint_yaw)))
     }
 
@@ -533,12 +571,22 @@ impl PyFlightState {
             angle: hinge_angles,
             rate: hinge_rates,
         };
-        self.with(|o| PyControlOutput(o.state().control_with_hinges(&state.0, &setpoint.0, &hinges)))
+        self.with(|o| {
+            PyControlOutput(
+                o.state()
+                    .control_with_hinges(&state.0, &setpoint.0, &hinges),
+            )
+        })
     }
 
     /// The folding offsets `c(ω) + T max(ċ, 0)` the controller gives a configuration's
     /// allocator at `state` (N m).
-    fn folding_offsets<'py>(&self, py: Python<'py>, configuration: &str, state: &PyVehicleState) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn folding_offsets<'py>(
+        &self,
+        py: Python<'py>,
+        configuration: &str,
+        state: &PyVehicleState,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = convert::configuration(configuration)?;
         let v: Vector4<f64> = self.with(|o| o.state().context().folding_offsets(c, &state.0));
         Ok(vector(py, v.as_slice()))

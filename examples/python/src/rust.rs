@@ -3,8 +3,9 @@
 //! these lines.
 
 pub use hinged_quad::allocation::{
-    method, Allocation, AxisSet, AllocationError, AllocationProblem, AllocationSettings, Allocator,
-    AnyAllocator, ArmSet, ConstraintSet, FoldingOffsets, Method, QpSettings, Status, Termination,
+    method, Allocation, AllocationError, AllocationProblem, AllocationSettings, Allocator,
+    AnyAllocator, ArmSet, AxisSet, ConstraintSet, FoldingOffsets, Method, QpSettings, Status,
+    Termination,
 };
 pub use hinged_quad::analysis::analyze as analysis_report;
 pub use hinged_quad::arm_swing::HingeState;
@@ -15,7 +16,7 @@ pub use hinged_quad::comparison::campaign::report::{
     campaign_json, read_shard, write_campaign_report,
 };
 pub use hinged_quad::comparison::campaign::{
-    merge as merge_shards, run_campaign, Campaign, CampaignOutput, ShardFile, Shard, TimingRecord,
+    merge as merge_shards, run_campaign, Campaign, CampaignOutput, Shard, ShardFile, TimingRecord,
 };
 pub use hinged_quad::comparison::{
     plan as comparison_plan, run_all as run_comparison, ComparisonVehicle, Flyer, RunResult,
@@ -24,7 +25,9 @@ pub use hinged_quad::comparison::{
 pub use hinged_quad::control::{yaw_of, PositionSetpoint, VehicleState};
 pub use hinged_quad::folding_bounds::ForceModel;
 pub use hinged_quad::scenario::{Action, Scenario};
-pub use hinged_quad::simulation::{stop_angles, MultibodyModel, SimState, Simulator, SimulatorSettings};
+pub use hinged_quad::simulation::{
+    stop_angles, MultibodyModel, SimState, Simulator, SimulatorSettings,
+};
 pub use hinged_quad::states::{
     ContextError, ControlOutput, FlightContext, FlightState, IllegalTransition,
 };
@@ -33,7 +36,9 @@ pub use hinged_quad::testing::{
     RequestKind,
 };
 pub use hinged_quad::vehicle::Shape;
-pub use hinged_quad::vehicle_file::{load_vehicle, parse_vehicle, to_toml, Vehicle, VehicleFileError};
+pub use hinged_quad::vehicle_file::{
+    load_vehicle, parse_vehicle, to_toml, Vehicle, VehicleFileError,
+};
 pub use hinged_quad::{
     Configuration, FoldingBoundSettings, ModelError, ParameterError, VehicleModel, VehicleParams,
 };

@@ -10,7 +10,9 @@ use pyo3::types::{PyDict, PyList};
 use crate::convert::{self, vector, wxyz};
 use crate::errors;
 use crate::flight::{PySetpoint, PyVehicleState};
-use crate::rust::{stop_angles, Action, MultibodyModel, Scenario, SimState, Simulator, SimulatorSettings};
+use crate::rust::{
+    stop_angles, Action, MultibodyModel, Scenario, SimState, Simulator, SimulatorSettings,
+};
 use crate::vehicle::PyVehicle;
 
 /// A stop event: an arm left its stop or came to rest on one.
@@ -60,28 +62,47 @@ impl PySimulator {
             if x > 0.0 && x.is_finite() {
                 Ok(())
             } else {
-                Err(errors::named(py, "ValidationError", format!("{field} = {x}: must be a finite time > 0"), field, "not_positive"))
+                Err(errors::named(
+                    py,
+                    "ValidationError",
+                    format!("{field} = {x}: must be a finite time > 0"),
+                    field,
+                    "not_positive",
+                ))
             }
         };
         positive("step", step)?;
         positive("motor_time_constant", motor_time_constant)?;
         if !(reversal_delay >= 0.0 && reversal_delay.is_finite()) {
-            return Err(errors::named(py, "ValidationError", format!("reversal_delay = {reversal_delay}: must be a finite time ≥ 0"), "reversal_delay", "negative"));
+            return Err(errors::named(
+                py,
+                "ValidationError",
+                format!("reversal_delay = {reversal_delay}: must be a finite time ≥ 0"),
+                "reversal_delay",
+                "negative",
+            ));
         }
         let no_body = || {
-            errors::unnamed(py, "VehicleError", "the central body's inertia derived from the unfolded one is not positive definite".into())
+            errors::unnamed(
+                py,
+                "VehicleError",
+                "the central body's inertia derived from the unfolded one is not positive definite"
+                    .into(),
+            )
         };
         let plain = MultibodyModel::new(&v.params).ok_or_else(no_body)?;
         let model = if c.holds_payload() {
-            MultibodyModel::with_payload(&v.params)
-                .ok_or_else(|| errors::unnamed(py, "VehicleError", "the vehicle has no payload".into()))?
+            MultibodyModel::with_payload(&v.params).ok_or_else(|| {
+                errors::unnamed(py, "VehicleError", "the vehicle has no payload".into())
+            })?
         } else {
             plain.clone()
         };
         let thrust = match thrust {
             Some(t) => t,
             None => {
-                let vm = hinged_quad::VehicleModel::new(v.params).map_err(|e| errors::model(py, &e))?;
+                let vm =
+                    hinged_quad::VehicleModel::new(v.params).map_err(|e| errors::model(py, &e))?;
                 let p = crate::rust::AllocationProblem::new(&vm, c, &Default::default())
                     .map_err(|e| errors::allocation(py, &e))?;
                 p.safe_thrusts.into()
@@ -194,7 +215,10 @@ impl PySimulator {
         d.set_item("position", vector(py, s.position.as_slice()))?;
         d.set_item("velocity", vector(py, s.velocity.as_slice()))?;
         d.set_item("attitude", vector(py, &wxyz(&s.attitude)))?;
-        d.set_item("angular_velocity", vector(py, s.angular_velocity.as_slice()))?;
+        d.set_item(
+            "angular_velocity",
+            vector(py, s.angular_velocity.as_slice()),
+        )?;
         d.set_item("hinge_angles", vector(py, &s.hinge_angle))?;
         d.set_item("hinge_rates", vector(py, &s.hinge_rate))?;
         d.set_item("thrust", vector(py, &s.thrust))?;
@@ -317,11 +341,17 @@ impl PyScenario {
             .into_iter()
             .map(|(t, a)| {
                 Ok(match a {
-                    Action::FoldTwoArms(c) => (t, "fold_two_arms", c.name().into_pyobject(py)?.into_any().unbind()),
+                    Action::FoldTwoArms(c) => (
+                        t,
+                        "fold_two_arms",
+                        c.name().into_pyobject(py)?.into_any().unbind(),
+                    ),
                     Action::UnfoldTwoArms => (t, "unfold_two_arms", py.None()),
-                    Action::FoldFourArmsAndBack { hold } => {
-                        (t, "fold_four_arms_and_back", hold.into_pyobject(py)?.into_any().unbind())
-                    }
+                    Action::FoldFourArmsAndBack { hold } => (
+                        t,
+                        "fold_four_arms_and_back",
+                        hold.into_pyobject(py)?.into_any().unbind(),
+                    ),
                 })
             })
             .collect()
@@ -335,5 +365,7 @@ impl PyScenario {
 /// The hinge angles (rad) of the stops a configuration puts the arms on.
 #[pyfunction]
 pub fn stop_angles_of(configuration: &str) -> PyResult<[f64; 4]> {
-    Ok(stop_angles(convert::configuration(configuration)?.fold_pattern()))
+    Ok(stop_angles(
+        convert::configuration(configuration)?.fold_pattern(),
+    ))
 }

@@ -18,7 +18,13 @@ use crate::rust::{
 
 /// A vehicle: its name and complete parameter set (validated: a `Vehicle` always has a
 /// model).
-#[pyclass(name = "Vehicle", module = "hinged_quad", frozen, eq, skip_from_py_object)]
+#[pyclass(
+    name = "Vehicle",
+    module = "hinged_quad",
+    frozen,
+    eq,
+    skip_from_py_object
+)]
 #[derive(Clone, PartialEq)]
 pub struct PyVehicle {
     pub vehicle: Vehicle,
@@ -98,7 +104,12 @@ fn lookup<'py>(d: &Bound<'py, PyDict>, path: &str) -> PyResult<Option<Bound<'py,
 }
 
 /// Every key of `d` (at any depth) must be a known path or a table on the way to one.
-fn unknown_keys(py: Python<'_>, d: &Bound<'_, PyDict>, prefix: &str, known: &[&str]) -> PyResult<()> {
+fn unknown_keys(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    prefix: &str,
+    known: &[&str],
+) -> PyResult<()> {
     for (key, value) in d.iter() {
         let key: String = key.extract()?;
         let path = if prefix.is_empty() {
@@ -109,9 +120,9 @@ fn unknown_keys(py: Python<'_>, d: &Bound<'_, PyDict>, prefix: &str, known: &[&s
         if known.contains(&path.as_str()) {
             continue;
         }
-        let section = known
-            .iter()
-            .any(|k| k.len() > path.len() && k.starts_with(&path) && k[path.len()..].starts_with('.'));
+        let section = known.iter().any(|k| {
+            k.len() > path.len() && k.starts_with(&path) && k[path.len()..].starts_with('.')
+        });
         match value.cast::<PyDict>() {
             Ok(t) if section => unknown_keys(py, t, &path, known)?,
             _ => {
@@ -168,7 +179,13 @@ impl PyVehicle {
         unknown_keys(py, d, "", &known)?;
         let name: String = match lookup(d, "name")? {
             Some(v) => v.extract().map_err(|_| {
-                errors::named(py, "VehicleError", "name: expected a string".into(), "name", "format")
+                errors::named(
+                    py,
+                    "VehicleError",
+                    "name: expected a string".into(),
+                    "name",
+                    "format",
+                )
             })?,
             None => {
                 return Err(errors::named(
@@ -234,8 +251,9 @@ impl PyVehicle {
                 Shape::Scalar => x[0].into_pyobject(py)?.into_any(),
                 Shape::Vector3 => PyList::new(py, x)?.into_any(),
                 Shape::Matrix3 => {
-                    let rows: Vec<Vec<f64>> =
-                        (0..3).map(|i| (0..3).map(|j| x[j * 3 + i]).collect()).collect();
+                    let rows: Vec<Vec<f64>> = (0..3)
+                        .map(|i| (0..3).map(|j| x[j * 3 + i]).collect())
+                        .collect();
                     PyList::new(py, rows)?.into_any()
                 }
             };
@@ -307,7 +325,10 @@ impl PyVehicle {
         let hinge: Vec<Vec<f64>> = (0..4)
             .map(|i| (-p.body_com_from_hinge(i)).as_slice().to_vec())
             .collect();
-        d.set_item("hinge_position", PyArray2::from_vec2(py, &hinge).map_err(|e| PyValueError::new_err(e.to_string()))?)?;
+        d.set_item(
+            "hinge_position",
+            PyArray2::from_vec2(py, &hinge).map_err(|e| PyValueError::new_err(e.to_string()))?,
+        )?;
         let frames: Vec<f64> = (0..4)
             .flat_map(|i| {
                 let r = m.body_from_arm(i, 0.0);
@@ -358,16 +379,30 @@ impl PyVehicle {
         let force = match bounds {
             "paper" => ForceModel::ThrustAlongBodyZ,
             "full-thrust" | "full_thrust" => ForceModel::FullThrustVector,
-            other => return Err(errors::unknown_name("bound", other, &["paper", "full-thrust"])),
+            other => {
+                return Err(errors::unknown_name(
+                    "bound",
+                    other,
+                    &["paper", "full-thrust"],
+                ))
+            }
         };
-        let params = ExactParams::from_params(&self.vehicle.params)
-            .map_err(|e| errors::unnamed(py, "VehicleError", format!("cannot certify this vehicle: {e}")))?;
+        let params = ExactParams::from_params(&self.vehicle.params).map_err(|e| {
+            errors::unnamed(
+                py,
+                "VehicleError",
+                format!("cannot certify this vehicle: {e}"),
+            )
+        })?;
         let name = self.vehicle.name.clone();
         let doc = py
             .detach(move || certify_design(&name, params, force))
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let summary = checked_summary(&doc);
-        Ok((convert::json_to_python(py, &doc)?, convert::json_to_python(py, &summary)?))
+        Ok((
+            convert::json_to_python(py, &doc)?,
+            convert::json_to_python(py, &summary)?,
+        ))
     }
 
     fn __repr__(&self) -> String {
@@ -388,7 +423,10 @@ fn checked_summary(doc: &serde_json::Value) -> serde_json::Value {
 /// `certificate.json`) with the independent checker; returns its summary with
 /// `"verified"` and the checker's failures.
 #[pyfunction]
-pub fn check_certificate<'py>(py: Python<'py>, certificate: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+pub fn check_certificate<'py>(
+    py: Python<'py>,
+    certificate: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
     let text: String = py
         .import("json")?
         .call_method1("dumps", (certificate,))?
@@ -408,7 +446,11 @@ pub struct PyModel {
 }
 
 impl PyModel {
-    pub fn build(py: Python<'_>, vehicle: Vehicle, settings: FoldingBoundSettings) -> PyResult<Self> {
+    pub fn build(
+        py: Python<'_>,
+        vehicle: Vehicle,
+        settings: FoldingBoundSettings,
+    ) -> PyResult<Self> {
         let model = VehicleModel::with_settings(vehicle.params, settings)
             .map_err(|e| errors::model(py, &e))?;
         Ok(PyModel {
@@ -424,7 +466,11 @@ impl PyModel {
     #[new]
     #[pyo3(signature = (vehicle = None, bounds = "exact"))]
     fn new(py: Python<'_>, vehicle: Option<&PyVehicle>, bounds: &str) -> PyResult<Self> {
-        PyModel::build(py, PyVehicle::or_experimental(vehicle), convert::bounds(bounds)?)
+        PyModel::build(
+            py,
+            PyVehicle::or_experimental(vehicle),
+            convert::bounds(bounds)?,
+        )
     }
 
     /// `"exact"` or `"paper"`.
@@ -452,15 +498,26 @@ impl PyModel {
     fn configuration(&self, py: Python<'_>, name: &str) -> PyResult<PyConfigurationModel> {
         let c = convert::configuration(name)?;
         let cm = self.model.configuration(c).ok_or_else(|| {
-            errors::unnamed(py, "ValidationError", format!("the vehicle has no configuration {c} (no payload)"))
+            errors::unnamed(
+                py,
+                "ValidationError",
+                format!("the vehicle has no configuration {c} (no payload)"),
+            )
         })?;
         let problem = AllocationProblem::new(&self.model, c, &AllocationSettings::default())
             .map_err(|e| errors::allocation(py, &e))?;
-        Ok(PyConfigurationModel { model: *cm, problem })
+        Ok(PyConfigurationModel {
+            model: *cm,
+            problem,
+        })
     }
 
     fn __repr__(&self) -> String {
-        format!("Model({:?}, bounds={:?})", self.vehicle.name, self.settings.name())
+        format!(
+            "Model({:?}, bounds={:?})",
+            self.vehicle.name,
+            self.settings.name()
+        )
     }
 }
 
@@ -513,7 +570,9 @@ impl PyConfigurationModel {
     /// `W = G M⁻¹` (`eq:foldingLimitIneqs`), or `None` with four arms folded.
     #[getter(W)]
     fn command_space<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
-        self.model.command_space_folding_bounds().map(|w| matrix4(py, &w))
+        self.model
+            .command_space_folding_bounds()
+            .map(|w| matrix4(py, &w))
     }
 
     /// `H` (4×4): thrusts → each arm's hinge torque with the paper's sign.
@@ -560,7 +619,9 @@ impl PyConfigurationModel {
             Some(o) => {
                 let (w, _) = convert::rows("omega", o, 3)?;
                 if w.len() / 3 != n {
-                    return Err(PyValueError::new_err("thrusts and omega: different numbers of rows"));
+                    return Err(PyValueError::new_err(
+                        "thrusts and omega: different numbers of rows",
+                    ));
                 }
                 w
             }
@@ -596,9 +657,15 @@ impl PyConfigurationModel {
     /// The per-propeller thrust bounds (lower, upper), N: forward `[0, f_max]`, reversed
     /// `[f_min, 0]`.
     #[getter]
-    fn thrust_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    fn thrust_bounds<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
         let b = &self.problem.bounds;
-        (vector(py, b.lower.as_slice()), vector(py, b.upper.as_slice()))
+        (
+            vector(py, b.lower.as_slice()),
+            vector(py, b.upper.as_slice()),
+        )
     }
 
     /// The reach of the thrust box per command coordinate: the largest `|f_Σ|`, `|τ_x|`,

@@ -14,7 +14,7 @@ import hinged_quad as hq  # noqa: E402
 from hinged_quad import mujoco as hm  # noqa: E402
 
 # Measured (examples/mujoco_flight.py, log benches/logs/python_mujoco.log): hover 9e-12 m,
-# the tunnel's fold and unfold 1.4 cm, the figure eight at 2.25 rad/s 1.6e-7 m.
+# the tunnel's fold and unfold 1.4 cm, the figure eight at 2.25 rad/s 7.3e-9 m.
 LIMIT_M = 0.02
 
 
