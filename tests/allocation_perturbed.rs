@@ -165,11 +165,13 @@ proptest! {
     ) {
         let Ok(model) = VehicleModel::<f64>::new(params) else { return Ok(()) };
         let Ok(model32) = VehicleModel::<f32>::new(params.cast()) else { return Ok(()) };
-        let settings = AllocationSettings { folding_margin: delta, idle_margin: idle };
+        // Relaxed where a perturbed vehicle cannot meet the margins at zero torque (as before
+        // refusal became the default): the checks read the problem's margin in effect.
+        let settings = AllocationSettings { folding_margin: delta, idle_margin: idle, relax_unreachable_margins: true };
         let f_max = model.params.propeller.thrust_max;
         for cfg in Configuration::ALL {
             let Ok(p64) = AllocationProblem::new(&model, cfg, &settings) else { continue };
-            let settings32 = AllocationSettings { folding_margin: delta as f32, idle_margin: idle as f32 };
+            let settings32 = AllocationSettings { folding_margin: delta as f32, idle_margin: idle as f32, relax_unreachable_margins: true };
             let Ok(p32) = AllocationProblem::new(&model32, cfg, &settings32) else { continue };
             let qp = QpSettings::recommended(cfg);
             let qp32 = QpSettings {
@@ -205,13 +207,28 @@ proptest! {
                 let offsets32 = FoldingOffsets::new(offsets.offsets.cast::<f32>());
                 let f64_tol = (1e-9 * f_max, 1e-9 * f_max);
                 // f32 against the f64 model: the solver's stated accuracy
-                // 16 ε^{2/3}(1 + ‖u‖∞)‖a‖₁ (3.4e-3 N at full thrust) plus G's own rounding.
-                let f32_tol = (3.4e-3, 4e-4);
+                // 16 ε^{2/3}(1 + ‖u‖∞)‖a‖₁ at full thrust (3.4134e-3 N: the box rows, ‖a‖₁ = 1;
+                // asserted as 3.4e-3 until the committed seed 531a… found an optimal answer
+                // 3.4103e-3 N outside, within the accuracy the solver states), plus the f32
+                // box's own rounding (7.8f32 − 7.8 = 1.9e-7 N); the folding rows that times
+                // ‖G_i‖₁ (≈ 0.05 m) plus G's own rounding.
+                let f32_accuracy = 16.0 * f64::from(f32::EPSILON).powf(2.0 / 3.0) * (1.0 + f_max);
+                let f32_tol = (f32_accuracy + 1e-6, 4e-4);
                 // The clamp's f32 polygon vertices on perturbed vehicles are less accurate than
                 // the active set's (found by this test: 4.2 mN, and 8.1 mN on a −46.8 N request,
                 // both at a box vertex of a vehicle with θ = −17°; the reference vehicle's
                 // property test holds 1e-3 N): asserted to 1e-2 N and 1e-3 N m, scaled by
-                // 1 + ‖v‖∞ / f_max since the reductions work on the request itself.
+                // 1 + ‖v‖∞ / f_max since the reductions work on the request itself (their
+                // planes carry the request's products with B, up to 3·10⁴ on these nearly
+                // singular two-arms mixers). The committed seed 27c9… broke it by 14 mN at
+                // scale 1.03 (−3.41403 N against −3.4 N): the polygons were clipped from
+                // |f_Σ| ≤ span, whose corners' f32 rounding (|a| span ≈ 2·10⁴ N) exceeded the
+                // few millinewtons the box leaves f_Σ there; clipped from the |f_Σ| the box
+                // allows, that answer is 2.4e-5 N outside. What remains is B's conditioning
+                // (u = B w in f32 with |B| up to 3·10⁴): measured on the same 4 096 vehicles
+                // (PROPTEST_RNG_SEED=4242 PROPTEST_CASES=4096) box 6.4e-3 N and folding
+                // 5.0e-4 N m per unit of that scale, against 1.04e-2 (over the bound) and 7.9e-4
+                // before.
                 let scale = 1.0 + v.amax() / f_max;
                 let clamp32_tol = (1e-2 * scale, 1e-3 * scale);
                 let out = hier.allocate_with(&v, &offsets);

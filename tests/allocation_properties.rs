@@ -8,7 +8,7 @@ use clarabel::solver::{
 use hinged_quad::allocation::hierarchical::ClampStep;
 use hinged_quad::allocation::{
     ActiveSetAllocator, AllocationProblem, AllocationSettings, Allocator, ClarabelAllocator,
-    HierarchicalAllocator, PseudoinverseAllocator, QpSettings, Status, Termination,
+    FoldingOffsets, HierarchicalAllocator, PseudoinverseAllocator, QpSettings, Status, Termination,
 };
 use hinged_quad::testing::{
     check_achieved, check_finite, check_folding_bounds, check_thrust_bounds, non_finite_requests,
@@ -266,17 +266,75 @@ fn with_zero_margins_the_qp_is_feasible_at_u_equals_zero_in_every_configuration(
 }
 
 #[test]
-fn an_infeasible_folding_margin_falls_back_to_zero_and_every_output_says_so() {
-    let settings = AllocationSettings {
-        idle_margin: 0.0,
-        folding_margin: 5.0,
-    };
-    let p = AllocationProblem::new(model(), Configuration::Unfolded, &settings).unwrap();
-    let out = ActiveSetAllocator::new(p, QpSettings::default())
-        .unwrap()
-        .allocate(&Vector4::new(6.0, 0.0, 0.0, 0.0));
-    assert!(out.margin_relaxed);
-    check_folding_bounds(&p, &out, 1e-9).unwrap();
+fn an_unreachable_margin_is_refused_by_default_and_when_relaxed_every_answer_says_so() {
+    for (idle, delta) in [(0.0, 5.0), (100.0, 0.0), (0.0, f64::MAX)] {
+        let mut settings = AllocationSettings {
+            idle_margin: idle,
+            folding_margin: delta,
+            relax_unreachable_margins: false,
+        };
+        for cfg in Configuration::ALL {
+            assert!(
+                matches!(
+                    AllocationProblem::new(model(), cfg, &settings),
+                    Err(hinged_quad::allocation::AllocationError::UnreachableMargin { .. })
+                ),
+                "{cfg}: idle {idle}, δ {delta}"
+            );
+            for m in hinged_quad::allocation::Method::ALL {
+                assert!(
+                    hinged_quad::allocation::method::boxed(
+                        m,
+                        model(),
+                        cfg,
+                        &settings,
+                        QpSettings::recommended(cfg)
+                    )
+                    .is_err(),
+                    "{m} {cfg}"
+                );
+            }
+        }
+        settings.relax_unreachable_margins = true;
+        for cfg in Configuration::ALL {
+            let p = AllocationProblem::new(model(), cfg, &settings).unwrap();
+            assert!(p.margin_relaxed);
+            for m in hinged_quad::allocation::Method::ALL {
+                let built = hinged_quad::allocation::method::boxed(
+                    m,
+                    model(),
+                    cfg,
+                    &settings,
+                    QpSettings::recommended(cfg),
+                );
+                if m == hinged_quad::allocation::Method::QpActiveSetF32 && delta == f64::MAX {
+                    // f64::MAX is not an f32: refused as not finite, relaxation or not.
+                    assert!(built.is_err());
+                    continue;
+                }
+                let mut a = built.unwrap();
+                for v in [
+                    Vector4::new(6.0, 0.0, 0.0, 0.0),
+                    Vector4::new(30.0, 1.0, -1.0, 0.3),
+                    Vector4::new(f64::NAN, 0.0, 0.0, 0.0),
+                ] {
+                    let out = a.allocate(&v);
+                    assert!(out.margin_relaxed, "{m} {cfg} {v}: {out:?}");
+                    // The relaxed bounds (δ = 0) still hold (f32: its stated accuracy).
+                    let tol = if m == hinged_quad::allocation::Method::QpActiveSetF32 {
+                        4e-4
+                    } else {
+                        1e-6
+                    };
+                    if m.enforces_folding_bounds() && v[0].is_finite() {
+                        check_folding_bounds(&p, &out, tol)
+                            .map_err(|e| format!("{m} {cfg} {v}: {e}"))
+                            .unwrap();
+                    }
+                }
+            }
+        }
+    }
 }
 
 #[test]
@@ -284,6 +342,7 @@ fn a_reachable_folding_margin_is_kept_by_every_bound_enforcing_allocator() {
     let settings = AllocationSettings {
         idle_margin: 0.2,
         folding_margin: 0.02,
+        relax_unreachable_margins: false,
     };
     for cfg in Configuration::ALL {
         let p = AllocationProblem::new(model(), cfg, &settings).unwrap();
@@ -399,7 +458,7 @@ fn a_propeller_pinned_by_equal_bounds_is_handled_without_cycling() {
     let mut b = ThrustBounds::for_configuration(cfg, &model().params.propeller, 0.0);
     b.lower[0] = 2.0;
     b.upper[0] = 2.0;
-    let p = AllocationProblem::with_bounds(model(), cfg, b, b, 0.0).unwrap();
+    let p = AllocationProblem::with_bounds(model(), cfg, b, 0.0).unwrap();
     let mut a = ActiveSetAllocator::new(p, QpSettings::default()).unwrap();
     for v in [
         Vector4::new(6.1, 0.0, 0.0, 0.0),
@@ -428,6 +487,54 @@ fn at_the_iteration_limit_the_output_is_still_feasible_and_flagged() {
     assert_eq!(out.iterations, 1);
     check_thrust_bounds(&p, &out, 1e-12).unwrap();
     check_folding_bounds(&p, &out, 1e-12).unwrap();
+}
+
+#[test]
+fn at_the_iteration_limit_under_offsets_the_safe_thrusts_break_the_pull_back_starts_feasible() {
+    // Offsets 20 mN m above what the hover thrusts hold (the unfolded hover holds 0.088 N m
+    // per arm) but below what more thrust holds: the safe thrusts break every folding row of
+    // the call, so the pull-back must start from the margin LP's point, not from them.
+    for cfg in Configuration::ALL {
+        let p = problem(cfg);
+        let safe_holds = p.folding * p.safe_thrusts;
+        let offsets = FoldingOffsets::new(safe_holds.add_scalar(0.02));
+        let call = p.call_bounds(&offsets);
+        assert!(!p.is_feasible_for(&p.safe_thrusts, &call, 1e-3), "{cfg}");
+        let mut limited = 0;
+        for max_iterations in 1..=3 {
+            let settings = QpSettings {
+                max_iterations,
+                ..QpSettings::recommended(cfg)
+            };
+            let mut a = ActiveSetAllocator::new(p, settings).unwrap();
+            for v in [
+                Vector4::new(6.0, 0.4, -0.3, 0.2),
+                Vector4::new(40.0, 2.0, -2.0, 0.5),
+                Vector4::new(3.0, -1.0, 0.5, -0.3),
+            ] {
+                a.reset();
+                let out = a.allocate_with(&v, &offsets);
+                assert_ne!(
+                    out.termination,
+                    Termination::MarginsUnreachable,
+                    "{cfg} {v}"
+                );
+                if out.termination != Termination::IterationLimit {
+                    continue;
+                }
+                limited += 1;
+                check_thrust_bounds(&p, &out, 1e-12).unwrap();
+                hinged_quad::testing::check_folding_bounds_with(&p, &offsets, &out, 1e-9)
+                    .map_err(|e| format!("{cfg}, {max_iterations} iterations, {v}: {e}"))
+                    .unwrap();
+                assert!(p.is_feasible_for(&out.raw_thrusts, &call, 1e-9));
+            }
+        }
+        assert!(
+            limited >= 3,
+            "{cfg}: only {limited} calls reached the limit"
+        );
+    }
 }
 
 #[test]

@@ -71,6 +71,15 @@ const CORE_FIELDS: &[&CStr] = &[
     c"control_period",
     c"motor_time_constant",
     c"resume_tolerance",
+    c"limits.position",
+    c"limits.velocity",
+    c"limits.acceleration",
+    c"limits.body_rate",
+    c"limits.angular_acceleration",
+    c"limits.hinge_rate",
+    c"limits.yaw",
+    c"limits.yaw_rate",
+    c"limits.yaw_acceleration",
 ];
 
 /// The static C string of a core parameter path (NULL for a path not listed, which the

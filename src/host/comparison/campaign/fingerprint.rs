@@ -115,6 +115,9 @@ pub struct SettingsRecord {
     /// with the campaign's `folding_margin_nm`).
     #[serde(rename = "allocation.folding_margin")]
     pub folding_margin: f64,
+    /// [`crate::allocation::AllocationSettings::relax_unreachable_margins`].
+    #[serde(rename = "allocation.relax_unreachable_margins")]
+    pub relax_unreachable_margins: bool,
 }
 
 impl SettingsRecord {
@@ -150,6 +153,7 @@ impl SettingsRecord {
         let crate::allocation::AllocationSettings {
             idle_margin,
             folding_margin,
+            relax_unreachable_margins,
         } = allocation;
         SettingsRecord {
             step,
@@ -171,6 +175,7 @@ impl SettingsRecord {
             collective_share,
             idle_margin,
             folding_margin,
+            relax_unreachable_margins,
         }
     }
 
@@ -201,6 +206,7 @@ impl SettingsRecord {
             allocation: crate::allocation::AllocationSettings {
                 idle_margin: self.idle_margin,
                 folding_margin: self.folding_margin,
+                relax_unreachable_margins: self.relax_unreachable_margins,
             },
         }
     }
@@ -240,10 +246,7 @@ impl Fingerprint {
         vehicle: &ComparisonVehicle,
         settings: &RunSettings,
     ) -> Result<Self, String> {
-        let table = to_table(&Vehicle {
-            name: vehicle.name.clone(),
-            params: vehicle.model.params,
-        });
+        let table = to_table(&Vehicle::new(vehicle.name.clone(), vehicle.model.params));
         let mut f = Fingerprint {
             digest: String::new(),
             crate_version: CRATE_VERSION.to_string(),
