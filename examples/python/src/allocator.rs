@@ -277,17 +277,12 @@ impl Setup {
         configuration: &str,
         vehicle: Option<&PyVehicle>,
         bounds: &str,
-        margin: f64,
-        idle_margin: f64,
+        settings: AllocationSettings<f64>,
     ) -> PyResult<Self> {
         let configuration = convert::configuration(configuration)?;
         let vehicle = PyVehicle::or_experimental(vehicle);
         let model = VehicleModel::with_settings(vehicle.params, convert::bounds(bounds)?)
             .map_err(|e| errors::model(py, &e))?;
-        let settings = AllocationSettings {
-            idle_margin,
-            folding_margin: margin,
-        };
         let problem = AllocationProblem::new(&model, configuration, &settings)
             .map_err(|e| errors::allocation(py, &e))?;
         Ok(Setup {
@@ -310,7 +305,11 @@ impl Setup {
 /// An allocator by method name for one configuration of a vehicle: `pinv`,
 /// `hierarchical`, `qp-active-set`, `qp-active-set-f32` (the `f32` solver behind the `f64`
 /// interface), `qp-clarabel`. `bounds` is the folding-bound model (`exact`, the default of
-/// `hinged-quad allocate`, or `paper`); `margin` is δ (N m), `idle_margin` in N; `weights`
+/// `hinged-quad allocate`, or `paper`); `margin` is δ (N m), `idle_margin` in N; a margin
+/// no zero-torque thrusts of the configuration meet raises `ValidationError` (its `field`
+/// `allocation.folding_margin` or `allocation.idle_margin`, its `value` the margin) unless
+/// `relax_unreachable_margins=True`, which flies it relaxed to 0 and says so in every
+/// answer (`Allocation.margin_relaxed`); `weights`
 /// `(s_f, s_x, s_y, s_z)`, `regularization` λ and `max_iterations` set the QP (defaults:
 /// `QpSettings::recommended`); `f32=True` runs a flight allocator in `f32` throughout (as
 /// `allocate --f32`).
@@ -327,7 +326,7 @@ pub struct PyAllocator {
 #[pymethods]
 impl PyAllocator {
     #[new]
-    #[pyo3(signature = (method, configuration, vehicle = None, *, bounds = "exact", margin = 0.0, idle_margin = 0.0, weights = None, regularization = None, max_iterations = None, f32 = false))]
+    #[pyo3(signature = (method, configuration, vehicle = None, *, bounds = "exact", margin = 0.0, idle_margin = 0.0, relax_unreachable_margins = false, weights = None, regularization = None, max_iterations = None, f32 = false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -337,13 +336,19 @@ impl PyAllocator {
         bounds: &str,
         margin: f64,
         idle_margin: f64,
+        relax_unreachable_margins: bool,
         weights: Option<[f64; 4]>,
         regularization: Option<f64>,
         max_iterations: Option<u16>,
         f32: bool,
     ) -> PyResult<Self> {
         let m = convert::method(method)?;
-        let setup = Setup::new(py, configuration, vehicle, bounds, margin, idle_margin)?;
+        let settings = AllocationSettings {
+            idle_margin,
+            folding_margin: margin,
+            relax_unreachable_margins,
+        };
+        let setup = Setup::new(py, configuration, vehicle, bounds, settings)?;
         let mut qp = QpSettings::<f64>::recommended(setup.configuration);
         if let Some(w) = weights {
             qp.weights = Vector4::from(w);
@@ -368,6 +373,7 @@ impl PyAllocator {
             let settings = AllocationSettings {
                 idle_margin: idle_margin as f32,
                 folding_margin: margin as f32,
+                relax_unreachable_margins,
             };
             let problem = AllocationProblem::new(&model, setup.configuration, &settings)
                 .map_err(alloc_err)?;
@@ -576,7 +582,7 @@ impl PyProblem {
 #[pymethods]
 impl PyProblem {
     #[new]
-    #[pyo3(signature = (configuration, vehicle = None, *, bounds = "exact", margin = 0.0, idle_margin = 0.0))]
+    #[pyo3(signature = (configuration, vehicle = None, *, bounds = "exact", margin = 0.0, idle_margin = 0.0, relax_unreachable_margins = false))]
     fn new(
         py: Python<'_>,
         configuration: &str,
@@ -584,9 +590,15 @@ impl PyProblem {
         bounds: &str,
         margin: f64,
         idle_margin: f64,
+        relax_unreachable_margins: bool,
     ) -> PyResult<Self> {
+        let settings = AllocationSettings {
+            idle_margin,
+            folding_margin: margin,
+            relax_unreachable_margins,
+        };
         Ok(PyProblem {
-            setup: Setup::new(py, configuration, vehicle, bounds, margin, idle_margin)?,
+            setup: Setup::new(py, configuration, vehicle, bounds, settings)?,
         })
     }
 
@@ -634,6 +646,7 @@ impl PyProblem {
             self.setup.model.settings.name(),
             s.folding_margin,
             s.idle_margin,
+            s.relax_unreachable_margins,
             weights,
             regularization,
             max_iterations,

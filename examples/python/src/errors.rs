@@ -104,6 +104,11 @@ pub fn allocation(py: Python<'_>, e: &AllocationError) -> PyErr {
     match e {
         AllocationError::Setting(p) => parameter(py, "ValidationError", p),
         AllocationError::Model(m) => model(py, m),
+        AllocationError::UnreachableMargin { field, value, .. } => raise(
+            py,
+            "ValidationError",
+            (e.to_string(), *field, *value, "unreachable_margin"),
+        ),
         other => unnamed(py, "ValidationError", other.to_string()),
     }
 }
@@ -122,17 +127,37 @@ pub fn campaign(py: Python<'_>, message: String) -> PyErr {
     raise(py, "CampaignError", (message,))
 }
 
-/// An illegal transition (the state is unchanged).
-pub fn illegal_transition(py: Python<'_>, requested: &str, state: &str) -> PyErr {
-    raise(
-        py,
-        "IllegalTransitionError",
-        (
-            format!("{requested} is not a transition of {state}"),
-            requested,
-            state,
+/// An illegal transition (the state is unchanged): one the state does not have, or
+/// (`invalid`) one whose argument is refused, naming it.
+pub fn illegal_transition(
+    py: Python<'_>,
+    requested: &str,
+    state: &str,
+    invalid: Option<&ParameterError>,
+) -> PyErr {
+    match invalid {
+        None => raise(
+            py,
+            "IllegalTransitionError",
+            (
+                format!("{requested} is not a transition of {state}"),
+                requested,
+                state,
+            ),
         ),
-    )
+        Some(e) => raise(
+            py,
+            "IllegalTransitionError",
+            (
+                format!("{requested} refused in {state}: {e}"),
+                requested,
+                state,
+                e.field,
+                e.value,
+                problem_name(e),
+            ),
+        ),
+    }
 }
 
 /// An unknown name among `expected`.

@@ -15,7 +15,7 @@ use crate::convert::{self, vector, wxyz};
 use crate::errors;
 use crate::rust::{
     method, AllocationProblem, AllocationSettings, Allocator, ComparisonVehicle, Configuration,
-    ControlOutput, FlightContext, FlightState, HingeState, IllegalTransition, Method,
+    ControlFault, ControlOutput, FlightContext, FlightState, HingeState, IllegalTransition, Method,
     PositionSetpoint, QpSettings, Vehicle, VehicleModel, VehicleState,
 };
 use crate::vehicle::PyVehicle;
@@ -154,7 +154,9 @@ impl PySetpoint {
 /// propeller speeds (rad/s), the allocation (a dict: thrusts, raw thrusts, achieved,
 /// shortfall, status, termination, iterations, active rows, holding shortfall; `None`
 /// during a four-arms change, on the ground and after a fault), the desired attitude
-/// `(w, x, y, z)` and the fault (`None`, `"non_finite_state"`, `"non_finite_setpoint"`).
+/// `(w, x, y, z)` and the fault (`None`, `"non_finite_state"`, `"non_finite_setpoint"`,
+/// `"implausible_state"`, `"implausible_setpoint"`, `"non_finite_command"`) with the field
+/// an implausible one names (`fault_field`).
 #[pyclass(name = "ControlOutput", module = "hinged_quad", frozen)]
 pub struct PyControlOutput(ControlOutput<f64>);
 
@@ -180,10 +182,27 @@ impl PyControlOutput {
     fn desired_attitude<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vector(py, &wxyz(&self.0.desired_attitude))
     }
-    /// `None`, `"non_finite_state"` or `"non_finite_setpoint"`.
+    /// `None`, `"non_finite_state"`, `"non_finite_setpoint"`, `"implausible_state"`,
+    /// `"implausible_setpoint"` or `"non_finite_command"`.
     #[getter]
-    fn fault(&self) -> Option<String> {
-        self.0.fault.map(|f| f.to_string())
+    fn fault(&self) -> Option<&'static str> {
+        self.0.fault.map(|f| match f {
+            ControlFault::NonFiniteState => "non_finite_state",
+            ControlFault::NonFiniteSetpoint => "non_finite_setpoint",
+            ControlFault::ImplausibleState { .. } => "implausible_state",
+            ControlFault::ImplausibleSetpoint { .. } => "implausible_setpoint",
+            ControlFault::NonFiniteCommand => "non_finite_command",
+        })
+    }
+    /// The input an implausible fault names (`"state.angular_velocity_b"`,
+    /// `"setpoint.yaw"`, …), or `None`.
+    #[getter]
+    fn fault_field(&self) -> Option<&'static str> {
+        match self.0.fault {
+            Some(ControlFault::ImplausibleState { field })
+            | Some(ControlFault::ImplausibleSetpoint { field }) => Some(field),
+            _ => None,
+        }
     }
     /// The allocator's answer (a dict), or `None`.
     #[getter]
@@ -207,6 +226,7 @@ impl PyControlOutput {
                 .collect::<Vec<_>>(),
         )?;
         d.set_item("holding_shortfall", a.holding_shortfall)?;
+        d.set_item("margin_relaxed", a.margin_relaxed)?;
         d.set_item(
             "folding_violated",
             a.folding_violated.iter().map(|i| i + 1).collect::<Vec<_>>(),
@@ -262,7 +282,7 @@ pub struct PyFlightContext {
 #[pymethods]
 impl PyFlightContext {
     #[new]
-    #[pyo3(signature = (vehicle = None, method = "qp-active-set", *, bounds = "exact", margin = 0.0, idle_margin = 0.0, control_period = 1e-3, motor_time_constant = 0.02, collective_share = 0.5))]
+    #[pyo3(signature = (vehicle = None, method = "qp-active-set", *, bounds = "exact", margin = 0.0, idle_margin = 0.0, relax_unreachable_margins = false, control_period = 1e-3, motor_time_constant = 0.02, collective_share = 0.5))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -271,6 +291,7 @@ impl PyFlightContext {
         bounds: &str,
         margin: f64,
         idle_margin: f64,
+        relax_unreachable_margins: bool,
         control_period: f64,
         motor_time_constant: f64,
         collective_share: f64,
@@ -286,6 +307,7 @@ impl PyFlightContext {
             allocation: AllocationSettings {
                 idle_margin,
                 folding_margin: margin,
+                relax_unreachable_margins,
             },
             control_period,
             motor_time_constant,
@@ -424,8 +446,14 @@ impl OwnedFlight {
             }
             Err(e) => {
                 let (requested, name) = (e.requested, e.state.name());
+                let invalid = e.invalid_argument;
                 self.state = Some(e.state);
-                Err(errors::illegal_transition(py, requested, name))
+                Err(errors::illegal_transition(
+                    py,
+                    requested,
+                    name,
+                    invalid.as_ref(),
+                ))
             }
         }
     }

@@ -9,8 +9,9 @@ pub use hinged_quad::allocation::{
 };
 pub use hinged_quad::analysis::analyze as analysis_report;
 pub use hinged_quad::arm_swing::HingeState;
-pub use hinged_quad::certificate::checker::check_design;
-pub use hinged_quad::certificate::design::{certify_design, summary as certificate_summary};
+pub use hinged_quad::certificate::checker::check_certificate_text;
+pub use hinged_quad::certificate::design::certify_design;
+pub use hinged_quad::certificate::document::CheckError;
 pub use hinged_quad::certificate::exact_model::ExactParams;
 pub use hinged_quad::comparison::campaign::report::{
     campaign_json, read_shard, write_campaign_report,
@@ -29,7 +30,7 @@ pub use hinged_quad::simulation::{
     stop_angles, MultibodyModel, SimState, Simulator, SimulatorSettings,
 };
 pub use hinged_quad::states::{
-    ContextError, ControlOutput, FlightContext, FlightState, IllegalTransition,
+    ContextError, ControlFault, ControlOutput, FlightContext, FlightState, IllegalTransition,
 };
 pub use hinged_quad::testing::{
     benchmark_requests, check_finite, check_folding_bounds_with, check_thrust_bounds, request_for,
@@ -40,5 +41,6 @@ pub use hinged_quad::vehicle_file::{
     load_vehicle, parse_vehicle, to_toml, Vehicle, VehicleFileError,
 };
 pub use hinged_quad::{
-    Configuration, FoldingBoundSettings, ModelError, ParameterError, VehicleModel, VehicleParams,
+    Configuration, FoldingBoundSettings, InertiaFinding, ModelError, ParameterError, VehicleModel,
+    VehicleParams,
 };

@@ -11,9 +11,10 @@ use pyo3::types::{PyDict, PyList};
 use crate::convert::{self, matrix3, matrix4, vector};
 use crate::errors;
 use crate::rust::{
-    analysis_report, certificate_summary, certify_design, check_design, parse_vehicle, to_toml,
-    AllocationProblem, AllocationSettings, Configuration, ExactParams, FoldingBoundSettings,
-    ForceModel, MultibodyModel, Shape, Vehicle, VehicleModel, VehicleParams,
+    analysis_report, certify_design, check_certificate_text, parse_vehicle, to_toml,
+    AllocationProblem, AllocationSettings, CheckError, Configuration, ExactParams,
+    FoldingBoundSettings, ForceModel, InertiaFinding, MultibodyModel, Shape, Vehicle, VehicleModel,
+    VehicleParams,
 };
 
 /// A vehicle: its name and complete parameter set (validated: a `Vehicle` always has a
@@ -142,6 +143,24 @@ fn unknown_keys(
 /// The vehicle file's path of the inertia source.
 const INERTIA_SOURCE: &str = "inertia.source";
 
+/// The optional key trusting the measured inertias over their findings (absent: false).
+const TRUST_MEASURED: &str = "inertia.trust_measured";
+
+/// One inertia finding as a record: configuration, field, row, col, measured, derived,
+/// kind and the message.
+fn finding_record<'py>(py: Python<'py>, f: &InertiaFinding<f64>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("configuration", f.configuration.name())?;
+    d.set_item("field", f.field)?;
+    d.set_item("row", f.row)?;
+    d.set_item("col", f.col)?;
+    d.set_item("measured", f.measured)?;
+    d.set_item("derived", f.derived)?;
+    d.set_item("kind", f.kind.name())?;
+    d.set_item("message", f.to_string())?;
+    Ok(d)
+}
+
 #[pymethods]
 impl PyVehicle {
     /// The paper's experimental vehicle (embedded: no file needed).
@@ -174,7 +193,7 @@ impl PyVehicle {
     #[staticmethod]
     fn from_dict(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Self> {
         let fields = VehicleParams::<f64>::fields();
-        let mut known: Vec<&str> = vec!["name", INERTIA_SOURCE];
+        let mut known: Vec<&str> = vec!["name", INERTIA_SOURCE, TRUST_MEASURED];
         known.extend(fields.iter().map(|f| f.path));
         unknown_keys(py, d, "", &known)?;
         let name: String = match lookup(d, "name")? {
@@ -236,7 +255,26 @@ impl PyVehicle {
                 }
             },
         };
-        PyVehicle::checked(py, Vehicle { name, params })
+        let trust_measured_inertia = match lookup(d, TRUST_MEASURED)? {
+            None => false,
+            Some(v) => v.extract::<bool>().map_err(|_| {
+                errors::named(
+                    py,
+                    "VehicleError",
+                    format!("{TRUST_MEASURED}: expected True or False"),
+                    TRUST_MEASURED,
+                    "format",
+                )
+            })?,
+        };
+        PyVehicle::checked(
+            py,
+            Vehicle {
+                name,
+                params,
+                trust_measured_inertia,
+            },
+        )
     }
 
     /// The vehicle as a dict in the vehicle file's layout (`from_dict` reads it back).
@@ -273,6 +311,9 @@ impl PyVehicle {
         }
         if let Some(t) = root.get_item("inertia")? {
             t.set_item("source", self.vehicle.params.inertia.source.name())?;
+            if self.vehicle.trust_measured_inertia {
+                t.set_item("trust_measured", true)?;
+            }
         }
         Ok(root)
     }
@@ -367,9 +408,31 @@ impl PyVehicle {
         convert::to_python(py, &analysis_report(&self.vehicle.name, &model))
     }
 
+    /// The inertia findings (`Vehicle::untrusted_inertia_findings`): every measured
+    /// inertia entry its parts contradict, as records (`configuration`, `field`, `row`,
+    /// `col`, `measured`, `derived`, `kind`, `message`; a DataFrame takes the list); empty
+    /// when the parts agree or the vehicle trusts its measured inertias.
+    #[getter]
+    fn inertia_findings<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.vehicle
+            .untrusted_inertia_findings()
+            .iter()
+            .map(|f| finding_record(py, f))
+            .collect()
+    }
+
+    /// `inertia.trust_measured` of the vehicle file: the measured inertias are used even
+    /// where the parts contradict them (no findings are reported, `certify` accepts it).
+    #[getter]
+    fn trust_measured_inertia(&self) -> bool {
+        self.vehicle.trust_measured_inertia
+    }
+
     /// Exact certificates of the design claims (`hinged-quad certify`): returns
-    /// `(certificate, summary)`, the full certificate document and its checked summary
-    /// (`summary["verified"]`). `bounds` is `paper` or `full-thrust`.
+    /// `(certificate, summary)`, the full certificate document and the independent
+    /// checker's summary of it (`summary["verified"]`, `summary["statements"]`). `bounds`
+    /// is `paper` or `full-thrust`. A vehicle with inertia findings is refused
+    /// (`VehicleError` naming the inertia's field) unless it trusts its measured inertias.
     #[pyo3(signature = (bounds = "paper"))]
     fn certify<'py>(
         &self,
@@ -387,6 +450,19 @@ impl PyVehicle {
                 ))
             }
         };
+        if let Some(f) = self.vehicle.untrusted_inertia_findings().first() {
+            return Err(errors::named(
+                py,
+                "VehicleError",
+                format!(
+                    "cannot certify this vehicle: inertia finding ({}): {f}; set \
+                     inertia.trust_measured = true to certify the measured values",
+                    f.configuration
+                ),
+                f.field,
+                "inertia_finding",
+            ));
+        }
         let params = ExactParams::from_params(&self.vehicle.params).map_err(|e| {
             errors::unnamed(
                 py,
@@ -398,7 +474,8 @@ impl PyVehicle {
         let doc = py
             .detach(move || certify_design(&name, params, force))
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let summary = checked_summary(&doc);
+        let text = format!("{doc:#}\n");
+        let summary = py.detach(move || checked_summary(text.as_bytes()));
         Ok((
             convert::json_to_python(py, &doc)?,
             convert::json_to_python(py, &summary)?,
@@ -410,30 +487,44 @@ impl PyVehicle {
     }
 }
 
-/// The checker's summary of a certificate document, with the checker's verdict.
-fn checked_summary(doc: &serde_json::Value) -> serde_json::Value {
-    let report = check_design(doc);
-    let mut s = certificate_summary(doc, report.verified);
-    s["verified"] = serde_json::Value::Bool(report.verified);
-    s["checker"] = serde_json::json!({"checked": report.checked, "failures": report.failures});
-    s
+/// The independent checker's summary of a certificate's text (`certify --check --json
+/// --any-vehicle`): `report.summary_json()` (`"verified": true`), or `"verified": false`
+/// and every failure (`path`, `value`, `reason`).
+fn checked_summary(bytes: &[u8]) -> serde_json::Value {
+    match check_certificate_text(bytes) {
+        Ok(report) => report.summary_json(),
+        Err(CheckError::Refused(failures)) => serde_json::json!({
+            "verified": false,
+            "failures": failures
+                .iter()
+                .map(|f| serde_json::json!({"path": f.path, "value": f.value, "reason": f.reason}))
+                .collect::<Vec<_>>(),
+        }),
+        Err(CheckError::Unreadable(why)) => serde_json::json!({
+            "verified": false,
+            "failures": [{"path": "(document)", "value": "", "reason": why}],
+        }),
+    }
 }
 
-/// Checks a certificate document (as `certify` returns it, or read from
-/// `certificate.json`) with the independent checker; returns its summary with
-/// `"verified"` and the checker's failures.
+/// Checks a certificate (the document `certify` returns, or the text of a
+/// `certificate.json`) with the independent checker, not bound to a vehicle; returns its
+/// summary: `"verified"` and what was verified, or the checker's failures (`path`,
+/// `value`, `reason`).
 #[pyfunction]
 pub fn check_certificate<'py>(
     py: Python<'py>,
     certificate: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let text: String = py
-        .import("json")?
-        .call_method1("dumps", (certificate,))?
-        .extract()?;
-    let doc: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| PyValueError::new_err(format!("not JSON: {e}")))?;
-    convert::json_to_python(py, &checked_summary(&doc))
+    let text: String = match certificate.extract::<String>() {
+        Ok(t) => t,
+        Err(_) => py
+            .import("json")?
+            .call_method1("dumps", (certificate,))?
+            .extract()?,
+    };
+    let summary = py.detach(move || checked_summary(text.as_bytes()));
+    convert::json_to_python(py, &summary)
 }
 
 /// The model of every configuration of a vehicle (`VehicleModel`), with the folding bounds

@@ -4,6 +4,7 @@ flight states' transitions, the simulator's events, comparisons and campaigns.""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -107,15 +108,59 @@ def test_analyze_and_certify_give_the_command_line_s_numbers():
     assert "configurations" in report
     certificate, summary = v.certify()
     assert summary["verified"] is True
-    # tests/logs/certify_summary.txt: 105 statements; unfolded yaw authority 0.105289 N m.
-    assert summary["checker"]["checked"] == 105
-    again = hq.check_certificate(certificate)
-    assert again["verified"] is True
-    # The README's proven yaw authority lost: 0.358667.
+    # tests/logs/certify_summary.txt: 93 statements, the digest, yaw authority lost 0.358667.
+    assert summary["statements"] == 93
+    assert summary["vehicle_digest"] == "sha256:90b351947aacea5f252a162a255b47a3075952cd2d111ab53fa9f588c9639110"
     q = summary["unfolded_yaw_authority_reduction"].split("/")
     assert abs(int(q[0]) / int(q[1]) - 0.358667) < 5e-7
-    certificate["vehicle"]["arm_mass"] = "0.068"
-    assert hq.check_certificate(certificate)["verified"] is False
+    assert hq.check_certificate(certificate) == summary
+    assert hq.check_certificate(json.dumps(certificate, indent=2))["verified"] is True
+
+
+def test_the_checker_refuses_a_forged_certificate_naming_the_field():
+    certificate, _ = hq.Vehicle.experimental().certify()
+    forged = json.loads(json.dumps(certificate))
+    forged["vehicle"]["arm_mass"] = "17/250"  # 0.068 kg: the digest no longer matches
+    r = hq.check_certificate(forged)
+    assert r["verified"] is False
+    assert [f["path"] for f in r["failures"]] == ["vehicle_digest"]
+    forged["vehicle"]["arm_mass"] = "0.068"  # not a rational's canonical text
+    r = hq.check_certificate(forged)
+    assert r["verified"] is False and r["failures"][0]["path"] == "vehicle.arm_mass"
+    assert hq.check_certificate("{")["verified"] is False
+
+
+def _wrong_sign_vehicle(trust=False):
+    """The experimental vehicle with J_Σ,2f's product of inertia as its source prints it
+    (the CAD product, the opposite sign of the tensor entry)."""
+    d = hq.Vehicle.experimental().to_dict()
+    j = d["inertia"]["two_arms_folded_24_kg_m2"]
+    j[0][1] = j[1][0] = -j[0][1]
+    if trust:
+        d["inertia"]["trust_measured"] = True
+    return hq.Vehicle.from_dict(d)
+
+
+def test_inertia_findings_are_records_naming_the_field_and_certify_refuses_them():
+    assert hq.Vehicle.experimental().inertia_findings == []
+    v = _wrong_sign_vehicle()
+    (f,) = v.inertia_findings  # tests/inertia_consistency.rs: one finding, both values
+    assert (f["configuration"], f["field"], f["row"], f["col"], f["kind"]) == (
+        "two_arms_folded_24", "inertia.two_arms_folded_24_kg_m2", 0, 1, "product_sign")
+    assert f["measured"] == -1.07e-3 and abs(f["derived"] - 1.0678e-3) < 1e-7
+    assert "wrong sign" in f["message"]
+    with pytest.raises(hq.VehicleError) as e:
+        v.certify()
+    assert (e.value.field, e.value.problem) == ("inertia.two_arms_folded_24_kg_m2", "inertia_finding")
+    trusted = _wrong_sign_vehicle(trust=True)
+    assert trusted.trust_measured_inertia and trusted.inertia_findings == []
+    assert hq.Vehicle.from_toml(trusted.to_toml()) == trusted
+    assert hq.Vehicle.from_dict(trusted.to_dict()) == trusted != v
+    d = hq.Vehicle.experimental().to_dict()
+    d["inertia"]["trust_measured"] = "yes"
+    with pytest.raises(hq.VehicleError) as e:
+        hq.Vehicle.from_dict(d)
+    assert e.value.field == "inertia.trust_measured"
 
 
 # ---- allocators -----------------------------------------------------------------------
@@ -241,6 +286,51 @@ def test_resume_classifies_hinges_and_faults_are_reported():
     s = ctx.start()
     out = s.control(hq.VehicleState([float("nan"), 0.0, 0.0]), hq.Setpoint([0.0, 0.0, 0.0]))
     assert out.fault == "non_finite_state" and out.allocation is None
+
+
+@pytest.mark.parametrize(
+    "state, setpoint, fault, field",
+    [
+        (dict(angular_velocity=[200.0, 0.0, 0.0]), {}, "implausible_state", "state.angular_velocity_b"),
+        (dict(velocity=[0.0, 150.0, 0.0]), {}, "implausible_state", "state.velocity_e"),
+        ({}, dict(yaw=1e5), "implausible_setpoint", "setpoint.yaw"),
+        ({}, dict(acceleration=[0.0, 0.0, 500.0]), "implausible_setpoint", "setpoint.acceleration_e"),
+        (dict(angular_velocity=[0.0, float("inf"), 0.0]), {}, "non_finite_state", None),
+        ({}, dict(yaw_rate=float("nan")), "non_finite_setpoint", None),
+    ],
+)
+def test_implausible_inputs_are_faults_naming_the_field(state, setpoint, fault, field):
+    s = hq.FlightContext().start()
+    out = s.control(hq.VehicleState([0.0, 0.0, 1.0], **state), hq.Setpoint([0.0, 0.0, 1.0], **setpoint))
+    assert (out.fault, out.fault_field) == (fault, field)
+    assert out.allocation is None
+    sane = s.control(hq.VehicleState([0.0, 0.0, 1.0]), hq.Setpoint([0.0, 0.0, 1.0]))
+    assert (sane.fault, sane.fault_field) == (None, None) and sane.allocation is not None
+
+
+@pytest.mark.parametrize(
+    "current, setpoint, field, problem",
+    [(float("nan"), 0.0, "current_yaw", "not_finite"), (0.0, 1e5, "setpoint_yaw", "too_large"),
+     (-float("inf"), 0.0, "current_yaw", "not_finite")],
+)
+def test_a_transition_refuses_a_bad_yaw_naming_it_and_keeps_the_state(current, setpoint, field, problem):
+    s = hq.FlightContext().start()
+    with pytest.raises(hq.IllegalTransitionError) as e:
+        s.fold_two_arms("two_arms_folded_24", current, setpoint)
+    assert (e.value.requested, e.value.state, e.value.field, e.value.problem) == (
+        "fold_two_arms", "unfolded", field, problem)
+    assert field in str(e.value) and s.kind == "unfolded"
+    s.fold_two_arms("two_arms_folded_24", 0.3, 0.0)  # the same transition, sane yaws
+    s.complete()
+    with pytest.raises(hq.IllegalTransitionError) as e:
+        s.complete_rebased(current, setpoint)
+    assert e.value.field is None  # completing a sustained state is not a transition
+    with pytest.raises(hq.IllegalTransitionError) as e:
+        s.unfold_two_arms(current, setpoint)
+    assert (e.value.field, s.kind) == (field, "two_arms_folded_24")
+    with pytest.raises(hq.IllegalTransitionError) as e:
+        s.begin_unfold_four()
+    assert e.value.field is None
 
 
 # ---- the simulator --------------------------------------------------------------------

@@ -86,3 +86,39 @@ def test_f32_answers_and_settings_are_bit_identical_to_the_command_line(cli, met
     weighted = hq.Allocator("qp-active-set", configuration, weights=(1, 10, 10, 40), regularization=1e-6).allocate(requests)
     answers = _cli_answers(cli, "qp-active-set", configuration, requests, omega, ["--weights", "1,10,10,40", "--regularization", "1e-6"])
     assert [a["thrusts"] for a in answers] == weighted.thrusts.tolist()
+
+
+def test_an_unreachable_margin_is_refused_naming_it_unless_relaxed_as_the_command_line(cli):
+    # δ = 0.5 N m is above every zero-torque collective's holding torque unfolded (full
+    # thrust gives 0.45 N m); an idle margin of 8 N is beyond the propellers' 7.8 N.
+    for kwargs, field, value in [(dict(margin=0.5), "allocation.folding_margin", 0.5),
+                                 (dict(idle_margin=8.0), "allocation.idle_margin", 8.0)]:
+        for make in (lambda: hq.Allocator("qp-active-set", "unfolded", **kwargs),
+                     lambda: hq.Problem("unfolded", **kwargs),
+                     lambda: hq.FlightContext(**kwargs)):
+            with pytest.raises(hq.ValidationError) as e:
+                make()
+            assert (e.value.field, e.value.value, e.value.problem) == (field, value, "unreachable_margin")
+            assert field in str(e.value)
+    requests = _requests("unfolded", 30, 5)
+    for method in ("hierarchical", "qp-active-set"):
+        relaxed = hq.Allocator(method, "unfolded", margin=0.5, relax_unreachable_margins=True)
+        assert relaxed.problem.margin_relaxed and relaxed.problem.folding_margin == 0.0
+        out = relaxed.allocate(requests)
+        assert out.margin_relaxed
+        plain = hq.Allocator(method, "unfolded").allocate(requests)
+        assert not plain.margin_relaxed
+        assert out.thrusts.tolist() == plain.thrusts.tolist()  # relaxed to 0: δ = 0's answers
+        lines = "".join(json.dumps({"f_sigma": float(v[0]), "tau": [float(x) for x in v[1:]]}) + "\n" for v in requests)
+        run = subprocess.run(
+            [str(cli), "allocate", "--method", method, "--configuration", "unfolded", "--margin", "0.5",
+             "--relax-unreachable-margins"], input=lines, capture_output=True, text=True)
+        assert run.returncode == 5, run.stderr  # answered, with the margins relaxed
+        answers = [json.loads(x) for x in run.stdout.splitlines()]
+        assert [a["thrusts"] for a in answers] == out.thrusts.tolist()
+        assert all(a["margin_relaxed"] for a in answers)
+    ctx = hq.FlightContext(margin=0.5, relax_unreachable_margins=True)
+    out = ctx.start().control(hq.VehicleState([0.0, 0.0, 1.0]), hq.Setpoint([0.0, 0.0, 1.0]))
+    assert out.allocation["margin_relaxed"] is True
+    out = hq.FlightContext().start().control(hq.VehicleState([0.0, 0.0, 1.0]), hq.Setpoint([0.0, 0.0, 1.0]))
+    assert out.allocation["margin_relaxed"] is False

@@ -42,13 +42,27 @@ class VehicleError(ValidationError):
 
 
 class IllegalTransitionError(HingedQuadError):
-    """A transition the flight state does not have; the state is unchanged.
-    ``requested`` is the transition asked for, ``state`` the state's name."""
+    """A transition refused; the state is unchanged. ``requested`` is the transition
+    asked for, ``state`` the state's name. The state either has no such transition
+    (``field`` is ``None``) or has it but refuses an argument: ``field`` names it (e.g.
+    ``"setpoint_yaw"``), ``value`` is the number and ``problem`` says what is wrong
+    (``"not_finite"``, ``"out_of_range"``)."""
 
-    def __init__(self, message: str, requested: str, state: str) -> None:
+    def __init__(
+        self,
+        message: str,
+        requested: str,
+        state: str,
+        field: Optional[str] = None,
+        value: Optional[float] = None,
+        problem: Optional[str] = None,
+    ) -> None:
         super().__init__(message)
         self.requested = requested
         self.state = state
+        self.field = field
+        self.value = value
+        self.problem = problem
 
 
 class CampaignError(HingedQuadError, ValueError):

@@ -42,8 +42,12 @@ class Vehicle:
     def multibody(self) -> Dict[str, Any]: ...
     def analyze(self) -> Dict[str, Any]: ...
     def certify(self, bounds: str = "paper") -> Tuple[Dict[str, Any], Dict[str, Any]]: ...
+    @property
+    def inertia_findings(self) -> List[Dict[str, Any]]: ...
+    @property
+    def trust_measured_inertia(self) -> bool: ...
 
-def check_certificate(certificate: Dict[str, Any]) -> Dict[str, Any]: ...
+def check_certificate(certificate: Union[Dict[str, Any], str]) -> Dict[str, Any]: ...
 
 class Model:
     def __init__(self, vehicle: Optional[Vehicle] = None, bounds: str = "exact") -> None: ...
@@ -96,6 +100,7 @@ class Allocator:
         bounds: str = "exact",
         margin: float = 0.0,
         idle_margin: float = 0.0,
+        relax_unreachable_margins: bool = False,
         weights: Optional[Sequence[float]] = None,
         regularization: Optional[float] = None,
         max_iterations: Optional[int] = None,
@@ -129,6 +134,7 @@ class Problem:
         bounds: str = "exact",
         margin: float = 0.0,
         idle_margin: float = 0.0,
+        relax_unreachable_margins: bool = False,
     ) -> None: ...
     @property
     def configuration(self) -> str: ...
@@ -243,6 +249,8 @@ class ControlOutput:
     @property
     def fault(self) -> Optional[str]: ...
     @property
+    def fault_field(self) -> Optional[str]: ...
+    @property
     def allocation(self) -> Optional[Dict[str, Any]]: ...
 
 class FlightContext:
@@ -254,6 +262,7 @@ class FlightContext:
         bounds: str = "exact",
         margin: float = 0.0,
         idle_margin: float = 0.0,
+        relax_unreachable_margins: bool = False,
         control_period: float = 1e-3,
         motor_time_constant: float = 0.02,
         collective_share: float = 0.5,
