@@ -67,6 +67,18 @@ def rust_ns(requests: np.ndarray, rounds: int = 3) -> tuple:
     return min(medians), min(means)
 
 
+def cpu_model() -> str:
+    """The processor's name (Linux), or the platform's."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown processor"
+
+
 def bit_identical(cli: str, requests: np.ndarray) -> int:
     lines = "\n".join(json.dumps({"f_sigma": float(v[0]), "tau": [float(x) for x in v[1:]]}) for v in requests) + "\n"
     run = subprocess.run([cli, "allocate", "--method", "qp-active-set", "--configuration", "unfolded"], input=lines, capture_output=True, text=True, check=True)
@@ -84,7 +96,8 @@ def main() -> int:
     ap.add_argument("--report-only", action="store_true", help="fail only if an answer differs, not on the timing (CI: timings are measured, not asserted)")
     args = ap.parse_args()
     lines = [
-        f"# python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}",
+        "# " + " ".join(["python", "examples/python/benches/batch_allocation.py", *sys.argv[1:]]),
+        f"# {cpu_model()}, {platform.machine()}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}; python {platform.python_version()}, numpy {np.__version__}",
         "# 10^5 requests per set, f64 active set, unfolded; ns per request (Python batch) and per call (Rust)",
         "set      python_batch_ns  rust_median_ns  rust_mean_ns  ratio_to_median  ratio_to_mean",
     ]
