@@ -5,6 +5,8 @@ the same strategies and checkers. The long run (10^4 examples) is marked `slow`.
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -28,6 +30,10 @@ TOLERANCES = {
 PROBLEMS = hqt.problems()
 REQUESTS = hqt.request_arguments()
 OFFSETS = hqt.offsets()
+METHODS = ["pinv", "hierarchical", "qp_active_set", "qp_active_set_f32", "qp_clarabel"]
+
+# The examples checked, by (method, configuration): the runs assert what they covered.
+CHECKED: Counter = Counter()
 
 
 def _check_ours(data, method):
@@ -49,24 +55,36 @@ def _check_ours(data, method):
     else:
         hqt.check_answer(alloc.problem, request, answer, c, TOLERANCES[method])
     assert configuration == alloc.configuration
+    CHECKED[(method, configuration)] += 1
 
 
 def _property(max_examples):
     @settings(max_examples=max_examples, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
-    @given(data=st.data(), method=st.sampled_from(["pinv", "hierarchical", "qp_active_set", "qp_active_set_f32", "qp_clarabel"]))
+    @given(data=st.data(), method=st.sampled_from(METHODS))
     def prop(data, method):
         _check_ours(data, method)
 
     return prop
 
 
+def _run_and_count(max_examples):
+    """Runs the property; returns how many examples were checked, asserting every method
+    met every configuration."""
+    CHECKED.clear()
+    _property(max_examples)()
+    assert {m for m, _ in CHECKED} == set(METHODS)
+    assert {c for _, c in CHECKED} == set(hq.CONFIGURATIONS)
+    return sum(CHECKED.values())
+
+
 def test_every_allocator_keeps_every_bound():
-    _property(400)()
+    assert _run_and_count(400) >= 400
 
 
 @pytest.mark.slow
 def test_every_allocator_keeps_every_bound_in_ten_thousand_examples():
-    _property(10_000)()
+    # Hypothesis may end a run early when it has nothing new to try: count what ran.
+    assert _run_and_count(10_000) >= 10_000
 
 
 def _clipped_pseudoinverse(problem, request, offsets):

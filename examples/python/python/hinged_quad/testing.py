@@ -29,6 +29,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from . import _hinged_quad as _native
+from ._errors import ValidationError
 
 __all__ = [
     "REQUEST_KINDS",
@@ -186,18 +187,33 @@ def problems(
     configuration: Optional[st.SearchStrategy[str]] = None,
     vehicle: Optional[st.SearchStrategy[Any]] = None,
     bounds: Sequence[str] = ("exact", "paper"),
+    relax_unreachable_margins: bool = True,
 ) -> st.SearchStrategy["_native.Problem"]:
     """Allocation problems: a configuration, a vehicle (default: the experimental one or a
-    perturbed one), the bounds, a folding margin and an idle margin."""
+    perturbed one), the bounds, a folding margin and an idle margin. A margin no
+    zero-torque thrusts of the drawn problem meet is relaxed to 0 (``margin_relaxed``;
+    the checkers hold the allocators to the margin in effect), as the library's perturbed
+    property does; ``relax_unreachable_margins=False`` draws only problems whose margins
+    are reachable."""
     vehicles = vehicle or st.one_of(st.just(_native.Vehicle.experimental()), perturbed_vehicles())
+
+    def build(c, v, b, m, i):
+        try:
+            return _native.Problem(c, v, bounds=b, margin=m, idle_margin=i,
+                                   relax_unreachable_margins=relax_unreachable_margins)
+        except ValidationError as e:
+            if e.problem == "unreachable_margin":
+                return None
+            raise
+
     return st.builds(
-        lambda c, v, b, m, i: _native.Problem(c, v, bounds=b, margin=m, idle_margin=i),
+        build,
         configuration or configurations(),
         vehicles,
         st.sampled_from(list(bounds)),
         margins(),
         idle_margins(),
-    )
+    ).filter(lambda p: p is not None)
 
 
 def check_finite(*arrays: Any) -> None:
