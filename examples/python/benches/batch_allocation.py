@@ -8,7 +8,10 @@ For each request set of 10^5 requests from the benchmark's generator
 aggressive, saturated and infeasible), the f64 active set in the unfolded configuration:
 
 - Python: ``Allocator.allocate(requests)`` on the whole (10^5, 4) array, best of 7 passes
-  (the warm start carried through), per request;
+  (the warm start carried through), per request: the calling thread's CPU time (the
+  batch runs on it, the GIL released) and the wall time. The CPU time is the cost: on a
+  shared machine a 10^5-request pass is preempted, where the Rust per-call median, a
+  median of single calls, is not;
 - Rust, the same calls without Python (``Allocator.time_calls``, as ``cargo bench`` times
   them): the per-call median (``Instant`` around each call, timer overhead included) and
   the best whole pass's mean per call.
@@ -46,16 +49,18 @@ def request_sets() -> dict:
     return {"hover": np.ascontiguousarray(hover), "pooled": np.ascontiguousarray(pooled)}
 
 
-def python_batch_ns(requests: np.ndarray, passes: int = 7) -> float:
+def python_batch_ns(requests: np.ndarray, passes: int = 7) -> tuple:
+    """(CPU, wall) ns per request of the best pass of each."""
     alloc = hq.Allocator("qp-active-set", "unfolded")
     alloc.allocate(requests)
-    best = float("inf")
+    cpu = wall = float("inf")
     for _ in range(passes):
-        t0 = time.perf_counter()
+        c0, w0 = time.thread_time(), time.perf_counter()
         out = alloc.allocate(requests)
-        best = min(best, time.perf_counter() - t0)
+        c1, w1 = time.thread_time(), time.perf_counter()
+        cpu, wall = min(cpu, c1 - c0), min(wall, w1 - w0)
         del out
-    return best / len(requests) * 1e9
+    return cpu / len(requests) * 1e9, wall / len(requests) * 1e9
 
 
 def rust_ns(requests: np.ndarray, rounds: int = 3) -> tuple:
@@ -99,14 +104,14 @@ def main() -> int:
         "# " + " ".join(["python", "examples/python/benches/batch_allocation.py", *sys.argv[1:]]),
         f"# {cpu_model()}, {platform.machine()}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.2f}; python {platform.python_version()}, numpy {np.__version__}",
         "# 10^5 requests per set, f64 active set, unfolded; ns per request (Python batch) and per call (Rust)",
-        "set      python_batch_ns  rust_median_ns  rust_mean_ns  ratio_to_median  ratio_to_mean",
+        "set      python_cpu_ns  python_wall_ns  rust_median_ns  rust_mean_ns  cpu_ratio_to_median  cpu_ratio_to_mean",
     ]
     ok = timing_ok = True
     for name, requests in request_sets().items():
-        py = python_batch_ns(requests)
+        py, wall = python_batch_ns(requests)
         median, mean = rust_ns(requests)
         r_med, r_mean = py / median, py / mean
-        lines.append(f"{name:<8} {py:15.1f}  {median:14.1f}  {mean:12.1f}  {r_med:15.2f}  {r_mean:13.2f}")
+        lines.append(f"{name:<8} {py:13.1f}  {wall:14.1f}  {median:14.1f}  {mean:12.1f}  {r_med:19.2f}  {r_mean:17.2f}")
         if name == "hover" and r_med > LIMIT:
             timing_ok = False
     if args.cli:
@@ -115,7 +120,7 @@ def main() -> int:
             differ = bit_identical(args.cli, requests)
             lines.append(f"bit-identical to hinged-quad allocate ({name}, {len(requests)} requests): {'yes' if differ == 0 else f'NO ({differ} differ)'}")
             ok = ok and differ == 0
-    lines.append(f"hover ratio to the Rust median <= {LIMIT}: {'yes' if timing_ok else 'NO'}")
+    lines.append(f"hover CPU ratio to the Rust median <= {LIMIT}: {'yes' if timing_ok else 'NO'}")
     ok = ok and (timing_ok or args.report_only)
     text = "\n".join(lines) + "\n"
     sys.stdout.write(text)
