@@ -307,6 +307,8 @@ fn time_calls<T: Real>(
 }
 
 /// The allocator in the arithmetic it runs in.
+// One per Python `Allocator`, behind its mutex: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
 enum Engine {
     /// Any method in `f64` (the `f32` active set behind the `f64` interface included).
     F64(Box<dyn Allocator<f64> + Send>, FoldingBounds<f64>),

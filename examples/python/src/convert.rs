@@ -61,7 +61,7 @@ pub fn vec_to_2d<T: numpy::Element>(
     data: Vec<T>,
     cols: usize,
 ) -> Bound<'_, PyArray2<T>> {
-    let rows = if cols == 0 { 0 } else { data.len() / cols };
+    let rows = data.len().checked_div(cols).unwrap_or(0);
     let flat = PyArray1::from_vec(py, data);
     match flat.reshape([rows, cols]) {
         Ok(a) => a,
@@ -98,7 +98,7 @@ pub fn quaternion(what: &str, x: &Bound<'_, PyAny>) -> PyResult<UnitQuaternion<f
     let [w, a, b, c] = fixed::<4>(what, x)?;
     let q = nalgebra::Quaternion::new(w, a, b, c);
     let n = q.norm();
-    if !((n - 1.0).abs() <= 1e-6) {
+    if n.is_nan() || (n - 1.0).abs() > 1e-6 {
         return Err(PyValueError::new_err(format!(
             "{what}: (w, x, y, z) must be a unit quaternion (norm {n})"
         )));

@@ -677,7 +677,7 @@ impl PyConfigurationModel {
     fn angular_velocity_terms<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let c = &self.model.folding_bounds.angular_velocity;
         let data: Vec<f64> = (0..36).map(|k| c[k / 9][((k % 9) / 3, k % 3)]).collect();
-        Ok(PyArray1::from_vec(py, data).reshape([4, 3, 3])?)
+        PyArray1::from_vec(py, data).reshape([4, 3, 3])
     }
 
     /// `c(ω)` (N m) at body rates `omega` (rad/s, frame B): `(3,)` → `(4,)`, `(n, 3)` →
