@@ -33,7 +33,9 @@ fuzz_target!(|data: &[u8]| {
         Ok(mut report) => {
             let g = genuine
                 .iter()
-                .find(|g| g.vehicle_digest == report.vehicle_digest && g.force_model == report.force_model)
+                .find(|g| {
+                    g.vehicle_digest == report.vehicle_digest && g.force_model == report.force_model
+                })
                 .unwrap_or_else(|| {
                     panic!(
                         "verified a certificate of vehicle {} ({:?}) no genuine one covers",
@@ -41,7 +43,10 @@ fuzz_target!(|data: &[u8]| {
                     )
                 });
             report.vehicle_name.clone_from(&g.vehicle_name);
-            assert!(report == *g, "verified claims that differ from the genuine certificate's");
+            assert!(
+                report == *g,
+                "verified claims that differ from the genuine certificate's"
+            );
         }
         Err(e) => assert!(!e.to_string().trim().is_empty(), "an empty error"),
     }

@@ -14,7 +14,10 @@ fuzz_target!(|data: &[u8]| {
             let written = toml::to_string(&file).expect("accepted scenarios serialise");
             let again = ScenarioFile::parse(&written)
                 .unwrap_or_else(|e| panic!("the written scenarios are refused: {e}\n{written}"));
-            assert_eq!(again, file, "the round trip changed the scenarios\n{written}");
+            assert_eq!(
+                again, file,
+                "the round trip changed the scenarios\n{written}"
+            );
         }
         Err(e) => assert!(!e.trim().is_empty(), "an empty error"),
     }
