@@ -21,6 +21,8 @@ pub mod geometry;
 pub mod inertia_consistency;
 pub mod mixer;
 pub mod model;
+pub mod rederivation;
+pub mod riccati;
 pub mod scalar;
 pub mod states;
 pub mod thrust_bounds;

@@ -236,6 +236,24 @@ impl<T: Real> VehicleModel<T> {
         )
     }
 
+    /// Adopts changed parameters (a payload's mass and offset, an estimated inertia) and
+    /// re-derives `configuration`'s model (geometry, inertia, mixer, folding bounds) and the
+    /// arm swing from them; the other configurations keep their derivation (re-derive each
+    /// one a change touches). Validates `params` first; on an error nothing changes.
+    pub fn rederive(
+        &mut self,
+        params: VehicleParams<T>,
+        configuration: Configuration,
+    ) -> Result<(), ModelError> {
+        params.validate()?;
+        let arm_swing = ArmSwing::new(&params)?;
+        let derived = ConfigurationModel::new(&params, configuration, &self.settings)?;
+        self.params = params;
+        self.arm_swing = arm_swing;
+        self.configurations[configuration.index()] = derived;
+        Ok(())
+    }
+
     /// Every configuration the vehicle has, in [`Configuration::ALL`] order.
     pub fn configurations(&self) -> impl Iterator<Item = &ConfigurationModel<T>> {
         self.configurations.iter().flatten()

@@ -947,6 +947,32 @@ impl<T: Real> FlightContext<T, ActiveSetAllocator<T>> {
         })
     }
 
+    /// Re-derives one configuration in place after a parameter change (payload mass and
+    /// offset, an estimated inertia): the model adopts `params` and re-derives
+    /// `configuration` (geometry, `J_Σ`, mixer, folding bounds), whose allocator (the active
+    /// set with `allocation` settings) and attitude gains (the on-board Riccati solver,
+    /// [`crate::riccati`]) are rebuilt ([`crate::rederivation`]). The controller settings
+    /// and the other configurations are kept. On an error nothing changes.
+    pub fn rederive(
+        &mut self,
+        configuration: Configuration,
+        params: &crate::vehicle::VehicleParams<T>,
+        allocation: &AllocationSettings<T>,
+        riccati: &crate::riccati::RiccatiSettings<T>,
+    ) -> Result<(), crate::rederivation::RederivationError> {
+        let parts =
+            crate::rederivation::rederive(&self.model, params, configuration, allocation, riccati)?;
+        self.model = parts.model;
+        self.gains[configuration.index()] = parts.gains;
+        match configuration {
+            Configuration::TwoArmsFolded24Payload => {
+                self.allocators.payload = Some(parts.allocator)
+            }
+            _ => *self.allocators.get_mut(configuration) = parts.allocator,
+        }
+        Ok(())
+    }
+
     /// The experimental vehicle with its generated gains and default settings.
     pub fn experimental() -> Self {
         let gains = Configuration::ALL.map(AttitudeGains::experimental);

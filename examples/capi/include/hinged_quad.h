@@ -239,8 +239,10 @@ typedef struct HqControlOutput {
   // Whether an allocation ran (0 during a four-arms change, landed, after a fault).
   uint8_t allocated;
   // 0: none; 1: the state estimate is refused (an entry not finite, or the attitude not
-  // a unit quaternion); 2: the setpoint is refused (not finite). With a fault the
-  // command is the safe one (the configuration's zero-torque thrusts).
+  // a unit quaternion); 2: the setpoint is refused (not finite); 3: a state entry beyond
+  // its physical limit; 4: a setpoint entry beyond its limit; 5: usable inputs gave no
+  // usable command. With a fault the command is the safe one (the configuration's
+  // zero-torque thrusts) and the call's error names the member.
   uint8_t fault;
   // The allocation, when one ran.
   struct HqAllocation allocation;
@@ -263,6 +265,22 @@ extern "C" {
 // Requires: `out` is valid for writing an `HqVehicleParams`. Checks: `out` non-NULL and
 // aligned (else `HQ_STATUS_BAD_ARGUMENT`, the only error).
 enum HqStatus hq_params_experimental(struct HqVehicleParams *out);
+
+// The attitude LQR gain `K` (3×6, rows `τ_x, τ_y, τ_z` in N m; columns the attitude error
+// `φ_e, θ_e, ψ_e` in rad and the rate error `ω` in rad/s; `τ = −K x`) of `configuration`,
+// synthesised on board from the model (its inertia, torque map and attitude costs,
+// `eq:inputCost`) by the `no_std` Riccati solver: for a model re-derived after a parameter
+// change (payload, estimated inertia). Takes ≈ 0.1 M instructions on a Cortex-M4F.
+//
+// Requires: `model` NULL or pointing to at least 16 readable bytes; `out` valid for its
+// type. Checks: `model` an `f32` model (`HQ_STATUS_BAD_HANDLE`); `out` non-NULL and
+// aligned, `configuration` in range (`HQ_STATUS_BAD_ARGUMENT` naming it); the configuration
+// exists (`HQ_STATUS_MISSING_CONFIGURATION`); the Riccati equation has an accepted
+// stabilising solution (else `HQ_STATUS_INVALID_PARAMETER` naming `"attitude_costs"`). `out`
+// is written only on success. The outcome is kept for `hq_model_last_error`.
+enum HqStatus hq_attitude_gains(const struct HqModel *model,
+                                int32_t configuration,
+                                float (*out)[3][6]);
 
 // Bytes of storage an `f32` model needs.
 size_t hq_model_size(void);

@@ -870,6 +870,51 @@ unsafe fn margins<T: Real>(
     Ok(())
 }
 
+/// The attitude LQR gain `K` (3×6, rows `τ_x, τ_y, τ_z` in N m; columns the attitude error
+/// `φ_e, θ_e, ψ_e` in rad and the rate error `ω` in rad/s; `τ = −K x`) of `configuration`,
+/// synthesised on board from the model (its inertia, torque map and attitude costs,
+/// `eq:inputCost`) by the `no_std` Riccati solver: for a model re-derived after a parameter
+/// change (payload, estimated inertia). Takes ≈ 0.1 M instructions on a Cortex-M4F.
+///
+/// Requires: `model` NULL or pointing to at least 16 readable bytes; `out` valid for its
+/// type. Checks: `model` an `f32` model (`HQ_STATUS_BAD_HANDLE`); `out` non-NULL and
+/// aligned, `configuration` in range (`HQ_STATUS_BAD_ARGUMENT` naming it); the configuration
+/// exists (`HQ_STATUS_MISSING_CONFIGURATION`); the Riccati equation has an accepted
+/// stabilising solution (else `HQ_STATUS_INVALID_PARAMETER` naming `"attitude_costs"`). `out`
+/// is written only on success. The outcome is kept for `hq_model_last_error`.
+#[no_mangle]
+pub unsafe extern "C" fn hq_attitude_gains(
+    model: *const HqModel,
+    configuration: i32,
+    out: *mut [[f32; 6]; 3],
+) -> HqStatus {
+    handle::call(model, |h| attitude_gains(&(*h).value, configuration, out))
+}
+
+unsafe fn attitude_gains<T: Real>(
+    m: &VehicleModel<T>,
+    configuration: i32,
+    out: *mut [[T; 6]; 3],
+) -> Result<(), HqError> {
+    let o = arg_mut(out, c"out")?;
+    let cfg = configuration_of(configuration)?;
+    let cm = m.configuration(cfg).ok_or(
+        HqError::new(HqStatus::MissingConfiguration, c"configuration")
+            .with_value(f64::from(configuration))
+            .in_configuration(cfg),
+    )?;
+    let (gains, _) = hinged_quad::riccati::attitude_lqr(
+        cm,
+        &m.params.attitude_costs,
+        &hinged_quad::riccati::RiccatiSettings::default(),
+    )
+    .map_err(|_| {
+        HqError::new(HqStatus::InvalidParameter, c"attitude_costs").in_configuration(cfg)
+    })?;
+    *o = core::array::from_fn(|i| core::array::from_fn(|j| gains.k[(i, j)]));
+    Ok(())
+}
+
 /// Bytes of storage an `f32` model needs.
 #[no_mangle]
 pub extern "C" fn hq_model_size() -> usize {

@@ -33,6 +33,7 @@ use hinged_quad::allocation::{
 use hinged_quad::arm_swing::HingeState;
 use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{PositionSetpoint, VehicleState};
+use hinged_quad::riccati::{attitude_lqr, RiccatiSettings};
 use hinged_quad::states::{FlightContext, FlightState, TransitionSettings};
 use hinged_quad::{Configuration, FoldingBoundSettings, VehicleModel, VehicleParams};
 use nalgebra::{ComplexField, UnitQuaternion, Vector3, Vector4};
@@ -228,6 +229,19 @@ const BUDGETS: &[Budget] = &[
         limit: 12_288,
         target: 16_384,
     },
+    Budget {
+        what: "re-derivation of a configuration: max",
+        // Issue 27: model, folding bounds, allocator and gains (on-board Riccati). Measured
+        // 217 228 at introduction (Riccati 118 249 of it): the target is not met yet; the
+        // limit guards against regressions.
+        limit: 240_000,
+        target: 150_000,
+    },
+    Budget {
+        what: "stack of a re-derivation, bytes",
+        limit: 8_192,
+        target: 8_192,
+    },
 ];
 
 // ---------------------------------------------------------------------------------------
@@ -406,6 +420,9 @@ fn median_max(x: &mut [u32]) -> (u32, u32) {
 // The flight context lives in a static: 14 KB the stack must not carry.
 
 static mut CONTEXT: MaybeUninit<FlightContext<f32, ActiveSetAllocator<f32>>> =
+    MaybeUninit::uninit();
+/// A second context, re-derived after parameter changes (the flight's stays as built).
+static mut RECONTEXT: MaybeUninit<FlightContext<f32, ActiveSetAllocator<f32>>> =
     MaybeUninit::uninit();
 static mut REQUESTS: [Vector4<f32>; PER_KIND] = [Vector4::new(0.0, 0.0, 0.0, 0.0); PER_KIND];
 static mut COUNTS: [u32; PER_KIND] = [0; PER_KIND];
@@ -697,6 +714,7 @@ fn main() -> ! {
         hprintln!("the flight context failed to build");
         debug::exit(debug::EXIT_FAILURE);
     }
+    let (rederive_max, rederive_stack) = rederivations(&counter, &model, &settings);
     // SAFETY: written above; the state borrows the static context for the rest of the
     // program.
     let ctx: &'static mut FlightContext<f32, ActiveSetAllocator<f32>> =
@@ -808,6 +826,8 @@ fn main() -> ! {
     );
     report.budget(7, step_stack as u32);
     report.budget(8, build_stack as u32);
+    report.budget(9, rederive_max);
+    report.budget(10, rederive_stack as u32);
     hprintln!(
         "bound violations: {}; budgets over: {}",
         report.violations,
@@ -819,6 +839,74 @@ fn main() -> ! {
         debug::exit(debug::EXIT_FAILURE);
     }
     halt();
+}
+
+/// Re-derives every configuration of a second context in place (`FlightContext::rederive`:
+/// model, folding bounds, allocator, gains by the on-board Riccati solver) after a parameter
+/// change — the payload 30 % heavier and 1 cm further out, every measured inertia 5 % larger
+/// — and prints the instructions and stack of each, with the Riccati solve alone (the longest
+/// phase) and its sign iterations. Returns the maxima (instructions, stack bytes).
+#[inline(never)]
+fn rederivations(
+    counter: &Counter,
+    model: &VehicleModel<f32>,
+    settings: &AllocationSettings<f32>,
+) -> (u32, usize) {
+    // SAFETY: single-threaded; `CONTEXT` is initialised (built before the flight) and not
+    // borrowed yet; the context is plain data (no heap, no `Drop`), so a bitwise copy into
+    // the second static is a valid context.
+    let ctx = unsafe {
+        core::ptr::copy_nonoverlapping(addr_of!(CONTEXT), addr_of_mut!(RECONTEXT), 1);
+        (*addr_of_mut!(RECONTEXT)).assume_init_mut()
+    };
+    let mut params = model.params;
+    if let Some(p) = params.payload.as_mut() {
+        p.mass *= 1.3;
+        p.com_from_body_com.x += 0.01;
+        p.vehicle_inertia *= 1.05;
+    }
+    params.inertia.unfolded *= 1.05;
+    params.inertia.two_arms_folded_24 *= 1.05;
+    params.inertia.two_arms_folded_13 *= 1.05;
+    params.inertia.four_arms_folded *= 1.05;
+    let riccati = RiccatiSettings::default();
+    let (mut worst, mut worst_stack) = (0u32, 0usize);
+    for cfg in Configuration::ALL {
+        let sp = paint_stack();
+        let mut result = Ok(());
+        let n = counter.instructions(|| {
+            result = ctx.rederive(cfg, &params, settings, &riccati);
+        });
+        let stack = stack_used(sp);
+        let phase_model = counter.instructions(|| {
+            let mut m = *model;
+            core::hint::black_box(m.rederive(params, cfg).is_ok());
+        });
+        let mut iterations = 0u8;
+        let lqr = counter.instructions(|| {
+            if let Some(m) = ctx.model().configuration(cfg) {
+                if let Ok((_, s)) = attitude_lqr(m, &params.attitude_costs, &riccati) {
+                    iterations = s.iterations;
+                }
+            }
+        });
+        hprintln!(
+            "re-derivation of {:<26} {:>7} instructions, {:>5} B of stack (model {:>6}, Riccati {:>6}, {} sign iterations)",
+            cfg.name(),
+            n,
+            stack,
+            phase_model,
+            lqr,
+            iterations
+        );
+        if result.is_err() || !ctx.gains(cfg).k.iter().all(|x| x.is_finite()) {
+            hprintln!("VIOLATION: re-derivation of {} failed", cfg.name());
+            return (u32::MAX, usize::MAX);
+        }
+        worst = worst.max(n);
+        worst_stack = worst_stack.max(stack);
+    }
+    (worst, worst_stack)
 }
 
 /// Waits for interrupts forever: reached only if the semihosting exit returned (no debugger).

@@ -7,7 +7,8 @@
 //! reads): the set-up of the model, of every allocator in every configuration and of the
 //! flight context (by value and built in place); `allocate` of the pseudoinverse, the hierarchical clamp and the active set
 //! (with and without folding offsets); the control step of the run-time flight state (with
-//! and without measured hinges); and
+//! and without measured hinges); the on-board re-derivation of a configuration (model,
+//! bounds, allocator, gains by the Riccati solver) and the Riccati solver in `f64`; and
 //! every transition. Built for `thumbv7em-none-eabihf` (Cortex-M4F) by `.ci/run`:
 //!
 //! ```sh
@@ -29,11 +30,12 @@ use hinged_quad::allocation::{
 use hinged_quad::arm_swing::HingeState;
 use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{PositionSetpoint, VehicleState};
+use hinged_quad::riccati::{solve_attitude_riccati, RiccatiSettings};
 use hinged_quad::states::{ControllerSettings, FlightContext, FlightState};
 use hinged_quad::{
     Configuration, FoldingBoundSettings, InertiaSource, VehicleModel, VehicleParams,
 };
-use nalgebra::{UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector4};
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -181,12 +183,42 @@ fn fly(model: VehicleModel<f32>) {
     }) else {
         return;
     };
+    rederive(&mut ctx);
     let mut flight = FlightState::start(&mut ctx);
     for step in 0..64u32 {
         control_step(&mut flight);
         flight = transition(flight, (input(12) as u32).wrapping_add(step));
     }
     output(7, flight.yaw_offset());
+}
+
+/// The on-board re-derivation of a configuration after a parameter change (model, bounds,
+/// allocator, gains by the Riccati solver), and the Riccati solver alone in `f64`, on
+/// unknown inputs.
+fn rederive(ctx: &mut FlightContext<f32, ActiveSetAllocator<f32>>) {
+    let mut params = ctx.model().params;
+    if let Some(p) = params.payload.as_mut() {
+        p.mass = input(1);
+        p.com_from_body_com.x = input(2);
+    }
+    params.inertia.unfolded[(0, 1)] = input(3);
+    params.attitude_costs.yaw = input(4);
+    let cfg = Configuration::ALL[(input(5) as usize) % 5];
+    let ok = ctx
+        .rederive(
+            cfg,
+            &params,
+            &AllocationSettings::default(),
+            &RiccatiSettings::default(),
+        )
+        .is_ok();
+    output(6, if ok { 1.0 } else { 0.0 });
+    let j = Matrix3::from_fn(|i, k| f64::from(input(i * 3 + k)));
+    let q = [0, 1, 2, 3, 4, 5].map(|i| f64::from(input(6 + i)));
+    let r = Matrix3::from_fn(|i, k| f64::from(input(i + k + 9)));
+    if let Ok(s) = solve_attitude_riccati(&j, &q, &r, &RiccatiSettings::default()) {
+        output(7, s.k[(0, 0)] as f32);
+    }
 }
 
 #[cfg(not(feature = "hot-path"))]
