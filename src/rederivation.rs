@@ -4,19 +4,22 @@
 //! on-board Riccati solver ([`crate::riccati`], `eq:inputCost`). `no_std`, no heap, no panic;
 //! every step's failure is a [`RederivationError`] and nothing changes then.
 //!
-//! [`rederive`] computes the parts from a context's model; [`FlightContext::rederive`]
-//! (`crate::states`) computes and installs them in place. The states borrow the context for
-//! a flight, so a flight stack re-derives between two control ticks by ending the state,
-//! calling [`FlightContext::rederive`] and resuming ([`FlightContext::resume`]) — or, to
-//! spread the work over several ticks, runs the three phases separately on a spare copy of
-//! the model in a lower-priority task: [`VehicleModel::rederive`] (the model), then
-//! [`crate::riccati::attitude_lqr`] (the gains, by far the longest: one 12×12 inversion per
-//! sign iteration), then [`ActiveSetAllocator::new`] (the allocator), and installs the result
-//! with one [`FlightContext::rederive`] of the same parameters once it is known to succeed.
-//! The counts of each phase on the Cortex-M4F are in the firmware's log.
+//! [`rederive`] computes the parts from a model (it borrows nothing else);
+//! [`FlightContext::install`] puts them in place; [`FlightContext::rederive`] does both. The
+//! states borrow the context for a flight, so a flight stack either ends the state, calls
+//! [`FlightContext::rederive`] and resumes ([`FlightContext::resume`]) — one call of
+//! ≈ 0.2 M instructions on the Cortex-M4F, more than a 1 kHz tick — or spreads the work:
+//! [`rederive`] runs in a lower-priority task, preempted by the control ticks, from a copy
+//! of the model ([`Sustained::context`]), and only the install (copies, no arithmetic)
+//! happens between two ticks (end the state, [`FlightContext::install`], resume). Its phases
+//! are [`VehicleModel::rederive`] (the model), [`crate::riccati::attitude_lqr`] (the gains,
+//! the longest: one 12×12 inversion per sign iteration) and [`ActiveSetAllocator::new`]; the
+//! counts of each on the Cortex-M4F are in the firmware's log.
 //!
 //! [`FlightContext::rederive`]: crate::states::FlightContext::rederive
+//! [`FlightContext::install`]: crate::states::FlightContext::install
 //! [`FlightContext::resume`]: crate::states::FlightContext::resume
+//! [`Sustained::context`]: crate::states::Sustained::context
 
 use crate::allocation::{
     ActiveSetAllocator, AllocationError, AllocationProblem, AllocationSettings, QpSettings,

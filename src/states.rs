@@ -962,6 +962,39 @@ impl<T: Real> FlightContext<T, ActiveSetAllocator<T>> {
     ) -> Result<(), crate::rederivation::RederivationError> {
         let parts =
             crate::rederivation::rederive(&self.model, params, configuration, allocation, riccati)?;
+        self.install(configuration, parts)
+    }
+
+    /// Installs a configuration re-derived elsewhere ([`crate::rederivation::rederive`], e.g.
+    /// in a lower-priority task from a copy of [`Sustained::context`]'s model while the
+    /// flight goes on): the model, the configuration's allocator and gains. Refused, with
+    /// nothing changed, unless the allocator answers for `configuration` of that model and
+    /// the gains are finite.
+    pub fn install(
+        &mut self,
+        configuration: Configuration,
+        parts: crate::rederivation::Rederived<T>,
+    ) -> Result<(), crate::rederivation::RederivationError> {
+        use crate::rederivation::RederivationError;
+        let m = parts
+            .model
+            .configuration(configuration)
+            .ok_or(RederivationError::MissingConfiguration(configuration))?;
+        let p = parts.allocator.problem();
+        if p.configuration != configuration || p.mixer != m.mixer.matrix {
+            return Err(RederivationError::Allocation(
+                AllocationError::WrongConfiguration {
+                    expected: configuration,
+                    found: p.configuration,
+                },
+            ));
+        }
+        if !parts.gains.k.iter().all(|x| x.is_finite()) {
+            return Err(RederivationError::Riccati(
+                configuration,
+                crate::riccati::RiccatiError::NonFinite("K"),
+            ));
+        }
         self.model = parts.model;
         self.gains[configuration.index()] = parts.gains;
         match configuration {

@@ -201,3 +201,41 @@ fn a_failed_rederivation_changes_nothing() {
     assert_eq!(ctx.model(), &model);
     assert_eq!(ctx.gains(cfg), &gains);
 }
+
+#[test]
+fn parts_computed_elsewhere_install_only_where_they_belong() {
+    use hinged_quad::allocation::AllocationSettings;
+    use hinged_quad::rederivation::{rederive, RederivationError};
+    use hinged_quad::states::FlightContext;
+    use hinged_quad::Configuration;
+    let params = changed_params().cast::<f32>();
+    let mut ctx = FlightContext::<f32, _>::experimental();
+    let cfg = Configuration::TwoArmsFolded24;
+    let parts = rederive(
+        ctx.model(),
+        &params,
+        cfg,
+        &AllocationSettings::default(),
+        &RiccatiSettings::default(),
+    )
+    .unwrap();
+    let before = *ctx.model();
+    assert!(matches!(
+        ctx.install(Configuration::TwoArmsFolded13, parts.clone()),
+        Err(RederivationError::Allocation(_))
+    ));
+    assert_eq!(ctx.model(), &before);
+    ctx.install(cfg, parts.clone()).unwrap();
+    assert_eq!(ctx.gains(cfg), &parts.gains);
+    assert_eq!(ctx.model(), &parts.model);
+    let mut again = FlightContext::<f32, _>::experimental();
+    again
+        .rederive(
+            cfg,
+            &params,
+            &AllocationSettings::default(),
+            &RiccatiSettings::default(),
+        )
+        .unwrap();
+    assert_eq!(again.gains(cfg), ctx.gains(cfg));
+}

@@ -1273,6 +1273,34 @@ static void transitions(void) {
     end("illegal transitions name themselves; getters");
 }
 
+/* The on-board attitude LQR (hq_attitude_gains): the unfolded vehicle's gains against the
+   generated constants (faer), and its argument checks; nothing written on an error. */
+static void attitude_gains(void) {
+    begin();
+    build();
+    float k[3][6];
+    HqError le;
+    HqStatus s = hq_attitude_gains(model, HQ_CONFIGURATION_UNFOLDED, &k);
+    le = last_model();
+    expect("hq_attitude_gains unfolded", s, &le, HQ_STATUS_OK, NULL);
+    /* K[0][0] = 0.918173625185282, K[2][5] = 0.031993638753975005 (faer, f64). */
+    truth("hq_attitude_gains K[0][0]", fabsf(k[0][0] - 0.918173625f) <= 1e-4f * 0.918f, "not faer's gain");
+    truth("hq_attitude_gains K[2][5]", fabsf(k[2][5] - 0.0319936388f) <= 1e-4f * 0.032f, "not faer's gain");
+    k[0][0] = -7;
+    s = hq_attitude_gains(model, 5, &k);
+    le = last_model();
+    expect("hq_attitude_gains configuration 5", s, &le, HQ_STATUS_BAD_ARGUMENT, "configuration");
+    truth("hq_attitude_gains configuration 5", k[0][0] == -7, "out was written");
+    s = hq_attitude_gains(model, HQ_CONFIGURATION_UNFOLDED, NULL);
+    le = last_model();
+    expect("hq_attitude_gains out NULL", s, &le, HQ_STATUS_BAD_ARGUMENT, "out");
+    truth("hq_attitude_gains NULL model", hq_attitude_gains(NULL, 0, &k) == HQ_STATUS_BAD_HANDLE, "not a bad handle");
+    truth("hq_attitude_gains f64 model", hq_attitude_gains((const HqModel *)model64, 0, &k) == HQ_STATUS_BAD_HANDLE,
+          "not a bad handle");
+    truth("hq_attitude_gains after the errors", k[0][0] == -7, "out was written");
+    end("on-board attitude gains");
+}
+
 int main(void) {
     if (hq_params_experimental(&P) != HQ_STATUS_OK) return 2;
     if (hq_model_size() > STORAGE / 2 || hq_model64_size() > STORAGE / 2 || hq_allocator_size() > STORAGE / 2 ||
@@ -1287,6 +1315,7 @@ int main(void) {
     flight_setup();
     flight_control();
     transitions();
+    attitude_gains();
     printf("%d checks, %d failed\n", checks, failures);
     return failures ? 1 : 0;
 }
