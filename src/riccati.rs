@@ -279,9 +279,9 @@ pub fn solve_attitude_riccati<T: Real>(
     if !all_finite(r_tau) {
         return Err(RiccatiError::NonFinite("R_τ"));
     }
-    if !(q[0] > T::zero() && q[1] > T::zero() && q[2] > T::zero())
-        || !(q[3] >= T::zero() && q[4] >= T::zero() && q[5] >= T::zero())
-    {
+    let angle_costs_positive = q[0] > T::zero() && q[1] > T::zero() && q[2] > T::zero();
+    let rate_costs_non_negative = q[3] >= T::zero() && q[4] >= T::zero() && q[5] >= T::zero();
+    if !(angle_costs_positive && rate_costs_non_negative) {
         return Err(RiccatiError::NotDefinite("Q"));
     }
     let r_scale = r_tau.iter().fold(T::zero(), |m, x| m.larger(x.abs()));

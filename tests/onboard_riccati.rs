@@ -187,8 +187,10 @@ fn a_failed_rederivation_changes_nothing() {
         rederive(&mut ctx, &free_yaw),
         Err(RederivationError::Riccati(_, _)) | Err(RederivationError::Model(_))
     ));
-    let mut relaxed = AllocationSettings::default();
-    relaxed.folding_margin = f32::INFINITY;
+    let relaxed = AllocationSettings {
+        folding_margin: f32::INFINITY,
+        ..AllocationSettings::default()
+    };
     assert!(matches!(
         ctx.rederive(
             cfg,

@@ -32,12 +32,13 @@ use faer::linalg::solvers::DenseSolveCore;
 use faer::prelude::*;
 use faer::Mat;
 
-use crate::configuration::{Configuration, PropellerDirection};
+use crate::configuration::Configuration;
 use crate::model::{ConfigurationModel, VehicleModel};
 use crate::vehicle::AttitudeCosts;
 
-/// Yaw costs are multiplied by this with four arms folded (see the module docs).
-pub const FOUR_ARMS_YAW_COST_FACTOR: f64 = 1e-6;
+/// Yaw costs are multiplied by this with four arms folded (see the module docs); shared
+/// with the on-board synthesis.
+pub use crate::riccati::FOUR_ARMS_YAW_COST_FACTOR;
 
 /// Why no LQR gain could be computed.
 #[derive(Clone, Debug, PartialEq)]
@@ -286,22 +287,11 @@ pub struct AttitudeLqr {
     pub solution: CareSolution,
 }
 
-/// `R_τ = (M_τ⁺)ᵀ R_u M_τ⁺` (`eq:inputCost`).
+/// `R_τ = (M_τ⁺)ᵀ R_u M_τ⁺` (`eq:inputCost`), as the on-board synthesis forms it
+/// ([`crate::riccati::torque_cost`]).
 pub fn torque_cost(model: &ConfigurationModel<f64>, costs: &AttitudeCosts<f64>) -> [[f64; 3]; 3] {
-    let pinv = &model.torque_pseudoinverse;
-    let r_u: Vec<f64> = (0..4)
-        .map(|i| match model.configuration.propeller_direction(i) {
-            PropellerDirection::Forward => costs.thrust_forward,
-            PropellerDirection::Reverse => costs.thrust_reverse,
-        })
-        .collect();
-    let mut r = [[0.0; 3]; 3];
-    for a in 0..3 {
-        for b in 0..3 {
-            r[a][b] = (0..4).map(|i| pinv[(i, a)] * r_u[i] * pinv[(i, b)]).sum();
-        }
-    }
-    r
+    let r = crate::riccati::torque_cost(model, costs);
+    std::array::from_fn(|a| std::array::from_fn(|b| r[(a, b)]))
 }
 
 /// LQR attitude synthesis of one configuration.
@@ -309,19 +299,7 @@ pub fn attitude_lqr(
     model: &ConfigurationModel<f64>,
     costs: &AttitudeCosts<f64>,
 ) -> Result<AttitudeLqr, LqrError> {
-    let yaw = if model.configuration == Configuration::FourArmsFolded {
-        FOUR_ARMS_YAW_COST_FACTOR
-    } else {
-        1.0
-    };
-    let q_diagonal = [
-        costs.roll_pitch,
-        costs.roll_pitch,
-        costs.yaw * yaw,
-        costs.roll_pitch_rate,
-        costs.roll_pitch_rate,
-        costs.yaw_rate * yaw,
-    ];
+    let q_diagonal = crate::riccati::state_cost(model.configuration, costs);
     let j_inv = model
         .vehicle_inertia
         .try_inverse()

@@ -56,7 +56,10 @@ use hinged_quad::vehicle::{
     AttitudeCosts, ConfigurationInertias, InertiaSource, PayloadParams, PropellerParams,
     TransitionTimes,
 };
-use hinged_quad::{Configuration, FoldingBoundSettings, ModelError, VehicleModel, VehicleParams};
+use hinged_quad::{
+    Configuration, ConfigurationModel, FoldingBoundSettings, ModelError, VehicleModel,
+    VehicleParams,
+};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector4};
 
 #[cfg(not(test))]
@@ -832,6 +835,21 @@ unsafe fn allocate<T: Real>(
 
 /// The shared body of `hq_folding_margins` / `hq_folding_margins64`: `out` is written only
 /// on success.
+/// The configuration `configuration` names and its model (`HQ_STATUS_MISSING_CONFIGURATION`
+/// when the vehicle lacks it).
+fn configuration_model<T: Real>(
+    m: &VehicleModel<T>,
+    configuration: i32,
+) -> Result<(Configuration, &ConfigurationModel<T>), HqError> {
+    let cfg = configuration_of(configuration)?;
+    let cm = m.configuration(cfg).ok_or(
+        HqError::new(HqStatus::MissingConfiguration, c"configuration")
+            .with_value(f64::from(configuration))
+            .in_configuration(cfg),
+    )?;
+    Ok((cfg, cm))
+}
+
 unsafe fn margins<T: Real>(
     m: &VehicleModel<T>,
     configuration: i32,
@@ -842,12 +860,7 @@ unsafe fn margins<T: Real>(
     let u = arg(thrusts, c"thrusts")?;
     let w = optional(omega_b, c"omega_b")?;
     let o = arg_mut(out, c"out")?;
-    let cfg = configuration_of(configuration)?;
-    let cm = m.configuration(cfg).ok_or(
-        HqError::new(HqStatus::MissingConfiguration, c"configuration")
-            .with_value(f64::from(configuration))
-            .in_configuration(cfg),
-    )?;
+    let (_, cm) = configuration_model(m, configuration)?;
     finite(c"thrusts", u)?;
     if let Some(w) = w {
         finite(c"omega_b", w)?;
@@ -897,12 +910,7 @@ unsafe fn attitude_gains<T: Real>(
     out: *mut [[T; 6]; 3],
 ) -> Result<(), HqError> {
     let o = arg_mut(out, c"out")?;
-    let cfg = configuration_of(configuration)?;
-    let cm = m.configuration(cfg).ok_or(
-        HqError::new(HqStatus::MissingConfiguration, c"configuration")
-            .with_value(f64::from(configuration))
-            .in_configuration(cfg),
-    )?;
+    let (cfg, cm) = configuration_model(m, configuration)?;
     let (gains, _) = hinged_quad::riccati::attitude_lqr(
         cm,
         &m.params.attitude_costs,
