@@ -230,9 +230,16 @@ const BUDGETS: &[Budget] = &[
         target: 16_384,
     },
     Budget {
+        what: "control step away from hover, every state: max",
+        // Issue 27's target over every state (tilts to 1.2 rad, rates to 8 rad/s, fast yaw,
+        // every configuration and change); 5 443 measured at introduction.
+        limit: 6_000,
+        target: 6_000,
+    },
+    Budget {
         what: "re-derivation of a configuration: max",
         // Issue 27: model, folding bounds, allocator and gains (on-board Riccati). Measured
-        // 217 228 at introduction (Riccati 118 249 of it): the target is not met yet; the
+        // 218 720 at introduction (Riccati 118 247 of it): the target is not met yet; the
         // limit guards against regressions.
         limit: 240_000,
         target: 150_000,
@@ -715,6 +722,7 @@ fn main() -> ! {
         debug::exit(debug::EXIT_FAILURE);
     }
     let (rederive_max, rederive_stack) = rederivations(&counter, &model, &settings);
+    let away_max = hard_cases(&counter, &model, &settings);
     // SAFETY: written above; the state borrows the static context for the rest of the
     // program.
     let ctx: &'static mut FlightContext<f32, ActiveSetAllocator<f32>> =
@@ -826,8 +834,9 @@ fn main() -> ! {
     );
     report.budget(7, step_stack as u32);
     report.budget(8, build_stack as u32);
-    report.budget(9, rederive_max);
-    report.budget(10, rederive_stack as u32);
+    report.budget(9, away_max);
+    report.budget(10, rederive_max);
+    report.budget(11, rederive_stack as u32);
     hprintln!(
         "bound violations: {}; budgets over: {}",
         report.violations,
@@ -907,6 +916,111 @@ fn rederivations(
         worst_stack = worst_stack.max(stack);
     }
     (worst, worst_stack)
+}
+
+/// The hard cases (issue 27, item 3), on a copy of the flight context: control steps away
+/// from hover (tilts 0.3–1.2 rad, body rates 3–8 rad/s, a fast yaw setpoint of 6 rad/s) in
+/// every configuration and during every change, and the zero-collective requests with four
+/// arms folded (legal: the minimum-norm answer). Prints the maxima; returns the control
+/// step's.
+#[inline(never)]
+fn hard_cases(
+    counter: &Counter,
+    model: &VehicleModel<f32>,
+    settings: &AllocationSettings<f32>,
+) -> u32 {
+    // SAFETY: as in `rederivations` (a fresh bitwise copy of the built context).
+    let ctx = unsafe {
+        core::ptr::copy_nonoverlapping(addr_of!(CONTEXT), addr_of_mut!(RECONTEXT), 1);
+        (*addr_of_mut!(RECONTEXT)).assume_init_mut()
+    };
+    let mut setpoint = PositionSetpoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.3);
+    setpoint.yaw_rate = 6.0;
+    let mut flight = FlightState::start(ctx);
+    let mut worst = 0u32;
+    let mut steps = |flight: &mut FlightState<'_, f32, ActiveSetAllocator<f32>>, what: &str| {
+        let mut this = 0u32;
+        for k in 0..36usize {
+            let tilt = [0.3f32, 0.7, 1.2][k % 3] * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let rate = [3.0f32, 8.0][(k / 3) % 2] * if (k / 6) % 2 == 0 { 1.0 } else { -1.0 };
+            let s = hover_state(tilt, rate);
+            let mut finite = true;
+            let n = counter.instructions(|| {
+                finite = flight
+                    .control(&s, &setpoint)
+                    .thrusts
+                    .iter()
+                    .all(|x| x.is_finite());
+            });
+            if !finite {
+                hprintln!("VIOLATION: non-finite control output away from hover");
+            }
+            this = this.max(n);
+        }
+        let name = flight.configuration().map_or(what, |c| c.name());
+        hprintln!(
+            "control step away from hover in {:<26} max {:>6} instructions",
+            name,
+            this
+        );
+        worst = worst.max(this);
+    };
+    let go = |flight: FlightState<'static, f32, ActiveSetAllocator<f32>>, name: &str| {
+        let next = match name {
+            "fold_two_arms_24" => flight.fold_two_arms(Configuration::TwoArmsFolded24, 0.3, 0.3),
+            "fold_two_arms_13" => flight.fold_two_arms(Configuration::TwoArmsFolded13, 0.3, 0.3),
+            "unfold_two_arms" => flight.unfold_two_arms(0.3, 0.3),
+            "begin_fold_four" => flight.begin_fold_four(),
+            "begin_unfold_four" => flight.begin_unfold_four(),
+            "land" => flight.land(),
+            "grasp" => flight.grasp(),
+            "advance" => Ok(flight.advance(2.5)),
+            _ => flight.complete(),
+        };
+        next.unwrap_or_else(|e| {
+            hprintln!("ILLEGAL: {}", e.requested);
+            e.state
+        })
+    };
+    steps(&mut flight, "unfolded");
+    for (change, during) in [
+        ("fold_two_arms_24", "folding two arms (2-4)"),
+        ("unfold_two_arms", "unfolding two arms (2-4)"),
+        ("fold_two_arms_13", "folding two arms (1-3)"),
+        ("unfold_two_arms", "unfolding two arms (1-3)"),
+        ("begin_fold_four", "folding four arms"),
+        ("begin_unfold_four", "unfolding four arms"),
+    ] {
+        flight = go(flight, change);
+        steps(&mut flight, during);
+        flight = go(flight, "complete");
+        steps(&mut flight, "after the change");
+    }
+    for change in ["land", "grasp", "advance"] {
+        flight = go(flight, change);
+    }
+    steps(&mut flight, "carrying the payload");
+    hprintln!("control step away from hover: max {} instructions", worst);
+    // Zero collective with four arms folded (and near it), both enforcing allocators.
+    if let Ok(p) = AllocationProblem::new(model, Configuration::FourArmsFolded, settings) {
+        let mut qp = ActiveSetAllocator::new(p, QpSettings::recommended(p.configuration)).ok();
+        let mut clamp = HierarchicalAllocator::new(p);
+        for v in [
+            Vector4::new(0.0, 0.0, 0.0, 0.0),
+            Vector4::new(0.0, 0.02, -0.01, 0.0),
+            Vector4::new(-0.5, 0.0, 0.0, 0.0),
+        ] {
+            let n_qp = qp
+                .as_mut()
+                .map_or(0, |a| counter.instructions(|| allocate_call(a, &v)));
+            let n_h = counter.instructions(|| allocate_call(&mut clamp, &v));
+            hprintln!(
+                "four arms folded, request ({}, {}, {}, {}): active set {} instructions, hierarchical {}",
+                v.x, v.y, v.z, v.w, n_qp, n_h
+            );
+        }
+    }
+    worst
 }
 
 /// Waits for interrupts forever: reached only if the semihosting exit returned (no debugger).
