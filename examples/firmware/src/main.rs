@@ -33,6 +33,7 @@ use hinged_quad::allocation::{
 use hinged_quad::arm_swing::HingeState;
 use hinged_quad::attitude_gains::AttitudeGains;
 use hinged_quad::control::{PositionSetpoint, VehicleState};
+use hinged_quad::riccati::{attitude_lqr, RiccatiSettings};
 use hinged_quad::states::{FlightContext, FlightState, TransitionSettings};
 use hinged_quad::{Configuration, FoldingBoundSettings, VehicleModel, VehicleParams};
 use nalgebra::{ComplexField, UnitQuaternion, Vector3, Vector4};
@@ -228,6 +229,26 @@ const BUDGETS: &[Budget] = &[
         limit: 12_288,
         target: 16_384,
     },
+    Budget {
+        what: "control step away from hover, every state: max",
+        // Issue 27's target over every state (tilts to 1.2 rad, rates to 8 rad/s, fast yaw,
+        // every configuration and change); 5 443 measured at introduction.
+        limit: 6_000,
+        target: 6_000,
+    },
+    Budget {
+        what: "re-derivation of a configuration: max",
+        // Issue 27: model, folding bounds, allocator and gains (on-board Riccati). Measured
+        // 218 720 at introduction (Riccati 118 247 of it): the target is not met yet; the
+        // limit guards against regressions.
+        limit: 240_000,
+        target: 150_000,
+    },
+    Budget {
+        what: "stack of a re-derivation, bytes",
+        limit: 8_192,
+        target: 8_192,
+    },
 ];
 
 // ---------------------------------------------------------------------------------------
@@ -406,6 +427,9 @@ fn median_max(x: &mut [u32]) -> (u32, u32) {
 // The flight context lives in a static: 14 KB the stack must not carry.
 
 static mut CONTEXT: MaybeUninit<FlightContext<f32, ActiveSetAllocator<f32>>> =
+    MaybeUninit::uninit();
+/// A second context, re-derived after parameter changes (the flight's stays as built).
+static mut RECONTEXT: MaybeUninit<FlightContext<f32, ActiveSetAllocator<f32>>> =
     MaybeUninit::uninit();
 static mut REQUESTS: [Vector4<f32>; PER_KIND] = [Vector4::new(0.0, 0.0, 0.0, 0.0); PER_KIND];
 static mut COUNTS: [u32; PER_KIND] = [0; PER_KIND];
@@ -697,6 +721,8 @@ fn main() -> ! {
         hprintln!("the flight context failed to build");
         debug::exit(debug::EXIT_FAILURE);
     }
+    let (rederive_max, rederive_stack) = rederivations(&counter, &model, &settings);
+    let away_max = hard_cases(&counter, &model, &settings);
     // SAFETY: written above; the state borrows the static context for the rest of the
     // program.
     let ctx: &'static mut FlightContext<f32, ActiveSetAllocator<f32>> =
@@ -808,6 +834,9 @@ fn main() -> ! {
     );
     report.budget(7, step_stack as u32);
     report.budget(8, build_stack as u32);
+    report.budget(9, away_max);
+    report.budget(10, rederive_max);
+    report.budget(11, rederive_stack as u32);
     hprintln!(
         "bound violations: {}; budgets over: {}",
         report.violations,
@@ -819,6 +848,179 @@ fn main() -> ! {
         debug::exit(debug::EXIT_FAILURE);
     }
     halt();
+}
+
+/// Re-derives every configuration of a second context in place (`FlightContext::rederive`:
+/// model, folding bounds, allocator, gains by the on-board Riccati solver) after a parameter
+/// change — the payload 30 % heavier and 1 cm further out, every measured inertia 5 % larger
+/// — and prints the instructions and stack of each, with the Riccati solve alone (the longest
+/// phase) and its sign iterations. Returns the maxima (instructions, stack bytes).
+#[inline(never)]
+fn rederivations(
+    counter: &Counter,
+    model: &VehicleModel<f32>,
+    settings: &AllocationSettings<f32>,
+) -> (u32, usize) {
+    // SAFETY: single-threaded; `CONTEXT` is initialised (built before the flight) and not
+    // borrowed yet; the context is plain data (no heap, no `Drop`), so a bitwise copy into
+    // the second static is a valid context.
+    let ctx = unsafe {
+        core::ptr::copy_nonoverlapping(addr_of!(CONTEXT), addr_of_mut!(RECONTEXT), 1);
+        (*addr_of_mut!(RECONTEXT)).assume_init_mut()
+    };
+    let mut params = model.params;
+    if let Some(p) = params.payload.as_mut() {
+        p.mass *= 1.3;
+        p.com_from_body_com.x += 0.01;
+        p.vehicle_inertia *= 1.05;
+    }
+    params.inertia.unfolded *= 1.05;
+    params.inertia.two_arms_folded_24 *= 1.05;
+    params.inertia.two_arms_folded_13 *= 1.05;
+    params.inertia.four_arms_folded *= 1.05;
+    let riccati = RiccatiSettings::default();
+    let (mut worst, mut worst_stack) = (0u32, 0usize);
+    for cfg in Configuration::ALL {
+        let sp = paint_stack();
+        let mut result = Ok(());
+        let n = counter.instructions(|| {
+            result = ctx.rederive(cfg, &params, settings, &riccati);
+        });
+        let stack = stack_used(sp);
+        let phase_model = counter.instructions(|| {
+            let mut m = *model;
+            core::hint::black_box(m.rederive(params, cfg).is_ok());
+        });
+        let mut iterations = 0u8;
+        let lqr = counter.instructions(|| {
+            if let Some(m) = ctx.model().configuration(cfg) {
+                if let Ok((_, s)) = attitude_lqr(m, &params.attitude_costs, &riccati) {
+                    iterations = s.iterations;
+                }
+            }
+        });
+        hprintln!(
+            "re-derivation of {:<26} {:>7} instructions, {:>5} B of stack (model {:>6}, Riccati {:>6}, {} sign iterations)",
+            cfg.name(),
+            n,
+            stack,
+            phase_model,
+            lqr,
+            iterations
+        );
+        if result.is_err() || !ctx.gains(cfg).k.iter().all(|x| x.is_finite()) {
+            hprintln!("VIOLATION: re-derivation of {} failed", cfg.name());
+            return (u32::MAX, usize::MAX);
+        }
+        worst = worst.max(n);
+        worst_stack = worst_stack.max(stack);
+    }
+    (worst, worst_stack)
+}
+
+/// The hard cases (issue 27, item 3), on a copy of the flight context: control steps away
+/// from hover (tilts 0.3–1.2 rad, body rates 3–8 rad/s, a fast yaw setpoint of 6 rad/s) in
+/// every configuration and during every change, and the zero-collective requests with four
+/// arms folded (legal: the minimum-norm answer). Prints the maxima; returns the control
+/// step's.
+#[inline(never)]
+fn hard_cases(
+    counter: &Counter,
+    model: &VehicleModel<f32>,
+    settings: &AllocationSettings<f32>,
+) -> u32 {
+    // SAFETY: as in `rederivations` (a fresh bitwise copy of the built context).
+    let ctx = unsafe {
+        core::ptr::copy_nonoverlapping(addr_of!(CONTEXT), addr_of_mut!(RECONTEXT), 1);
+        (*addr_of_mut!(RECONTEXT)).assume_init_mut()
+    };
+    let mut setpoint = PositionSetpoint::hold(Vector3::new(0.0, 0.0, 1.0), 0.3);
+    setpoint.yaw_rate = 6.0;
+    let mut flight = FlightState::start(ctx);
+    let mut worst = 0u32;
+    let mut steps = |flight: &mut FlightState<'_, f32, ActiveSetAllocator<f32>>, what: &str| {
+        let mut this = 0u32;
+        for k in 0..36usize {
+            let tilt = [0.3f32, 0.7, 1.2][k % 3] * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let rate = [3.0f32, 8.0][(k / 3) % 2] * if (k / 6) % 2 == 0 { 1.0 } else { -1.0 };
+            let s = hover_state(tilt, rate);
+            let mut finite = true;
+            let n = counter.instructions(|| {
+                finite = flight
+                    .control(&s, &setpoint)
+                    .thrusts
+                    .iter()
+                    .all(|x| x.is_finite());
+            });
+            if !finite {
+                hprintln!("VIOLATION: non-finite control output away from hover");
+            }
+            this = this.max(n);
+        }
+        let name = flight.configuration().map_or(what, |c| c.name());
+        hprintln!(
+            "control step away from hover in {:<26} max {:>6} instructions",
+            name,
+            this
+        );
+        worst = worst.max(this);
+    };
+    let go = |flight: FlightState<'static, f32, ActiveSetAllocator<f32>>, name: &str| {
+        let next = match name {
+            "fold_two_arms_24" => flight.fold_two_arms(Configuration::TwoArmsFolded24, 0.3, 0.3),
+            "fold_two_arms_13" => flight.fold_two_arms(Configuration::TwoArmsFolded13, 0.3, 0.3),
+            "unfold_two_arms" => flight.unfold_two_arms(0.3, 0.3),
+            "begin_fold_four" => flight.begin_fold_four(),
+            "begin_unfold_four" => flight.begin_unfold_four(),
+            "land" => flight.land(),
+            "grasp" => flight.grasp(),
+            "advance" => Ok(flight.advance(2.5)),
+            _ => flight.complete(),
+        };
+        next.unwrap_or_else(|e| {
+            hprintln!("ILLEGAL: {}", e.requested);
+            e.state
+        })
+    };
+    steps(&mut flight, "unfolded");
+    for (change, during) in [
+        ("fold_two_arms_24", "folding two arms (2-4)"),
+        ("unfold_two_arms", "unfolding two arms (2-4)"),
+        ("fold_two_arms_13", "folding two arms (1-3)"),
+        ("unfold_two_arms", "unfolding two arms (1-3)"),
+        ("begin_fold_four", "folding four arms"),
+        ("begin_unfold_four", "unfolding four arms"),
+    ] {
+        flight = go(flight, change);
+        steps(&mut flight, during);
+        flight = go(flight, "complete");
+        steps(&mut flight, "after the change");
+    }
+    for change in ["land", "grasp", "advance"] {
+        flight = go(flight, change);
+    }
+    steps(&mut flight, "carrying the payload");
+    hprintln!("control step away from hover: max {} instructions", worst);
+    // Zero collective with four arms folded (and near it), both enforcing allocators.
+    if let Ok(p) = AllocationProblem::new(model, Configuration::FourArmsFolded, settings) {
+        let mut qp = ActiveSetAllocator::new(p, QpSettings::recommended(p.configuration)).ok();
+        let mut clamp = HierarchicalAllocator::new(p);
+        for v in [
+            Vector4::new(0.0, 0.0, 0.0, 0.0),
+            Vector4::new(0.0, 0.02, -0.01, 0.0),
+            Vector4::new(-0.5, 0.0, 0.0, 0.0),
+        ] {
+            let n_qp = qp
+                .as_mut()
+                .map_or(0, |a| counter.instructions(|| allocate_call(a, &v)));
+            let n_h = counter.instructions(|| allocate_call(&mut clamp, &v));
+            hprintln!(
+                "four arms folded, request ({}, {}, {}, {}): active set {} instructions, hierarchical {}",
+                v.x, v.y, v.z, v.w, n_qp, n_h
+            );
+        }
+    }
+    worst
 }
 
 /// Waits for interrupts forever: reached only if the semihosting exit returned (no debugger).
