@@ -463,8 +463,13 @@ fn campaign(per_class: usize, with_clarabel: bool) {
                         } else {
                             1e-3
                         };
+                        // Clarabel is an interior-point method stopping at a relative gap
+                        // of 1e-8: a reused solver and a fresh one agree to about that
+                        // (measured 7e-9 f_max), not to the active set's 1e-9.
                         let limit = if s.tolerance().box_n > 1e-6 {
                             f32_limit
+                        } else if s.name().starts_with("qp_clarabel") {
+                            5e-8
                         } else {
                             1e-9
                         };
