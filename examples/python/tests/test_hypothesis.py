@@ -9,7 +9,7 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, given, reject, settings
 from hypothesis import strategies as st
 
 import hinged_quad as hq
@@ -41,7 +41,13 @@ def _check_ours(data, method):
     configuration = problem.configuration
     request = problem.request_for(*data.draw(REQUESTS, label="request"))
     c = data.draw(OFFSETS, label="offsets")
-    alloc = problem.allocator(method)
+    try:
+        alloc = problem.allocator(method)
+    except hq.VehicleError:
+        # A perturbed vehicle whose mixer is singular in this configuration at the method's
+        # precision (the f32 model's determinant under its threshold): refused by the
+        # library, named; not a problem to allocate for.
+        reject()
     out = alloc.allocate(request, offsets=c[None, :])
     answer = {
         "raw_thrusts": out.raw_thrusts[0],
