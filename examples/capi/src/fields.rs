@@ -82,13 +82,40 @@ const CORE_FIELDS: &[&CStr] = &[
     c"limits.yaw_acceleration",
 ];
 
+/// The state and setpoint members the core's plausibility limits name (`ControlFault`'s
+/// `field`): the C structs' members carry the core's names.
+const MEMBERS: &[&CStr] = &[
+    c"state.position_e",
+    c"state.velocity_e",
+    c"state.attitude_wxyz",
+    c"state.angular_velocity_b",
+    c"state.angular_acceleration_b",
+    c"setpoint.position_e",
+    c"setpoint.velocity_e",
+    c"setpoint.acceleration_e",
+    c"setpoint.yaw",
+    c"setpoint.yaw_rate",
+    c"setpoint.yaw_acceleration",
+    c"desired_attitude",
+];
+
+/// The entry of `table` spelling `path`.
+fn find(table: &[&'static CStr], path: &str) -> Option<&'static CStr> {
+    table
+        .iter()
+        .find(|c| c.to_bytes() == path.as_bytes())
+        .copied()
+}
+
 /// The static C string of a core parameter path (NULL for a path not listed, which the
 /// test below rules out for every path the core's validations name).
 pub(crate) fn core_field(path: &str) -> *const c_char {
-    CORE_FIELDS
-        .iter()
-        .find(|c| c.to_bytes() == path.as_bytes())
-        .map_or(ptr::null(), |c| c.as_ptr())
+    find(CORE_FIELDS, path).map_or(ptr::null(), CStr::as_ptr)
+}
+
+/// The C member a control fault names (`"state"` for a member not listed).
+pub(crate) fn member_field(path: &str) -> &'static CStr {
+    find(MEMBERS, path).unwrap_or(c"state")
 }
 
 #[cfg(test)]

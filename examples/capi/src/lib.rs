@@ -1685,7 +1685,7 @@ unsafe fn control_step(
         Some(
             ControlFault::ImplausibleState { field } | ControlFault::ImplausibleSetpoint { field },
         ) => {
-            return Err(HqError::bad_argument(member_field(field)));
+            return Err(HqError::bad_argument(fields::member_field(field)));
         }
         // Usable inputs gave no usable command (gains large enough to overflow).
         Some(ControlFault::NonFiniteCommand) => return Err(HqError::bad_argument(c"request")),
@@ -1694,30 +1694,6 @@ unsafe fn control_step(
     // make it not: the allocator then sent the safe thrusts).
     finite(c"request", &o.request)?;
     hinges_refused.map_or(Ok(()), Err)
-}
-
-/// The C member of a state or setpoint field the core's plausibility limits name (the
-/// structs' members carry the core's names).
-fn member_field(path: &str) -> &'static CStr {
-    const MEMBERS: &[&CStr] = &[
-        c"state.position_e",
-        c"state.velocity_e",
-        c"state.attitude_wxyz",
-        c"state.angular_velocity_b",
-        c"state.angular_acceleration_b",
-        c"setpoint.position_e",
-        c"setpoint.velocity_e",
-        c"setpoint.acceleration_e",
-        c"setpoint.yaw",
-        c"setpoint.yaw_rate",
-        c"setpoint.yaw_acceleration",
-        c"desired_attitude",
-    ];
-    MEMBERS
-        .iter()
-        .find(|c| c.to_bytes() == path.as_bytes())
-        .copied()
-        .unwrap_or(c"state")
 }
 
 fn control_output(c: &ControlOutput<f32>) -> HqControlOutput {
